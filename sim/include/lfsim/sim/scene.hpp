@@ -1,0 +1,57 @@
+// A scene: everything that defines one lfsim run. Loaded from YAML (docs/scenes.md)
+// or the built-in default, with `--set key.path=value` overrides.
+#pragma once
+
+#include "lfsim/sim/camera/cmos_config.hpp"
+#include "lfsim/sim/render/render_config.hpp"
+#include "lfsim/sim/world_config.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace lfsim::sim {
+
+struct Scene {
+  std::string name = "default";
+  std::string source = "<built-in>";  // file the scene came from
+  double duration_s = 30.0;   // s
+  std::uint64_t seed = 1;     // seeds every random process of the run
+  WorldConfig world;
+  RobotConfig leader;
+  RobotConfig follower;
+  MotionConfig leader_motion;
+  ControllerConfig controller;
+  CameraOptics camera;
+  CmosConfig cmos;
+  LightingConfig lighting;
+  std::vector<Distractor> distractors;
+};
+
+// One `--set key.path=value` override. `value` is parsed as YAML ("0.5", "[1, 2]",
+// "true", "figure-eight"); list elements are addressed as `key[2]` or `key.2`.
+struct Override {
+  std::string path;
+  std::string value;
+};
+
+// Parses "key.path=value"; throws std::invalid_argument naming the text if malformed.
+Override parse_override(const std::string& text);
+
+// Loads a scene file. Unknown keys, wrong types and out-of-range values throw
+// std::invalid_argument("FILE:LINE: key.path: what is wrong (allowed ...)").
+Scene load_scene(const std::string& path, const std::vector<Override>& overrides = {});
+
+// The built-in default scene compiled into the binary (a figure-eight with a
+// lighting change and a green cast part-way).
+Scene default_scene(const std::vector<Override>& overrides = {});
+
+// Loads `path`, or the built-in default when `path` is empty.
+Scene load_scene_or_default(const std::string& path, const std::vector<Override>& overrides = {});
+
+// Parses YAML text (used for the built-in default and by tests); `source_name`
+// appears in error messages.
+Scene parse_scene(const std::string& yaml_text, const std::string& source_name,
+                  const std::vector<Override>& overrides = {});
+
+}  // namespace lfsim::sim

@@ -1,0 +1,275 @@
+#include "scene/yaml_reader.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfsim::sim::yaml {
+namespace {
+
+std::string fmt(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + v[i];
+  return out;
+}
+
+// Rebuilds a node without source marks, so that errors on override values say
+// "--set" instead of pointing at a line of the override's own text.
+YAML::Node unmarked(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Scalar:
+      return YAML::Node(n.Scalar());
+    case YAML::NodeType::Sequence: {
+      YAML::Node out(YAML::NodeType::Sequence);
+      for (const auto& e : n) out.push_back(unmarked(e));
+      return out;
+    }
+    case YAML::NodeType::Map: {
+      YAML::Node out(YAML::NodeType::Map);
+      for (const auto& kv : n) out[kv.first.Scalar()] = unmarked(kv.second);
+      return out;
+    }
+    default:
+      return YAML::Node(YAML::NodeType::Null);
+  }
+}
+
+}  // namespace
+
+bool Range::contains(double x) const {
+  if (!std::isfinite(x)) return false;
+  if (lo_open ? !(x > lo) : !(x >= lo)) return false;
+  if (hi_open ? !(x < hi) : !(x <= hi)) return false;
+  return true;
+}
+
+std::string Range::describe() const {
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (has_lo && has_hi)
+    return std::string("in ") + (lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + (hi_open ? ")" : "]");
+  if (has_lo) return std::string(lo_open ? "> " : ">= ") + fmt(lo);
+  if (has_hi) return std::string(hi_open ? "< " : "<= ") + fmt(hi);
+  return "a finite number";
+}
+
+Reader::Reader(YAML::Node node, std::shared_ptr<const std::string> file, std::string path)
+    : node_(std::move(node)),
+      file_(std::move(file)),
+      path_(std::move(path)),
+      used_(std::make_shared<std::set<std::string>>()) {
+  if (node_ && !node_.IsNull() && !node_.IsMap()) {
+    throw std::invalid_argument(where(node_) + ": " + (path_.empty() ? "<document>" : path_) +
+                                ": expected a map of keys");
+  }
+}
+
+std::string Reader::key_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+std::string Reader::where(const YAML::Node& n) const {
+  const YAML::Mark m = n.Mark();
+  if (m.is_null()) return "--set";
+  return *file_ + ":" + std::to_string(m.line + 1);
+}
+
+void Reader::fail(const std::string& key, const std::string& message) const {
+  YAML::Node n = (node_ && node_.IsMap() && node_[key]) ? node_[key] : node_;
+  throw std::invalid_argument(where(n) + ": " + key_path(key) + ": " + message);
+}
+
+bool Reader::has(const std::string& key) const {
+  return node_ && node_.IsMap() && node_[key] && !node_[key].IsNull();
+}
+
+YAML::Node Reader::value(const std::string& key) const {
+  used_->insert(key);
+  if (!node_ || !node_.IsMap()) return YAML::Node();
+  return node_[key];
+}
+
+void Reader::finish() const {
+  if (!node_ || !node_.IsMap()) return;
+  for (const auto& kv : node_) {
+    const std::string k = kv.first.Scalar();
+    if (!used_->count(k)) {
+      throw std::invalid_argument(where(kv.first.Mark().is_null() ? kv.second : kv.first) + ": " +
+                                  key_path(k) + ": unknown key");
+    }
+  }
+}
+
+double Reader::get(const std::string& key, double fallback, Range range) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  double x = 0.0;
+  if (!n.IsScalar() || !YAML::convert<double>::decode(n, x))
+    fail(key, "expected a number, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (!range.contains(x)) fail(key, "value " + n.Scalar() + " out of range (allowed " + range.describe() + ")");
+  return x;
+}
+
+int Reader::get_int(const std::string& key, int fallback, Range range) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  int x = 0;
+  if (!n.IsScalar() || !YAML::convert<int>::decode(n, x))
+    fail(key, "expected an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (!range.contains(x)) fail(key, "value " + n.Scalar() + " out of range (allowed " + range.describe() + ")");
+  return x;
+}
+
+std::uint64_t Reader::get_u64(const std::string& key, std::uint64_t fallback) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  std::uint64_t x = 0;
+  if (!n.IsScalar() || n.Scalar().starts_with("-") || !YAML::convert<std::uint64_t>::decode(n, x))
+    fail(key, "expected a non-negative integer, got '" +
+                  (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  return x;
+}
+
+bool Reader::get_bool(const std::string& key, bool fallback) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  bool x = false;
+  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, x))
+    fail(key, "expected true or false, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  return x;
+}
+
+std::string Reader::get_string(const std::string& key, const std::string& fallback) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  if (!n.IsScalar()) fail(key, "expected a string, got a list or map");
+  return n.Scalar();
+}
+
+std::string Reader::get_enum(const std::string& key, const std::string& fallback,
+                             const std::vector<std::string>& allowed) const {
+  std::string s = get_string(key, fallback);
+  for (const auto& a : allowed)
+    if (a == s) return s;
+  fail(key, "unknown value '" + s + "' (allowed: " + join(allowed) + ")");
+}
+
+std::vector<double> Reader::get_vector(const std::string& key, const std::vector<double>& fallback,
+                                       Range range, std::size_t exact_size) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  if (!n.IsSequence()) fail(key, "expected a list of numbers");
+  if (exact_size && n.size() != exact_size)
+    fail(key, "expected " + std::to_string(exact_size) + " numbers, got " + std::to_string(n.size()));
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    double x = 0.0;
+    if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], x))
+      fail(key, "element " + std::to_string(i) + " is not a number");
+    if (!range.contains(x))
+      fail(key, "element " + std::to_string(i) + " = " + n[i].Scalar() + " out of range (allowed " +
+                    range.describe() + ")");
+    out.push_back(x);
+  }
+  return out;
+}
+
+std::vector<std::array<double, 2>> Reader::get_pairs(const std::string& key) const {
+  YAML::Node n = value(key);
+  std::vector<std::array<double, 2>> out;
+  if (!n || n.IsNull()) return out;
+  if (!n.IsSequence()) fail(key, "expected a list of [x, y] pairs");
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node p = n[i];
+    std::array<double, 2> xy{};
+    if (!p.IsSequence() || p.size() != 2 || !YAML::convert<double>::decode(p[0], xy[0]) ||
+        !YAML::convert<double>::decode(p[1], xy[1]) || !std::isfinite(xy[0]) || !std::isfinite(xy[1]))
+      fail(key, "element " + std::to_string(i) + " is not an [x, y] pair of numbers");
+    out.push_back(xy);
+  }
+  return out;
+}
+
+Reader Reader::child(const std::string& key) const {
+  YAML::Node n = value(key);
+  if (n && !n.IsNull() && !n.IsMap()) fail(key, "expected a map of keys");
+  return Reader(n ? n : YAML::Node(), file_, key_path(key));
+}
+
+std::vector<Reader> Reader::list(const std::string& key) const {
+  YAML::Node n = value(key);
+  std::vector<Reader> out;
+  if (!n || n.IsNull()) return out;
+  if (!n.IsSequence()) fail(key, "expected a list");
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string p = key_path(key) + "[" + std::to_string(i) + "]";
+    if (!n[i].IsMap()) throw std::invalid_argument(where(n[i]) + ": " + p + ": expected a map of keys");
+    out.emplace_back(n[i], file_, p);
+  }
+  return out;
+}
+
+void apply_override(YAML::Node& root, const std::string& path, const std::string& value) {
+  // Split "a.b[2].c" into a, b, 2, c.
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char c : path) {
+    if (c == '.' || c == '[' || c == ']') {
+      if (!cur.empty()) parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) parts.push_back(cur);
+  if (parts.empty()) throw std::invalid_argument("--set: empty key path in '" + path + "=" + value + "'");
+
+  YAML::Node parsed;
+  try {
+    parsed = unmarked(YAML::Load(value));
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument("--set " + path + ": cannot parse value '" + value + "': " + e.msg);
+  }
+
+  // yaml-cpp nodes are handles: assigning through `node` writes into `root`.
+  std::vector<YAML::Node> chain{root};
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    YAML::Node node = chain.back();
+    const std::string& k = parts[i];
+    const bool last = i + 1 == parts.size();
+    if (node.IsSequence()) {
+      std::size_t idx = 0;
+      try {
+        std::size_t used = 0;
+        idx = std::stoul(k, &used);
+        if (used != k.size()) throw std::invalid_argument(k);
+      } catch (const std::exception&) {
+        throw std::invalid_argument("--set " + path + ": '" + k + "' is not a list index");
+      }
+      if (idx >= node.size())
+        throw std::invalid_argument("--set " + path + ": index " + k + " past the end of a list of " +
+                                    std::to_string(node.size()));
+      if (last) {
+        node[idx] = parsed;
+        return;
+      }
+      chain.push_back(node[idx]);
+    } else {
+      if (!node.IsMap() && !node.IsNull())
+        throw std::invalid_argument("--set " + path + ": '" + k + "' is under a scalar value");
+      if (last) {
+        node[k] = parsed;
+        return;
+      }
+      if (!node[k]) node[k] = YAML::Node(YAML::NodeType::Map);
+      chain.push_back(node[k]);
+    }
+  }
+}
+
+}  // namespace lfsim::sim::yaml

@@ -1,0 +1,17 @@
+# One GoogleTest executable per area (tests/<area>/*.cpp), each test registered with ctest.
+include(GoogleTest)
+foreach(area vision sim render camera control)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  add_executable(lfsim_${area}_tests ${sources})
+  target_link_libraries(lfsim_${area}_tests PRIVATE lfsim::vision lfsim::sim lfsim::control
+                        lfsim_options GTest::gtest GTest::gtest_main GTest::gmock)
+  target_include_directories(lfsim_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(lfsim_${area}_tests PRIVATE
+    LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LFSIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    LFSIM_CLI="$<TARGET_FILE:lfsim>")
+  add_dependencies(lfsim_${area}_tests lfsim)
+  gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
+endforeach()

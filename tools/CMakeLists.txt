@@ -1,0 +1,17 @@
+# The lfsim CLI: one executable, one file per subcommand group (cmd_*.cpp), each
+# registering itself through tools/lfsim/command.hpp.
+file(GLOB LFSIM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lfsim/*.cpp)
+add_executable(lfsim ${LFSIM_CLI_SOURCES})
+target_link_libraries(lfsim PRIVATE lfsim::vision lfsim::sim lfsim::control lfsim_options
+                      CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(lfsim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
+
+if(LFSIM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB LFSIM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.hpp)
+  add_executable(lfsim_bench ${LFSIM_BENCH_SOURCES})
+  target_link_libraries(lfsim_bench PRIVATE lfsim::vision lfsim::sim lfsim::control lfsim_options
+                        benchmark::benchmark_main)
+  target_compile_definitions(lfsim_bench PRIVATE LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,3 @@
+namespace lfsim::vision {
+const char* version() { return LFSIM_VERSION; }
+}  // namespace lfsim::vision
