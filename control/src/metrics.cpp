@@ -1,0 +1,107 @@
+#include "lfsim/control/metrics.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace lfsim::control {
+namespace {
+
+double rms(double sum_sq, int n) { return n > 0 ? std::sqrt(sum_sq / n) : 0.0; }
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+// JSON has no NaN or infinity: a metric without data is written as null.
+nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+}  // namespace
+
+double range_of(double x, double y) { return std::hypot(x, y); }
+double bearing_of(double x, double y) { return std::atan2(-x, y); }
+
+Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOptions& opts,
+                        double wall_seconds, int collisions) {
+  Metrics m;
+  m.frames = static_cast<int>(frames.size());
+  m.sim_seconds = frames.empty() ? 0.0 : frames.back().t + opts.frame_period_s;
+  m.wall_seconds = wall_seconds;
+  m.realtime_factor = wall_seconds > 0.0 ? m.sim_seconds / wall_seconds : 0.0;
+  m.collisions = collisions;
+
+  int visible = 0, found_visible = 0, n_pos = 0, n_follow = 0;
+  double sq_pos = 0.0, sq_range = 0.0, sq_bearing = 0.0, sq_follow = 0.0;
+  std::vector<double> centre_errors;
+  double lost_since = frames.empty() ? 0.0 : frames.front().t;
+  bool lost = false, ever_found = false;
+  for (const FrameRecord& f : frames) {
+    if (f.visible) {
+      ++visible;
+      if (f.found) ++found_visible;
+      if (f.found && std::isfinite(f.true_u))
+        centre_errors.push_back(std::hypot(f.det_u - f.true_u, f.det_v - f.true_v));
+    } else if (f.found) {
+      ++m.false_detections;
+    }
+    if (f.measured) {
+      ++n_pos;
+      sq_pos += std::pow(f.meas_x - f.true_x, 2) + std::pow(f.meas_y - f.true_y, 2);
+      sq_range += std::pow(range_of(f.meas_x, f.meas_y) - range_of(f.true_x, f.true_y), 2);
+      const double db = sim::wrap_angle(bearing_of(f.meas_x, f.meas_y) - bearing_of(f.true_x, f.true_y));
+      sq_bearing += std::pow(db * 180.0 / M_PI, 2);
+    }
+    if (f.t >= opts.settle_s) {
+      ++n_follow;
+      sq_follow += std::pow(range_of(f.true_x, f.true_y) - opts.desired_range_m, 2);
+    }
+    // Loss bookkeeping: a loss starts at the first frame without a detection and ends at
+    // the next detection; its length is measured in frame time. Finding the leader for
+    // the first time is an acquisition, not a re-acquisition.
+    if (!f.found) {
+      if (!lost) lost_since = f.t;
+      lost = true;
+      m.max_lost_seconds = std::max(m.max_lost_seconds, f.t + opts.frame_period_s - lost_since);
+    } else {
+      if (lost && ever_found && f.t - lost_since >= opts.reacquire_min_s) ++m.reacquisitions;
+      lost = false;
+      ever_found = true;
+    }
+  }
+  m.detection_rate = visible > 0 ? static_cast<double>(found_visible) / visible : 0.0;
+  m.centre_error_px_median = median(centre_errors);
+  m.position_error_m_rmse = rms(sq_pos, n_pos);
+  m.range_error_m_rmse = rms(sq_range, n_pos);
+  m.bearing_error_deg_rmse = rms(sq_bearing, n_pos);
+  m.follow_range_error_m_rmse = rms(sq_follow, n_follow);
+  m.leader_lost = lost && !frames.empty() &&
+                  frames.back().t + opts.frame_period_s - lost_since > opts.lost_after_s;
+  return m;
+}
+
+nlohmann::json to_json(const Metrics& m) {
+  return {
+      {"frames", m.frames},
+      {"sim_seconds", number(m.sim_seconds)},
+      {"wall_seconds", number(m.wall_seconds)},
+      {"realtime_factor", number(m.realtime_factor)},
+      {"detection_rate", number(m.detection_rate)},
+      {"centre_error_px_median", number(m.centre_error_px_median)},
+      {"position_error_m_rmse", number(m.position_error_m_rmse)},
+      {"range_error_m_rmse", number(m.range_error_m_rmse)},
+      {"bearing_error_deg_rmse", number(m.bearing_error_deg_rmse)},
+      {"follow_range_error_m_rmse", number(m.follow_range_error_m_rmse)},
+      {"max_lost_seconds", number(m.max_lost_seconds)},
+      {"reacquisitions", m.reacquisitions},
+      {"collisions", m.collisions},
+      {"leader_lost", m.leader_lost},
+      {"false_detections", m.false_detections},
+  };
+}
+
+}  // namespace lfsim::control
