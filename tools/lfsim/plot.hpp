@@ -32,11 +32,4 @@ cv::Mat plot_heatmap(const std::string& title, const std::vector<std::string>& x
                      const std::vector<std::string>& y_ticks, const std::string& x_label,
                      const std::string& y_label, const std::vector<std::vector<double>>& values);
 
-// Writes a PNG atomically (temp file + rename); throws std::runtime_error naming the path.
-void write_png_atomic(const std::string& path, const cv::Mat& image);
-
-// Writes bytes to `path` via a temporary file and a rename, so a reader never sees a
-// half-written file; throws std::runtime_error naming the path.
-void write_file_atomic(const std::string& path, const std::vector<unsigned char>& bytes);
-
 }  // namespace lfsim::cli

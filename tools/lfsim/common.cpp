@@ -1,0 +1,79 @@
+#include "common.hpp"
+
+#include "command.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+namespace lfsim::cli {
+
+void add_scene_options(CLI::App* app, SceneArgs& args, bool with_camera) {
+  app->add_option("scene", args.file, "Scene file (YAML, docs/scenes.md); default: the built-in scene");
+  app->add_option("--set", args.sets, "Override a scene key: key.path=value (repeatable)")
+      ->type_name("KEY=VALUE");
+  if (with_camera)
+    app->add_option("--camera", args.camera,
+                    "Camera preset: ideal, normal, green-cast, weak-light, bright-light "
+                    "(same as --set cmos.preset=NAME)");
+}
+
+sim::Scene load_scene(const SceneArgs& args) {
+  std::vector<sim::Override> overrides;
+  if (!args.camera.empty()) overrides.push_back({"cmos.preset", args.camera});
+  for (const std::string& s : args.sets) overrides.push_back(sim::parse_override(s));
+  return sim::load_scene_or_default(args.file, overrides);
+}
+
+void write_file_atomic(const std::string& path, const std::string& bytes) {
+  const std::filesystem::path target(path);
+  const std::filesystem::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      throw WorkFailed(path + ": cannot write");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, target, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw WorkFailed(path + ": cannot write: " + ec.message());
+  }
+}
+
+void write_image_atomic(const std::string& path, const cv::Mat& image) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  if (!jpeg && ext != ".png") throw UsageError(path + ": image output must end in .png, .jpg or .jpeg");
+  std::vector<unsigned char> buf;
+  const std::vector<int> params = jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95}
+                                       : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 3};
+  if (!cv::imencode(jpeg ? ".jpg" : ".png", image, buf, params)) throw WorkFailed(path + ": cannot encode");
+  write_file_atomic(path, std::string(buf.begin(), buf.end()));
+}
+
+void ensure_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw WorkFailed(dir + ": cannot create output directory" + (ec ? ": " + ec.message() : ""));
+}
+
+std::string format_double(double x) {
+  if (!std::isfinite(x)) return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, res.ptr);
+}
+
+}  // namespace lfsim::cli
