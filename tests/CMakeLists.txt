@@ -1,6 +1,6 @@
 # One GoogleTest executable per area (tests/<area>/*.cpp), each test registered with ctest.
 include(GoogleTest)
-foreach(area vision sim render camera control)
+foreach(area vision sim render camera control loop)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT sources)
     continue()
@@ -11,7 +11,12 @@ foreach(area vision sim render camera control)
   target_include_directories(lfsim_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(lfsim_${area}_tests PRIVATE
     LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LFSIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    LFSIM_CLI="$<TARGET_FILE:lfsim>")
+    LFSIM_CLI="$<TARGET_FILE:lfsim>" LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
   add_dependencies(lfsim_${area}_tests lfsim)
-  gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
+  # Closed-loop cases run whole scenes: labelled slow, left out of the sanitizer pass.
+  set(labels ${area})
+  if(area STREQUAL "loop")
+    list(APPEND labels slow)
+  endif()
+  gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
 endforeach()
