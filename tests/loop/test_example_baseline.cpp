@@ -1,0 +1,20 @@
+// The worked example of docs/harness.md, verbatim: keep the two in step.
+#include "lfsim/control/testing.hpp"
+#include "lfsim/vision/detector.hpp"
+
+TEST(Example, OpenCvBaselineFollowsAStraightLine) {
+  // The shipped straight-line scene, 20 s, at 320x240 to keep the test quick.
+  lfsim::control::Simulation sim = lfsim::testing::simulation(
+      "straight", {"duration=20", "camera.width=320", "camera.height=240"});
+
+  // Swap in the detector a user would write with OpenCV (HSV thresholds, contours).
+  // The calibration made in the sim beforehand is unchanged; only the loop's detector is.
+  sim.set_detector(lfsim::vision::make_detector("opencv"));
+
+  const lfsim::control::RunResult result = sim.run();
+
+  lfsim::testing::FollowCriteria criteria;
+  criteria.max_follow_range_rmse_m = 0.15;  // m
+  criteria.max_position_rmse_m = 0.06;      // m: the baseline's centre is coarser
+  EXPECT_TRUE(lfsim::testing::follows(result, criteria));
+}
