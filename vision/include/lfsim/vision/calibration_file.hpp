@@ -1,0 +1,60 @@
+// The calibration file (JSON) and the correspondence CSV read by `lfsim calibrate`.
+// Format: docs/vision-calibration.md, "Calibration file".
+#pragma once
+
+#include "lfsim/vision/calibration.hpp"
+#include "lfsim/vision/homography.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lfsim::vision {
+
+inline constexpr const char* kCalibrationFormat = "lfsim-calibration";
+inline constexpr int kCalibrationFormatVersion = 1;
+
+struct CalibrationFile {
+  PlaneHomography homography;             // the calibrated m and depth sign
+  std::optional<int> image_width;         // px, if known
+  std::optional<int> image_height;        // px, if known
+  std::optional<double> plane_height_m;   // m, identifier plane above the floor, if known
+  std::string tool_version;               // lfsim version that wrote the file
+  // Calibration statistics (absent from hand-written files).
+  std::vector<PointResidual> residuals;
+  std::optional<double> rms_world_ls_m;
+  std::optional<double> rms_world_lm_m;
+  std::optional<double> rms_px;
+  std::optional<int> iterations;
+};
+
+// The file contents for a calibration result (tool_version = this build's version).
+CalibrationFile make_calibration_file(const CalibrationResult& result);
+
+// Writes `file` to `path` atomically (a temporary file beside it, then a rename), so
+// that a reader never sees half a file. Throws std::invalid_argument naming the path if
+// it cannot be written.
+void save_calibration(const std::string& path, const CalibrationFile& file);
+
+// The same contents as save_calibration() writes, as text (pretty-printed JSON).
+std::string calibration_to_json(const CalibrationFile& file);
+
+// Reads a calibration file. Throws std::invalid_argument naming the file and the key
+// or value at fault: unreadable file, invalid JSON, wrong format or version, missing
+// m, m not 8 finite numbers, depth_sign not +1 or -1, bad image size or plane height.
+CalibrationFile load_calibration(const std::string& path);
+
+// Parses JSON text as load_calibration() does; `name` is used in error messages.
+CalibrationFile parse_calibration(const std::string& text, const std::string& name);
+
+// Reads correspondences from a CSV file: a header line exactly `x,y,u,v` (whitespace
+// around fields allowed), then one point per line, x and y in metres, u and v in
+// pixels; blank lines are skipped. Throws std::invalid_argument naming file:line and
+// the column and value at fault.
+std::vector<Correspondence> read_correspondences_csv(const std::string& path);
+
+// Parses CSV text as read_correspondences_csv() does; `name` is used in error messages.
+std::vector<Correspondence> parse_correspondences_csv(const std::string& text,
+                                                      const std::string& name);
+
+}  // namespace lfsim::vision

@@ -1,0 +1,416 @@
+#include "lfsim/vision/calibration.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfsim::vision {
+namespace {
+
+[[noreturn]] void refuse(const std::string& what) { throw std::invalid_argument(what); }
+
+// Hartley's normalisation: translate the centroid to the origin and scale so that the
+// mean distance from it is sqrt(2). Returns T with p_normalised = T p (homogeneous).
+Eigen::Matrix3d normalising_transform(const std::vector<Eigen::Vector2d>& p) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& q : p) c += q;
+  c /= static_cast<double>(p.size());
+  double mean_dist = 0.0;
+  for (const auto& q : p) mean_dist += (q - c).norm();
+  mean_dist /= static_cast<double>(p.size());
+  const double s = std::sqrt(2.0) / mean_dist;
+  Eigen::Matrix3d T;
+  T << s, 0.0, -s * c.x(), 0.0, s, -s * c.y(), 0.0, 0.0, 1.0;
+  return T;
+}
+
+// Indices of the points that have no earlier point within `tol` (sort-and-sweep, so
+// that a 1000-point set costs O(n log n)).
+std::vector<std::size_t> distinct_points(const std::vector<Eigen::Vector2d>& p, double tol) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return p[a].x() < p[b].x() || (p[a].x() == p[b].x() && a < b);
+  });
+  std::vector<bool> duplicate(p.size(), false);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    for (std::size_t j = k; j-- > 0;) {
+      const std::size_t o = order[j];
+      if (p[i].x() - p[o].x() > tol) break;
+      if (!duplicate[o] && (p[i] - p[o]).norm() <= tol) {
+        duplicate[i] = true;
+        break;
+      }
+    }
+  }
+  std::vector<std::size_t> keep;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!duplicate[i]) keep.push_back(i);
+  return keep;
+}
+
+// Ratio of the smaller to the larger principal spread of a point set (0: on one line).
+double spread_ratio(const std::vector<Eigen::Vector2d>& p) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& q : p) c += q;
+  c /= static_cast<double>(p.size());
+  Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+  for (const auto& q : p) S += (q - c) * (q - c).transpose();
+  const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues();
+  if (!(ev(1) > 0.0)) return 0.0;
+  return std::sqrt(std::max(ev(0), 0.0) / ev(1));
+}
+
+// Height of triangle (a, b, c) over its longest side, relative to that side.
+double triangle_flatness(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  if (longest == 0.0) return 0.0;
+  const Eigen::Vector2d e1 = b - a, e2 = c - a;
+  const double twice_area = std::abs(e1.x() * e2.y() - e1.y() * e2.x());
+  return twice_area / (longest * longest);
+}
+
+void check_side(const std::vector<Eigen::Vector2d>& p, double dup_tol, const char* dup_unit,
+                const char* where, const CalibrationOptions& opts) {
+  const std::vector<std::size_t> keep = distinct_points(p, dup_tol);
+  if (keep.size() < 4) {
+    std::ostringstream os;
+    os << "only " << keep.size() << " distinct " << where << " points among " << p.size()
+       << " (points closer than " << dup_tol << ' ' << dup_unit
+       << " count as one); a homography needs at least 4";
+    refuse(os.str());
+  }
+  std::vector<Eigen::Vector2d> q;
+  q.reserve(keep.size());
+  for (std::size_t i : keep) q.push_back(p[i]);
+  if (spread_ratio(q) < opts.collinearity_tolerance) {
+    std::ostringstream os;
+    os << "all " << p.size() << " points lie on one line in the " << where
+       << "; a homography needs 4 points with no 3 on a line";
+    refuse(os.str());
+  }
+  if (keep.size() == 4) {
+    for (std::size_t a = 0; a < 4; ++a)
+      for (std::size_t b = a + 1; b < 4; ++b)
+        for (std::size_t c = b + 1; c < 4; ++c) {
+          if (triangle_flatness(q[a], q[b], q[c]) < opts.collinearity_tolerance) {
+            std::ostringstream os;
+            os << "points " << keep[a] + 1 << ", " << keep[b] + 1 << " and " << keep[c] + 1
+               << " lie on one line in the " << where
+               << "; with 4 distinct points, no 3 may be collinear";
+            refuse(os.str());
+          }
+        }
+  }
+}
+
+// Residuals and (optionally) the Jacobian of eqs. (9)-(11). Returns the index of the
+// first point without a position (w = 0, not finite, or behind the camera), or -1.
+long evaluate(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& pts,
+              Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+  const long n = static_cast<long>(pts.size());
+  r.resize(2 * n);
+  if (J) J->resize(2 * n, 8);
+  for (long i = 0; i < n; ++i) {
+    const Correspondence& c = pts[static_cast<std::size_t>(i)];
+    const Eq10Partials p = eq10_partials(m, c.u, c.v);
+    const double d = m[6] * p.X + m[7] * p.Y + 1.0;
+    if (p.w == 0.0 || !std::isfinite(p.X) || !std::isfinite(p.Y) || !(d * depth_sign > 0.0)) return i;
+    r(2 * i) = p.X - c.x;
+    r(2 * i + 1) = p.Y - c.y;
+    if (!J) continue;
+    // Eq. (11) applied per residual: da1/dm1 = 1, db1/dm2 = 1, dc1/dm3 = -1, da2/dm4 = 1,
+    // db2/dm5 = 1, dc2/dm6 = -1, d(a1, a2)/dm7 = (-u, -v), d(b1, b2)/dm8 = (-u, -v).
+    for (int k = 0; k < 2; ++k) {
+      const auto d10 = p.d.row(k);  // a1 b1 c1 a2 b2 c2
+      auto row = J->row(2 * i + k);
+      row(0) = d10(0);
+      row(1) = d10(1);
+      row(2) = -d10(2);
+      row(3) = d10(3);
+      row(4) = d10(4);
+      row(5) = -d10(5);
+      row(6) = -(c.u * d10(0) + c.v * d10(3));
+      row(7) = -(c.u * d10(1) + c.v * d10(4));
+    }
+  }
+  return -1;
+}
+
+std::string point_text(const std::vector<Correspondence>& pts, long i) {
+  const Correspondence& c = pts[static_cast<std::size_t>(i)];
+  std::ostringstream os;
+  os << "point " << i + 1 << " (x " << c.x << " m, y " << c.y << " m, u " << c.u << " px, v " << c.v
+     << " px)";
+  return os.str();
+}
+
+}  // namespace
+
+void check_correspondences(const std::vector<Correspondence>& points, const CalibrationOptions& opts) {
+  if (points.size() < 4) {
+    std::ostringstream os;
+    os << "need at least 4 correspondences, got " << points.size();
+    refuse(os.str());
+  }
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Correspondence& c = points[i];
+    const double vals[4] = {c.x, c.y, c.u, c.v};
+    const char* names[4] = {"x", "y", "u", "v"};
+    for (int k = 0; k < 4; ++k) {
+      if (!std::isfinite(vals[k])) {
+        std::ostringstream os;
+        os << "point " << i + 1 << ": " << names[k] << " = " << vals[k] << " is not a finite number";
+        refuse(os.str());
+      }
+    }
+  }
+  std::vector<Eigen::Vector2d> plane, image;
+  plane.reserve(points.size());
+  image.reserve(points.size());
+  for (const Correspondence& c : points) {
+    plane.emplace_back(c.x, c.y);
+    image.emplace_back(c.u, c.v);
+  }
+  check_side(plane, opts.duplicate_distance_m, "m", "plane", opts);
+  check_side(image, opts.duplicate_distance_px, "px", "image", opts);
+}
+
+PlaneHomography fit_linear(const std::vector<Correspondence>& points, const CalibrationOptions& opts,
+                           double* condition_number) {
+  check_correspondences(points, opts);
+  const long n = static_cast<long>(points.size());
+  std::vector<Eigen::Vector2d> plane, image;
+  for (const Correspondence& c : points) {
+    plane.emplace_back(c.x, c.y);
+    image.emplace_back(c.u, c.v);
+  }
+  // Why normalise: the rows of eq. (3) mix entries of order 1 (x, y in metres, the 1)
+  // with entries of order 1e2-1e3 (u, v, x u, y v in pixels), so A^T A of eq. (5) has a
+  // condition number near 1e10 or worse and its solution loses most of its digits.
+  // With both sides normalised (Hartley 1997) every entry is of order 1, and the SVD of
+  // the design matrix itself (not A^T A) keeps the conditioning at that of the data.
+  const Eigen::Matrix3d Tp = normalising_transform(plane);
+  const Eigen::Matrix3d Ti = normalising_transform(image);
+  Eigen::MatrixXd A(2 * n, 9);
+  for (long i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = Tp * plane[static_cast<std::size_t>(i)].homogeneous();
+    const Eigen::Vector3d q = Ti * image[static_cast<std::size_t>(i)].homogeneous();
+    const double x = p.x(), y = p.y(), u = q.x(), v = q.y();
+    A.row(2 * i) << x, y, 1.0, 0.0, 0.0, 0.0, -u * x, -u * y, -u;
+    A.row(2 * i + 1) << 0.0, 0.0, 0.0, x, y, 1.0, -v * x, -v * y, -v;
+  }
+  // The homogeneous solution is the right singular vector of the smallest singular
+  // value; sigma_8 (the next one) measures how far the set is from a second, spurious
+  // null direction (all points on a line, all but one on a line, ...).
+  Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::ColPivHouseholderQRPreconditioner> svd(A, Eigen::ComputeFullV);
+  const Eigen::VectorXd s = svd.singularValues();
+  const double cond = s(7) > 0.0 ? s(0) / s(7) : std::numeric_limits<double>::infinity();
+  if (condition_number) *condition_number = cond;
+  if (!(cond <= opts.max_condition_number)) {
+    std::ostringstream os;
+    os << "the correspondences are (nearly) degenerate: the normalised design matrix has "
+          "condition number "
+       << cond << " > " << opts.max_condition_number
+       << " (are all but one of the points on a line, or the points nearly collinear?)";
+    refuse(os.str());
+  }
+
+  Eigen::Matrix3d H;
+  if (opts.linear_method == LinearMethod::kNormalizedSvd) {
+    const Eigen::VectorXd h = svd.matrixV().col(8);
+    Eigen::Matrix3d Hn;
+    Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+    H = Ti.inverse() * Hn * Tp;
+  } else {
+    // Eq. (5) as printed, on raw coordinates.
+    Eigen::MatrixXd A8(2 * n, 8);
+    Eigen::VectorXd B(2 * n);
+    for (long i = 0; i < n; ++i) {
+      const Correspondence& c = points[static_cast<std::size_t>(i)];
+      A8.row(2 * i) << c.x, c.y, 1.0, 0.0, 0.0, 0.0, -c.x * c.u, -c.y * c.u;
+      A8.row(2 * i + 1) << 0.0, 0.0, 0.0, c.x, c.y, 1.0, -c.x * c.v, -c.y * c.v;
+      B(2 * i) = c.u;
+      B(2 * i + 1) = c.v;
+    }
+    const Eigen::Matrix<double, 8, 8> AtA = A8.transpose() * A8;
+    const Eigen::Matrix<double, 8, 1> m = AtA.inverse() * (A8.transpose() * B);
+    H << m(0), m(1), m(2), m(3), m(4), m(5), m(6), m(7), 1.0;
+  }
+
+  // All calibration points lie in front of the camera, so the third row of H gives
+  // their depths one sign: that sign is the depth sign. Mixed signs mean the fit puts
+  // some points behind the camera, i.e. the correspondences contradict each other.
+  long pos = 0, neg = 0;
+  double max_depth = 0.0;
+  for (const auto& p : plane) {
+    const double d = H.row(2).dot(p.homogeneous());
+    (d > 0.0 ? pos : neg) += 1;
+    max_depth = std::max(max_depth, std::abs(d));
+  }
+  const int sign_H = pos >= neg ? +1 : -1;
+  if (pos != 0 && neg != 0) {
+    for (long i = 0; i < n; ++i) {
+      const double d = H.row(2).dot(plane[static_cast<std::size_t>(i)].homogeneous());
+      if ((d > 0.0 ? +1 : -1) != sign_H) {
+        refuse("inconsistent correspondences: the least-squares fit puts " + point_text(points, i) +
+               " on the other side of the camera from the rest");
+      }
+    }
+  }
+  if (!(std::abs(H(2, 2)) >= opts.min_origin_depth_ratio * max_depth)) {
+    std::ostringstream os;
+    os << "the plane origin (0, 0) lies on or near the camera's focal plane (depth ratio "
+       << std::abs(H(2, 2)) / max_depth << " < " << opts.min_origin_depth_ratio
+       << "); the paper's 8-parameter form with m9 = 1 cannot represent this camera: put the "
+          "origin of x, y where the camera sees it in front";
+    refuse(os.str());
+  }
+  return PlaneHomography::from_matrix(H, sign_H);
+}
+
+PlaneResiduals plane_residuals(const std::array<double, 8>& m, int depth_sign,
+                               const std::vector<Correspondence>& points) {
+  PlaneResiduals out;
+  out.ok = evaluate(m, depth_sign, points, out.r, &out.J) < 0;
+  return out;
+}
+
+double plane_error(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& points) {
+  Eigen::VectorXd r;
+  if (evaluate(m, depth_sign, points, r, nullptr) >= 0) return std::numeric_limits<double>::infinity();
+  return 0.5 * r.squaredNorm();
+}
+
+Eigen::Matrix<double, 8, 1> plane_error_gradient(const std::array<double, 8>& m, int depth_sign,
+                                                 const std::vector<Correspondence>& points) {
+  const PlaneResiduals pr = plane_residuals(m, depth_sign, points);
+  if (!pr.ok) return Eigen::Matrix<double, 8, 1>::Constant(std::numeric_limits<double>::quiet_NaN());
+  return pr.J.transpose() * pr.r;
+}
+
+CalibrationResult calibrate(const std::vector<Correspondence>& points, const CalibrationOptions& opts) {
+  if (opts.max_iterations < 0 || !(opts.initial_lambda > 0.0) || !(opts.lambda_up > 1.0) ||
+      !(opts.lambda_down > 0.0 && opts.lambda_down < 1.0) || !(opts.max_lambda > 0.0)) {
+    refuse("calibration options: need max_iterations >= 0, initial_lambda > 0, lambda_up > 1, "
+           "0 < lambda_down < 1, max_lambda > 0");
+  }
+  CalibrationResult res;
+  res.ls = fit_linear(points, opts, &res.condition_number);
+  const int ds = res.ls.depth_sign;
+  const double n = static_cast<double>(points.size());
+
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+  if (const long bad = evaluate(res.ls.m, ds, points, r, &J); bad >= 0) {
+    refuse("inconsistent correspondences: under the least-squares fit " + point_text(points, bad) +
+           " has no position on the plane (its pixel is at or beyond the horizon)");
+  }
+  double F = 0.5 * r.squaredNorm();
+  res.f_ls = F;
+  res.f_history.push_back(F);
+  std::array<double, 8> m = res.ls.m;
+
+  // Levenberg-Marquardt on F of eq. (9). Eq. (12) as printed adds
+  // (H + lambda I)^{-1} grad F; a descent step subtracts it. With H = J^T J (Gauss-Newton)
+  // and Marquardt's scaling (damping lambda diag(H) instead of lambda I, since m1..m8
+  // range from about 1e-1 to 1e3 in their own units) the step solves
+  //   (H + lambda diag(H)) delta = -grad F,  grad F = J^T r  (eq. (11)).
+  // A step is kept only if F falls, so the result is never worse than the LS solution.
+  double lambda = opts.initial_lambda;
+  res.stop_reason = opts.refine ? "iteration limit" : "refinement off";
+  while (opts.refine && res.iterations < opts.max_iterations) {
+    if (F == 0.0) {
+      res.stop_reason = "zero error";
+      break;
+    }
+    const Eigen::Matrix<double, 8, 8> H = J.transpose() * J;
+    const Eigen::Matrix<double, 8, 1> g = J.transpose() * r;
+    Eigen::Matrix<double, 8, 1> scale;
+    for (int k = 0; k < 8; ++k) {
+      const double dk = H(k, k) > 0.0 ? H(k, k) : 1.0;
+      scale(k) = 1.0 / std::sqrt(dk);
+    }
+    const Eigen::Matrix<double, 8, 8> Hs = scale.asDiagonal() * H * scale.asDiagonal();
+    const Eigen::Matrix<double, 8, 1> gs = scale.cwiseProduct(g);
+    if (gs.lpNorm<Eigen::Infinity>() <= opts.gradient_tolerance) {
+      res.stop_reason = "small gradient";
+      break;
+    }
+    ++res.iterations;
+    const Eigen::Matrix<double, 8, 8> damped = Hs + lambda * Eigen::Matrix<double, 8, 8>::Identity();
+    const Eigen::Matrix<double, 8, 1> step_s = damped.ldlt().solve(-gs);
+    const Eigen::Matrix<double, 8, 1> step = scale.cwiseProduct(step_s);
+    Eigen::Matrix<double, 8, 1> m_s;
+    for (int k = 0; k < 8; ++k) m_s(k) = m[static_cast<std::size_t>(k)] / scale(k);
+    const bool small_step =
+        !step.allFinite() || step_s.norm() <= opts.step_tolerance * (m_s.norm() + opts.step_tolerance);
+
+    std::array<double, 8> m_new = m;
+    for (int k = 0; k < 8; ++k) m_new[static_cast<std::size_t>(k)] += step(k);
+    Eigen::VectorXd r_new;
+    Eigen::MatrixXd J_new;
+    const bool valid = step.allFinite() && evaluate(m_new, ds, points, r_new, &J_new) < 0;
+    const double F_new = valid ? 0.5 * r_new.squaredNorm() : std::numeric_limits<double>::infinity();
+    if (F_new < F) {
+      const double decrease = F - F_new;
+      m = m_new;
+      r = std::move(r_new);
+      J = std::move(J_new);
+      F = F_new;
+      ++res.accepted_steps;
+      res.f_history.push_back(F);
+      lambda = std::max(lambda * opts.lambda_down, 1e-300);
+      if (decrease <= opts.f_tolerance * (F + decrease)) {
+        res.stop_reason = "small change in F";
+        break;
+      }
+      if (small_step) {
+        res.stop_reason = "small step";
+        break;
+      }
+    } else {
+      if (small_step) {
+        res.stop_reason = "small step";
+        break;
+      }
+      lambda *= opts.lambda_up;
+      if (lambda > opts.max_lambda) {
+        res.stop_reason = "damping limit";
+        break;
+      }
+    }
+  }
+
+  res.lm.m = m;
+  res.lm.depth_sign = ds;
+  res.f_lm = F;
+  res.rms_world_ls_m = std::sqrt(2.0 * res.f_ls / n);
+  res.rms_world_lm_m = std::sqrt(2.0 * res.f_lm / n);
+  double sum_px2 = 0.0;
+  res.residuals.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Correspondence& c = points[i];
+    PointResidual pr;
+    pr.dx_m = r(2 * static_cast<long>(i));
+    pr.dy_m = r(2 * static_cast<long>(i) + 1);
+    pr.world_m = std::hypot(pr.dx_m, pr.dy_m);
+    const Eigen::Vector2d uv = res.lm.project(c.x, c.y);
+    pr.du_px = uv.x() - c.u;
+    pr.dv_px = uv.y() - c.v;
+    pr.pixel_px = std::hypot(pr.du_px, pr.dv_px);
+    sum_px2 += pr.pixel_px * pr.pixel_px;
+    res.residuals.push_back(pr);
+  }
+  res.rms_px = std::sqrt(sum_px2 / n);
+  return res;
+}
+
+}  // namespace lfsim::vision

@@ -1,0 +1,285 @@
+#include "lfsim/vision/calibration_file.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfsim::vision {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void bad(const std::string& name, const std::string& what) {
+  throw std::invalid_argument(name + ": " + what);
+}
+
+std::string shown(const json& j) {
+  std::string s = j.dump();
+  if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return s;
+}
+
+double finite_number(const json& j, const std::string& name, const std::string& key) {
+  if (!j.is_number()) bad(name, "key '" + key + "': expected a number, got " + shown(j));
+  const double d = j.get<double>();
+  if (!std::isfinite(d)) bad(name, "key '" + key + "': expected a finite number, got " + shown(j));
+  return d;
+}
+
+std::optional<double> optional_number(const json& root, const char* key, const std::string& name) {
+  const auto it = root.find(key);
+  if (it == root.end() || it->is_null()) return std::nullopt;
+  return finite_number(*it, name, key);
+}
+
+std::optional<int> optional_size(const json& root, const char* key, const std::string& name,
+                                 int min_value) {
+  const auto it = root.find(key);
+  if (it == root.end() || it->is_null()) return std::nullopt;
+  if (!it->is_number_integer() || it->get<long long>() < min_value || it->get<long long>() > 1000000) {
+    bad(name, std::string("key '") + key + "': expected an integer >= " + std::to_string(min_value) +
+                  " (or null), got " + shown(*it));
+  }
+  return static_cast<int>(it->get<long long>());
+}
+
+json residual_to_json(const PointResidual& r) {
+  return json{{"world_m", r.world_m}, {"pixel_px", r.pixel_px}, {"dx_m", r.dx_m},
+              {"dy_m", r.dy_m},       {"du_px", r.du_px},       {"dv_px", r.dv_px}};
+}
+
+template <typename T>
+json or_null(const std::optional<T>& v) {
+  return v ? json(*v) : json(nullptr);
+}
+
+std::string trim(std::string_view s) {
+  const char* ws = " \t\r\n";
+  const auto b = s.find_first_not_of(ws);
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(ws);
+  return std::string(s.substr(b, e - b + 1));
+}
+
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    out.push_back(trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos
+                                                                                        : comma - start)));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::string read_whole_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) bad(path, std::string("cannot open for reading: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) bad(path, "read error");
+  return ss.str();
+}
+
+}  // namespace
+
+CalibrationFile make_calibration_file(const CalibrationResult& result) {
+  CalibrationFile f;
+  f.homography = result.lm;
+  f.tool_version = LFSIM_VERSION;
+  f.residuals = result.residuals;
+  f.rms_world_ls_m = result.rms_world_ls_m;
+  f.rms_world_lm_m = result.rms_world_lm_m;
+  f.rms_px = result.rms_px;
+  f.iterations = result.iterations;
+  return f;
+}
+
+std::string calibration_to_json(const CalibrationFile& f) {
+  json j;
+  j["format"] = kCalibrationFormat;
+  j["version"] = kCalibrationFormatVersion;
+  j["tool_version"] = f.tool_version.empty() ? std::string(LFSIM_VERSION) : f.tool_version;
+  j["m"] = f.homography.m;
+  j["depth_sign"] = f.homography.depth_sign;
+  j["image_width"] = or_null(f.image_width);
+  j["image_height"] = or_null(f.image_height);
+  j["plane_height_m"] = or_null(f.plane_height_m);
+  json res = json::array();
+  for (const PointResidual& r : f.residuals) res.push_back(residual_to_json(r));
+  j["residuals"] = res;
+  j["rms_world_ls_m"] = or_null(f.rms_world_ls_m);
+  j["rms_world_lm_m"] = or_null(f.rms_world_lm_m);
+  j["rms_px"] = or_null(f.rms_px);
+  j["iterations"] = or_null(f.iterations);
+  return j.dump(2) + "\n";
+}
+
+void save_calibration(const std::string& path, const CalibrationFile& file) {
+  const std::string text = calibration_to_json(file);
+  // A temporary file in the same directory, so that rename() is atomic on POSIX.
+  const std::filesystem::path target(path);
+  const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
+  std::string tmpl = (dir / ("." + target.filename().string() + ".XXXXXX")).string();
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) bad(path, std::string("cannot write: ") + std::strerror(errno));
+  std::size_t done = 0;
+  bool ok = true;
+  while (done < text.size()) {
+    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      ok = false;
+      break;
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  const int saved_errno = errno;
+  ok = ok && ::fsync(fd) == 0;
+  ok = (::close(fd) == 0) && ok;
+  // mkstemp creates the file 0600; a calibration file is ordinary data.
+  ok = ok && ::chmod(tmpl.c_str(), 0644) == 0;
+  if (!ok || std::rename(tmpl.c_str(), path.c_str()) != 0) {
+    const int e = ok ? errno : saved_errno;
+    std::remove(tmpl.c_str());
+    bad(path, std::string("cannot write: ") + std::strerror(e));
+  }
+}
+
+CalibrationFile parse_calibration(const std::string& text, const std::string& name) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    bad(name, std::string("not valid JSON: ") + e.what());
+  }
+  if (!root.is_object()) bad(name, "expected a JSON object at the top level, got " + shown(root));
+
+  const auto format = root.find("format");
+  if (format == root.end()) bad(name, std::string("missing key 'format' (expected \"") + kCalibrationFormat + "\")");
+  if (!format->is_string() || format->get<std::string>() != kCalibrationFormat) {
+    bad(name, std::string("key 'format': expected \"") + kCalibrationFormat + "\", got " + shown(*format));
+  }
+  const auto version = root.find("version");
+  if (version == root.end()) bad(name, "missing key 'version'");
+  if (!version->is_number_integer() || version->get<long long>() != kCalibrationFormatVersion) {
+    bad(name, "key 'version': expected " + std::to_string(kCalibrationFormatVersion) + ", got " + shown(*version));
+  }
+
+  CalibrationFile f;
+  const auto m = root.find("m");
+  if (m == root.end()) bad(name, "missing key 'm' (the 8 homography parameters m1..m8)");
+  if (!m->is_array()) bad(name, "key 'm': expected an array of 8 numbers, got " + shown(*m));
+  if (m->size() != 8) {
+    bad(name, "key 'm': expected an array of 8 numbers, got " + std::to_string(m->size()) + " elements");
+  }
+  for (std::size_t i = 0; i < 8; ++i) {
+    f.homography.m[i] = finite_number((*m)[i], name, "m[" + std::to_string(i) + "]");
+  }
+  const auto ds = root.find("depth_sign");
+  if (ds == root.end()) bad(name, "missing key 'depth_sign' (+1 or -1)");
+  if (!ds->is_number_integer() || (ds->get<long long>() != 1 && ds->get<long long>() != -1)) {
+    bad(name, "key 'depth_sign': expected 1 or -1, got " + shown(*ds));
+  }
+  f.homography.depth_sign = static_cast<int>(ds->get<long long>());
+  if (f.homography.matrix().determinant() == 0.0) bad(name, "key 'm': the homography is singular");
+
+  f.image_width = optional_size(root, "image_width", name, 1);
+  f.image_height = optional_size(root, "image_height", name, 1);
+  f.plane_height_m = optional_number(root, "plane_height_m", name);
+  if (const auto tv = root.find("tool_version"); tv != root.end() && !tv->is_null()) {
+    if (!tv->is_string()) bad(name, "key 'tool_version': expected a string, got " + shown(*tv));
+    f.tool_version = tv->get<std::string>();
+  }
+  if (const auto res = root.find("residuals"); res != root.end() && !res->is_null()) {
+    if (!res->is_array()) bad(name, "key 'residuals': expected an array, got " + shown(*res));
+    for (std::size_t i = 0; i < res->size(); ++i) {
+      const json& r = (*res)[i];
+      const std::string key = "residuals[" + std::to_string(i) + "]";
+      if (!r.is_object()) bad(name, "key '" + key + "': expected an object, got " + shown(r));
+      PointResidual pr;
+      const std::pair<const char*, double*> fields[] = {{"world_m", &pr.world_m}, {"pixel_px", &pr.pixel_px},
+                                                        {"dx_m", &pr.dx_m},       {"dy_m", &pr.dy_m},
+                                                        {"du_px", &pr.du_px},     {"dv_px", &pr.dv_px}};
+      for (const auto& [field, dst] : fields) {
+        const auto it = r.find(field);
+        if (it == r.end()) bad(name, "key '" + key + "': missing '" + field + "'");
+        *dst = finite_number(*it, name, key + "." + field);
+      }
+      f.residuals.push_back(pr);
+    }
+  }
+  f.rms_world_ls_m = optional_number(root, "rms_world_ls_m", name);
+  f.rms_world_lm_m = optional_number(root, "rms_world_lm_m", name);
+  f.rms_px = optional_number(root, "rms_px", name);
+  f.iterations = optional_size(root, "iterations", name, 0);
+  return f;
+}
+
+CalibrationFile load_calibration(const std::string& path) { return parse_calibration(read_whole_file(path), path); }
+
+std::vector<Correspondence> parse_correspondences_csv(const std::string& text, const std::string& name) {
+  static const char* const kColumns[4] = {"x", "y", "u", "v"};
+  std::vector<Correspondence> out;
+  std::istringstream in(text);
+  std::string line;
+  long line_no = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
+    const std::string where = name + ":" + std::to_string(line_no);
+    if (!header_seen) {
+      const auto cols = split_commas(line);
+      if (cols.size() != 4 || cols[0] != "x" || cols[1] != "y" || cols[2] != "u" || cols[3] != "v") {
+        bad(where, "header must be 'x,y,u,v', got '" + trim(line) + "'");
+      }
+      header_seen = true;
+      continue;
+    }
+    if (trim(line).empty()) continue;
+    const auto cols = split_commas(line);
+    if (cols.size() != 4) {
+      bad(where, "expected 4 columns (x,y,u,v), got " + std::to_string(cols.size()));
+    }
+    double vals[4];
+    for (int k = 0; k < 4; ++k) {
+      const std::string& s = cols[static_cast<std::size_t>(k)];
+      double d = 0.0;
+      const char* first = s.data();
+      if (!s.empty() && s[0] == '+') ++first;
+      const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), d);
+      if (s.empty() || ec != std::errc() || ptr != s.data() + s.size()) {
+        bad(where, std::string("column '") + kColumns[k] + "': '" + s + "' is not a number");
+      }
+      if (!std::isfinite(d)) {
+        bad(where, std::string("column '") + kColumns[k] + "': '" + s + "' is not a finite number");
+      }
+      vals[k] = d;
+    }
+    out.push_back({vals[0], vals[1], vals[2], vals[3]});
+  }
+  if (!header_seen) bad(name, "empty file; expected the header 'x,y,u,v'");
+  if (out.empty()) bad(name, "no data rows after the header");
+  return out;
+}
+
+std::vector<Correspondence> read_correspondences_csv(const std::string& path) {
+  return parse_correspondences_csv(read_whole_file(path), path);
+}
+
+}  // namespace lfsim::vision
