@@ -1,5 +1,6 @@
 #include "lfsim/vision/calibration_file.hpp"
 
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
