@@ -1,0 +1,176 @@
+// `lfsim calibrate` and `lfsim measure` run as a user would: exit codes, output, files.
+#include "calib_test_camera.hpp"
+
+#include "lfsim/vision/calibration_file.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace lfsim::vision {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs the CLI with `args` (already shell-quoted where needed), capturing stdout and
+// stderr (stderr through a temporary file).
+CliRun run_cli(const std::string& args, const fs::path& dir) {
+  const std::string err_path = (dir / "stderr.txt").string();
+  const std::string cmd = std::string("'") + LFSIM_CLI + "' " + args + " 2>'" + err_path + "'";
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+class CalibrateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "lfsim-cli-XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+    std::ofstream csv(file("pts.csv"));
+    csv << "x,y,u,v\n";
+    csv.precision(17);
+    for (const Correspondence& c : testing::make_points(testing::true_homography(), 20, 0.0, 21)) {
+      csv << c.x << ',' << c.y << ',' << c.u << ',' << c.v << '\n';
+    }
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+  // Shell-quoted path (appended piecewise: GCC 12 warns falsely on "'" + s + "'").
+  std::string q(const std::string& name) const {
+    std::string out = "'";
+    out += file(name);
+    out += '\'';
+    return out;
+  }
+  void write(const std::string& name, const std::string& text) const { std::ofstream(file(name)) << text; }
+  CliRun run(const std::string& args) const { return run_cli(args, dir_); }
+
+  fs::path dir_;
+};
+
+TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
+  const CliRun r = run("calibrate " + q("pts.csv") + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.at("m").size(), 8u);
+  ASSERT_EQ(j.at("ls").at("m").size(), 8u);
+  EXPECT_LT(j.at("ls").at("rms_world_m").get<double>(), 1e-9);
+  EXPECT_LT(j.at("lm").at("rms_world_m").get<double>(), 1e-9);
+  EXPECT_GE(j.at("lm").at("iterations").get<int>(), 0);
+  EXPECT_LT(j.at("rms_px").get<double>(), 1e-6);
+  const PlaneHomography truth = testing::true_homography();
+  EXPECT_NEAR(j.at("m")[0].get<double>(), truth.m[0], 1e-6 * truth.m[0]);
+}
+
+TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {
+  const CliRun r = run("calibrate " + q("pts.csv") + " --out " + q("calib.json") +
+                    " --width 640 --height 480 --plane-height 0.15");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("RMS plane error"));
+  const CalibrationFile f = load_calibration(file("calib.json"));
+  EXPECT_EQ(f.image_width, 640);
+  EXPECT_EQ(f.image_height, 480);
+  EXPECT_EQ(f.plane_height_m, 0.15);
+  EXPECT_EQ(f.residuals.size(), 20u);
+
+  const PlaneHomography truth = testing::true_homography();
+  const Eigen::Vector2d uv = truth.project(0.2, 1.1);
+  char args[256];
+  std::snprintf(args, sizeof args, " %.17g %.17g", uv.x(), uv.y());
+  const CliRun m = run("measure --calibration " + q("calib.json") + args);
+  ASSERT_EQ(m.code, 0) << m.err;
+  double x = 0, y = 0;
+  ASSERT_EQ(std::sscanf(m.out.c_str(), "%lf %lf", &x, &y), 2) << m.out;
+  EXPECT_NEAR(x, 0.2, 1e-6);  // printed to the micrometre
+  EXPECT_NEAR(y, 1.1, 1e-6);
+
+  const CliRun mj = run("measure --json --sigma-px 1 --calibration " + q("calib.json") + args);
+  ASSERT_EQ(mj.code, 0) << mj.err;
+  const nlohmann::json j = nlohmann::json::parse(mj.out);
+  EXPECT_TRUE(j.at("ok").get<bool>());
+  EXPECT_NEAR(j.at("x_m").get<double>(), 0.2, 1e-9);
+  EXPECT_NEAR(j.at("y_m").get<double>(), 1.1, 1e-9);
+  ASSERT_EQ(j.at("covariance").size(), 2u);
+  EXPECT_GT(j.at("covariance")[1][1].get<double>(), 0.0);
+  EXPECT_EQ(j.at("sigma_px").get<double>(), 1.0);
+
+  // Negative pixel coordinates are values, not flags.
+  EXPECT_EQ(run("measure --calibration " + q("calib.json") + " -5 300").code, 0);
+}
+
+TEST_F(CalibrateCli, NoPositionExitsOneWithTheReason) {
+  ASSERT_EQ(run("calibrate " + q("pts.csv") + " --out " + q("calib.json")).code, 0);
+  const CliRun r = run("measure --calibration " + q("calib.json") + " 320 20");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr("no position"));
+  EXPECT_THAT(r.err, HasSubstr(kNoPositionBehind));
+  EXPECT_TRUE(r.out.empty());
+  const CliRun h = run("measure --json --calibration " + q("calib.json") + " 320 151.3");
+  EXPECT_EQ(h.code, 1);
+  const nlohmann::json j = nlohmann::json::parse(h.out);
+  EXPECT_FALSE(j.at("ok").get<bool>());
+  EXPECT_EQ(j.at("reason").get<std::string>(), kNoPositionHorizon);
+  EXPECT_FALSE(j.contains("x_m"));
+}
+
+TEST_F(CalibrateCli, BadInputExitsTwoWithOneLine) {
+  write("bad.csv", "x,y,u,v\n1,2,three,4\n");
+  write("few.csv", "x,y,u,v\n0,1,300,300\n0.1,1,310,300\n0,1.2,300,290\n");
+  write("bad.json", R"({"format": "lfsim-calibration", "version": 1, "m": [1, 2], "depth_sign": 1})");
+  const struct {
+    std::string args, expect;
+  } cases[] = {
+      {"calibrate " + q("missing.csv"), "missing.csv: cannot open"},
+      {"calibrate " + q("bad.csv"), "bad.csv:2: column 'u': 'three' is not a number"},
+      {"calibrate " + q("few.csv"), "few.csv: need at least 4 correspondences, got 3"},
+      {"calibrate " + q("pts.csv") + " --width 640", "--width and --height go together"},
+      {"calibrate " + q("pts.csv") + " --out " + q("no/dir/c.json"), "no/dir/c.json: cannot write"},
+      {"calibrate", "POINTS.csv"},
+      {"measure --calibration " + q("bad.json") + " 1 2", "key 'm': expected an array of 8 numbers, got 2"},
+      {"measure --calibration " + q("missing.json") + " 1 2", "missing.json: cannot open"},
+      {"measure 1 2", "--calibration"},
+      {"measure --calibration " + q("bad.json") + " abc 2", "abc"},
+      {"measure --calibration " + q("bad.json") + " 1", "V"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CliRun r = run(c.args);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, HasSubstr(c.expect));
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  EXPECT_FALSE(fs::exists(file("no/dir/c.json")));
+}
+
+}  // namespace
+}  // namespace lfsim::vision
