@@ -10,3 +10,12 @@ target_link_libraries(lfsim_sim
   PRIVATE lfsim_options box2d::box2d yaml-cpp PkgConfig::OSMESA PkgConfig::SPNG glm::glm)
 target_compile_definitions(lfsim_sim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}"
                            LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+
+# The built-in default scene is scenes/default.yaml, compiled in so that the file
+# stays the one source of truth; editing it re-runs the configure step.
+set(LFSIM_DEFAULT_SCENE_FILE ${PROJECT_SOURCE_DIR}/scenes/default.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${LFSIM_DEFAULT_SCENE_FILE})
+file(READ ${LFSIM_DEFAULT_SCENE_FILE} LFSIM_DEFAULT_SCENE_YAML)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/scene/default_scene.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
+target_sources(lfsim_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scene.cpp)

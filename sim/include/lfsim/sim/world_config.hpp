@@ -38,6 +38,8 @@ struct WorldConfig {
   Material wall{"plain", {0.8, 0.8, 0.75}, 1.0};
   std::vector<Obstacle> obstacles;
   double physics_dt = 1.0 / 240.0;        // s, fixed physics step
+  int velocity_iterations = 6;            // Box2D contact solver velocity iterations
+  int position_iterations = 2;            // Box2D contact solver position iterations
   double gravity = 9.81;                  // m/s^2, for wheel normal force
 };
 
@@ -67,7 +69,8 @@ struct RobotConfig {
   double max_wheel_speed = 0.8;  // m/s, at the wheel rim
   double max_wheel_accel = 2.0;  // m/s^2
   double motor_tau_s = 0.05;     // s, first-order motor lag
-  double friction = 0.8;         // tyre-floor friction coefficient
+  double friction = 0.8;         // tyre-floor friction coefficient mu; traction per wheel
+                                 // is limited to mu * mass * g / 2
   double body_height_m = 0.2;    // m, rendered height
   std::array<double, 3> colour{0.15, 0.15, 0.18};  // linear RGB albedo
   Pose2 start;                   // initial pose in W
@@ -75,7 +78,7 @@ struct RobotConfig {
   CameraMount camera;            // used on the follower
 };
 
-// One waypoint of a leader path.
+// One waypoint of a leader path (pure pursuit towards it at `speed`).
 struct Waypoint {
   double x = 0.0, y = 0.0;  // m, in W
   double speed = 0.3;       // m/s, towards this waypoint
@@ -92,7 +95,7 @@ struct MotionConfig {
   std::string type = "figure-eight";
   double v = 0.3;          // m/s, forward speed (twist, straight, arc, figure-eight)
   double omega = 0.0;      // rad/s (twist, arc)
-  double radius_m = 1.0;   // m, figure-eight lobe radius
+  double radius_m = 1.0;   // m, figure-eight lobe radius (and arc radius when omega == 0)
   double go_s = 3.0;       // s, stop-and-go: time moving
   double stop_s = 2.0;     // s, stop-and-go: time stopped
   double turn_rate_std = 0.5;   // rad/s, random walk: std of the turn-rate target
@@ -101,6 +104,9 @@ struct MotionConfig {
   bool loop = false;            // waypoints: start again after the last
   std::string operator_file;    // operator CSV, relative to the scene file
   std::vector<OperatorSample> operator_samples;  // loaded from operator_file
+  std::string operator_interp = "linear";  // linear | hold (zero-order hold)
+  double lookahead_m = 0.25;    // m, waypoints: pure-pursuit look-ahead distance
+  double reach_m = 0.1;         // m, waypoints: a waypoint closer than this is reached
   double start_delay_s = 0.0;   // s, leader waits before moving
 };
 

@@ -1,0 +1,46 @@
+# The built-in default scene (compiled into lfsim; `lfsim sim` and `lfsim run` with no
+# scene use it). A figure-eight leader, the follower under the `follow` controller,
+# a lighting change part-way. Schema: docs/scenes.md.
+# TODO(cmos): a green cast from t = 20 s once the cmos section has a schedule key;
+# until then the CMOS preset is fixed for the whole run.
+name: default
+duration: 30
+seed: 1
+
+world:
+  size: [8, 8]
+  walls: true
+  floor: {pattern: tiles, colour: [0.55, 0.55, 0.52], tile_size_m: 0.3}
+
+leader:
+  start: {x: 0.0, y: 0.0, theta_deg: 90}
+  identifier: {block_size_m: 0.04, centre_height_m: 0.15}
+
+follower:
+  # Front edge 0.6 m behind the identifier.
+  start: {x: 0.0, y: -0.9, theta_deg: 90}
+  camera: {height_m: 0.25, tilt_deg: 10}
+
+leader_motion:
+  type: figure-eight
+  v: 0.3
+  radius_m: 1.0
+  start_delay_s: 1.0
+
+controller:
+  type: follow
+  desired_range_m: 0.6
+
+camera:
+  width: 640
+  height: 480
+  hfov_deg: 60
+  rate_hz: 30
+
+cmos:
+  preset: normal
+
+lighting:
+  schedule:
+    - {t: 10, scale: 0.4, ramp_s: 2}
+    - {t: 16, scale: 1.0, ramp_s: 2}

@@ -1,0 +1,126 @@
+// `lfsim sim`: physics only. Runs a scene's world with the leader on its motion source
+// and the follower parked (or scripted when controller.type == script), and writes
+// the ground-truth trajectory at the camera rate.
+#include "command.hpp"
+
+#include "lfsim/sim/scene.hpp"
+#include "lfsim/sim/world.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <unistd.h>
+#include <vector>
+
+namespace lfsim::cli {
+namespace {
+
+// Shortest text that reads back to the same double, so the CSV carries the bits.
+void put(std::string& line, double x) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  line.append(buf, res.ptr);
+}
+
+struct SimOptions {
+  std::string scene;
+  double duration = -1.0;
+  std::string out;
+  bool json = false;
+  std::vector<std::string> sets;
+};
+
+int run_sim(const SimOptions& o) {
+  std::vector<sim::Override> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(sim::parse_override(s));
+  const sim::Scene scene = sim::load_scene_or_default(o.scene, overrides);
+  const double duration = o.duration >= 0.0 ? o.duration : scene.duration_s;
+  if (!std::isfinite(duration) || duration > 1e6)
+    throw UsageError("--duration " + std::to_string(duration) + ": allowed 0 .. 1e6 s");
+
+  std::string csv = "t,leader_x,leader_y,leader_theta,follower_x,follower_y,follower_theta,rel_x,rel_y\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  sim::World world(scene);
+  const auto frames = static_cast<long long>(std::floor(duration * scene.camera.rate_hz + 1e-9));
+  for (long long k = 0; k <= frames; ++k) {
+    world.advance_to(static_cast<double>(k) / scene.camera.rate_hz);
+    if (o.out.empty()) continue;
+    const sim::GroundTruth g = world.truth();
+    std::string line;
+    for (double x : {g.t, g.leader.x, g.leader.y, g.leader.theta, g.follower.x, g.follower.y,
+                     g.follower.theta, g.identifier_follower.x(), g.identifier_follower.y()}) {
+      if (!line.empty()) line += ',';
+      put(line, x);
+    }
+    csv += line + '\n';
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  if (!o.out.empty()) {
+    // Written next to the target and renamed over it: a reader never sees half a file.
+    const std::filesystem::path target(o.out);
+    const std::filesystem::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
+    {
+      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+      if (!f) throw WorkFailed(o.out + ": cannot write (" + tmp.string() + ")");
+      f << csv;
+      f.close();
+      if (!f) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        throw WorkFailed(o.out + ": write failed");
+      }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, target, ec);
+    if (ec) {
+      std::filesystem::remove(tmp, ec);
+      throw WorkFailed(o.out + ": cannot rename the temporary file into place");
+    }
+  }
+
+  const sim::CollisionCounts c = world.collision_counts();
+  if (o.json) {
+    nlohmann::json j;
+    j["scene"] = scene.name;
+    j["steps"] = world.steps();
+    j["sim_seconds"] = world.time();
+    j["wall_seconds"] = wall;
+    j["collisions"] = c.total();
+    j["collisions_by_kind"] = {{"robot_wall", c.robot_wall},
+                               {"robot_obstacle", c.robot_obstacle},
+                               {"robot_robot", c.robot_robot}};
+    std::cout << j.dump(2) << '\n';
+  } else {
+    std::cout << "sim " << scene.name << ": " << world.steps() << " steps, " << world.time()
+              << " s simulated in " << wall << " s, " << c.total() << " collisions"
+              << (o.out.empty() ? "" : ", trajectory -> " + o.out) << '\n';
+  }
+  return kExitOk;
+}
+
+const Register reg(20, [](CLI::App& root) {
+  auto opts = std::make_shared<SimOptions>();
+  CLI::App* app = root.add_subcommand("sim", "Run the physics of a scene (no rendering) and write its trajectory");
+  app->add_option("scene", opts->scene, "Scene YAML file (default: the built-in scene)");
+  app->add_option("--duration", opts->duration, "Simulated seconds (default: the scene's duration)")
+      ->check(CLI::Range(0.0, 1e6));
+  app->add_option("--out", opts->out,
+                  "Trajectory CSV at the camera rate: t, leader and follower poses in W, "
+                  "identifier centre in F");
+  app->add_flag("--json", opts->json, "Print a JSON summary (steps, sim_seconds, wall_seconds, collisions)");
+  app->add_option("--set", opts->sets, "Override a scene key: key.path=value (repeatable)");
+  return Command{app, [opts] { return run_sim(*opts); }};
+});
+
+}  // namespace
+}  // namespace lfsim::cli
