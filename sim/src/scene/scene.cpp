@@ -194,12 +194,22 @@ void parse_controller(const yaml::Reader& r, ControllerConfig& out) {
 
 namespace {
 
+// Every corner of a robot's footprint must start inside the arena: Box2D would push
+// an overlapping robot out of a wall violently on the first step.
 void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotConfig& rc) {
   const double hx = 0.5 * w.size[0], hy = 0.5 * w.size[1];
-  if (std::abs(rc.start.x) > hx || std::abs(rc.start.y) > hy)
-    robot.fail("start", "start (" + std::to_string(rc.start.x) + ", " + std::to_string(rc.start.y) +
-                            ") is outside the arena (" + std::to_string(w.size[0]) + " x " +
-                            std::to_string(w.size[1]) + " m, centred on 0)");
+  const double c = std::cos(rc.start.theta), s = std::sin(rc.start.theta);
+  for (double a : {-0.5, 0.5}) {
+    for (double b : {-0.5, 0.5}) {
+      const double x = rc.start.x + a * rc.footprint[0] * c - b * rc.footprint[1] * s;
+      const double y = rc.start.y + a * rc.footprint[0] * s + b * rc.footprint[1] * c;
+      if (std::abs(x) > hx || std::abs(y) > hy)
+        robot.fail("start", "the footprint at (" + std::to_string(rc.start.x) + ", " +
+                                std::to_string(rc.start.y) + ") reaches outside the arena (" +
+                                std::to_string(w.size[0]) + " x " + std::to_string(w.size[1]) +
+                                " m, centred on 0)");
+    }
+  }
 }
 
 Scene parse_root(YAML::Node root, const std::string& source, const std::vector<Override>& overrides) {
