@@ -1,6 +1,7 @@
 # The built-in default scene (compiled into lfsim; `lfsim sim` and `lfsim run` with no
 # scene use it). One figure-eight of the leader (0.8 m lobes at 0.3 m/s, period
-# 33.5 s), the follower under the `follow` controller, a lighting change part-way. Schema: docs/scenes.md.
+# 33.5 s), the follower under the `follow` controller, a lighting change part-way.
+# Schema: docs/scenes.md.
 # TODO(cmos): a green cast from t = 20 s once the cmos section has a schedule key;
 # until then the CMOS preset is fixed for the whole run.
 name: default

@@ -13,5 +13,10 @@ foreach(area vision sim render camera control)
     LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LFSIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     LFSIM_CLI="$<TARGET_FILE:lfsim>")
   add_dependencies(lfsim_${area}_tests lfsim)
+  if(area STREQUAL "sim")
+    # The scene reader's unit tests reach into the library's private headers.
+    target_include_directories(lfsim_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+    target_link_libraries(lfsim_sim_tests PRIVATE yaml-cpp)
+  endif()
   gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
 endforeach()

@@ -229,6 +229,11 @@ void apply_override(YAML::Node& root, const std::string& path, const std::string
   if (!cur.empty()) parts.push_back(cur);
   if (parts.empty()) throw std::invalid_argument("--set: empty key path in '" + path + "=" + value + "'");
 
+  // An empty value would parse as null, which reads as "key absent" and would quietly
+  // restore the default.
+  if (value.find_first_not_of(" \t") == std::string::npos)
+    throw std::invalid_argument("--set " + path + ": empty value (write the value after '=')");
+
   YAML::Node parsed;
   try {
     parsed = unmarked(YAML::Load(value));

@@ -1,0 +1,153 @@
+// Scene files: every shipped scene loads, the built-in default is scenes/default.yaml,
+// and each kind of bad key or value is an error naming file:line and the key path.
+#include "lfsim/sim/scene.hpp"
+#include "lfsim/sim/world.hpp"
+
+#include "sim_test_util.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace lfsim::sim {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using test::error_of;
+
+TEST(Scene, EveryShippedSceneLoadsAndRuns) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(LFSIM_SOURCE_DIR) + "/scenes")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().string());
+    ++n;
+    Scene s;
+    ASSERT_NO_THROW(s = load_scene(e.path().string()));
+    EXPECT_EQ(s.name, e.path().stem().string());
+    World w(s);
+    w.advance_to(2.0);
+    EXPECT_EQ(w.collision_counts().total(), 0);
+  }
+  EXPECT_GE(n, 8);
+}
+
+TEST(Scene, BuiltInDefaultIsTheDefaultFile) {
+  const Scene a = default_scene();
+  const Scene b = load_scene(test::scene_path("default.yaml"));
+  EXPECT_EQ(a.name, "default");
+  EXPECT_EQ(a.source, "<built-in>");
+  EXPECT_EQ(a.duration_s, b.duration_s);
+  EXPECT_EQ(a.leader_motion.type, "figure-eight");
+  EXPECT_EQ(a.leader_motion.radius_m, b.leader_motion.radius_m);
+  EXPECT_EQ(a.controller.type, "follow");
+  EXPECT_EQ(a.follower.start.y, b.follower.start.y);
+  EXPECT_FALSE(a.lighting.schedule.empty());
+  EXPECT_EQ(load_scene_or_default("").source, "<built-in>");
+}
+
+TEST(Scene, ArcSceneIsTheIssuesCircle) {
+  const Scene s = load_scene(test::scene_path("arc.yaml"));
+  EXPECT_EQ(s.leader_motion.type, "twist");
+  EXPECT_DOUBLE_EQ(s.leader_motion.v / s.leader_motion.omega, 0.6);
+  EXPECT_EQ(s.controller.type, "parked");
+}
+
+TEST(Scene, OperatorFileIsResolvedAgainstTheScene) {
+  const Scene s = load_scene(test::scene_path("operator.yaml"));
+  EXPECT_EQ(s.leader_motion.operator_file, test::scene_path("operator-run.csv"));
+  EXPECT_GT(s.leader_motion.operator_samples.size(), 100u);
+}
+
+TEST(Scene, OverridesApplyBeforeParsing) {
+  const Scene s = load_scene(test::scene_path("corridor.yaml"),
+                             {{"leader_motion.v", "0.5"}, {"world.obstacles[3].radius", "0.25"},
+                              {"seed", "42"}, {"camera.width", "320"}});
+  EXPECT_EQ(s.leader_motion.v, 0.5);
+  EXPECT_EQ(s.world.obstacles[3].radius, 0.25);
+  EXPECT_EQ(s.seed, 42u);
+  EXPECT_EQ(s.camera.width, 320);
+  EXPECT_EQ(parse_override("a.b[1]=x=y").value, "x=y");
+}
+
+struct BadCase {
+  const char* name;
+  const char* yaml;
+  const char* expect;  // "<test>:LINE: key.path: problem"
+};
+
+class BadScene : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScene, NamesFileLineAndKey) {
+  const BadCase& c = GetParam();
+  EXPECT_THAT(error_of([&] { parse_scene(c.yaml, "<test>"); }), HasSubstr(c.expect));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Errors, BadScene,
+    ::testing::Values(
+        BadCase{"unknown_top", "name: x\nbogus: 1\n", "<test>:2: bogus: unknown key"},
+        BadCase{"unknown_nested", "world:\n  size: [4, 4]\n  sise: 3\n", "<test>:3: world.sise: unknown key"},
+        BadCase{"unknown_in_list", "world:\n  obstacles:\n    - {shape: box, colr: [1, 0, 0]}\n",
+                "<test>:3: world.obstacles[0].colr: unknown key"},
+        BadCase{"unknown_camera", "camera:\n  widht: 320\n", "<test>:2: camera.widht: unknown key"},
+        BadCase{"unknown_mount", "follower:\n  camera: {height_m: 0.2, pitch: 3}\n",
+                "<test>:2: follower.camera.pitch: unknown key"},
+        BadCase{"wrong_type", "duration: long\n", "<test>:1: duration: expected a number, got 'long'"},
+        BadCase{"wrong_type_map", "leader: 3\n", "<test>:1: leader: expected a map of keys"},
+        BadCase{"wrong_type_bool", "world: {walls: maybe}\n", "<test>:1: world.walls: expected true or false"},
+        BadCase{"wrong_type_seed", "seed: -4\n", "<test>:1: seed: expected a non-negative integer"},
+        BadCase{"out_of_range", "leader:\n  mass_kg: -2\n",
+                "<test>:2: leader.mass_kg: value -2 out of range (allowed in [0.01, 1000])"},
+        BadCase{"out_of_range_tilt", "follower:\n  camera:\n    tilt_deg: 95\n",
+                "<test>:3: follower.camera.tilt_deg: value 95 out of range"},
+        BadCase{"out_of_range_cmos", "camera: {rate_hz: 0}\n", "<test>:1: camera.rate_hz: value 0 out of range"},
+        BadCase{"bad_enum", "leader_motion:\n  type: zigzag\n",
+                "<test>:2: leader_motion.type: unknown value 'zigzag' (allowed: none, twist"},
+        BadCase{"bad_enum_controller", "controller: {type: chase}\n", "<test>:1: controller.type: unknown value 'chase'"},
+        BadCase{"bad_enum_cmos", "cmos: {preset: sepia}\n", "<test>:1: cmos.preset: unknown value 'sepia'"},
+        BadCase{"bad_array_size", "world: {size: [4]}\n", "<test>:1: world.size: expected 2 numbers, got 1"},
+        BadCase{"polyline_short", "world:\n  obstacles:\n    - {shape: polyline, points: [[0, 0]]}\n",
+                "<test>:3: world.obstacles[0].points: a polyline needs at least 2 points"},
+        BadCase{"start_outside", "world: {size: [2, 2]}\nleader:\n  start: {x: 0.95, y: 0}\n",
+                "<test>:3: leader.start: the footprint"},
+        BadCase{"waypoints_empty", "leader_motion: {type: waypoints}\n",
+                "leader_motion.waypoints: type 'waypoints' needs at least one waypoint"},
+        BadCase{"script_without_type", "controller: {type: script}\n",
+                "controller.script: controller type 'script' needs controller.script.type"},
+        BadCase{"operator_missing", "leader_motion:\n  type: operator\n  operator_file: /nonexistent/x.csv\n",
+                "<test>:3: leader_motion.operator_file: /nonexistent/x.csv: cannot open operator file"},
+        BadCase{"yaml_syntax", "world:\n  size: [4, 4\n", "<test>:"},
+        BadCase{"distractor", "distractors:\n  - {shape: cube}\n", "<test>:2: distractors[0].shape: unknown value 'cube'"},
+        BadCase{"lighting", "lighting:\n  schedule:\n    - {t: 1, scale: -1}\n",
+                "<test>:3: lighting.schedule[0].scale: value -1 out of range"}),
+    [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
+
+TEST(Scene, BadOverridesAreErrors) {
+  const std::string file = test::scene_path("straight.yaml");
+  auto err = [&](const std::string& set) {
+    return error_of([&] { load_scene(file, {parse_override(set)}); });
+  };
+  EXPECT_EQ(err("leader.mass_kg=0"), "--set: leader.mass_kg: value 0 out of range (allowed in [0.01, 1000])");
+  EXPECT_EQ(err("leader.mas_kg=3"), "--set: leader.mas_kg: unknown key");
+  EXPECT_THAT(err("leader_motion.type=spin"), StartsWith("--set: leader_motion.type: unknown value 'spin'"));
+  EXPECT_THAT(err("duration=soon"), StartsWith("--set: duration: expected a number"));
+  EXPECT_THAT(err("world.obstacles[2].radius=1"), HasSubstr("world.obstacles"));
+  EXPECT_THAT(err("name.x=1"), HasSubstr("--set name.x: 'x' is under a scalar value"));
+  EXPECT_THAT(err("leader.mass_kg="), HasSubstr("--set leader.mass_kg: empty value"));
+  EXPECT_THAT(error_of([] { parse_override("no-equals-sign"); }), HasSubstr("expected key.path=value"));
+  EXPECT_THAT(error_of([] { parse_override("=3"); }), HasSubstr("expected key.path=value"));
+  EXPECT_THAT(error_of([] { parse_override("a b=3"); }), HasSubstr("bad character ' '"));
+  // A value from the file is still reported with its line when the override is elsewhere.
+  EXPECT_THAT(error_of([&] { load_scene(file, {{"world.bogus", "1"}}); }), HasSubstr("world.bogus: unknown key"));
+}
+
+TEST(Scene, MissingFileIsAnError) {
+  EXPECT_THAT(error_of([] { load_scene("/nonexistent/scene.yaml"); }),
+              HasSubstr("/nonexistent/scene.yaml: cannot open scene file"));
+}
+
+}  // namespace
+}  // namespace lfsim::sim
