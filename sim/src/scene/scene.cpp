@@ -224,10 +224,10 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   s.duration_s = r.get("duration", s.duration_s, Range::closed(0.0, 1e6));
   s.seed = r.get_u64("seed", s.seed);
   sp::parse_world(r.child("world"), s.world);
-  // The follower parks by default; the leader drives the figure-eight of MotionConfig.
+  // Default start: both heading +y, the leader's identifier 0.6 m ahead of the follower.
   const yaml::Reader leader = r.child("leader"), follower = r.child("follower");
   s.leader.start = Pose2{0.0, 0.0, M_PI / 2.0};
-  s.follower.start = Pose2{0.0, -0.75, M_PI / 2.0};
+  s.follower.start = Pose2{0.0, -0.9, M_PI / 2.0};  // front edge 0.6 m behind the identifier
   sp::parse_robot(leader, s.leader);
   sp::parse_robot(follower, s.follower);
   check_inside(leader, s.world, s.leader);
