@@ -13,6 +13,11 @@ foreach(area vision sim render camera control loop)
     LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LFSIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     LFSIM_CLI="$<TARGET_FILE:lfsim>" LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
   add_dependencies(lfsim_${area}_tests lfsim)
+  if(area STREQUAL "sim" OR area STREQUAL "camera")
+    # The scene reader's unit tests reach into the library's private headers.
+    target_include_directories(lfsim_${area}_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+    target_link_libraries(lfsim_${area}_tests PRIVATE yaml-cpp)
+  endif()
   # Closed-loop cases run whole scenes: labelled slow, left out of the sanitizer pass.
   set(labels ${area})
   if(area STREQUAL "loop")
