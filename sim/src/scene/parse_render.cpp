@@ -15,6 +15,9 @@ void parse_camera_optics(const yaml::Reader& r, CameraOptics& out) {
   out.dist = r.get_array<5>("dist", out.dist, Range::closed(-10.0, 10.0));
   out.rate_hz = r.get("rate_hz", out.rate_hz, Range::closed(0.1, 1000.0));
   out.exposure_s = r.get("exposure_s", out.exposure_s, Range::closed(1e-6, 1.0));
+  out.msaa_samples = r.get_int("msaa_samples", out.msaa_samples, Range::closed(1, 4));
+  if (out.msaa_samples == 3) r.fail("msaa_samples", "3 is not a sample count (allowed 1, 2, 4)");
+  out.supersample = r.get_int("supersample", out.supersample, Range::closed(1, 4));
   r.finish();
 }
 

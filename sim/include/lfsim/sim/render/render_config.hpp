@@ -19,6 +19,10 @@ struct CameraOptics {
   std::array<double, 5> dist{0, 0, 0, 0, 0};  // k1 k2 p1 p2 k3
   double rate_hz = 30.0;       // Hz, frame rate
   double exposure_s = 1.0 / 60.0;  // s, nominal exposure time (motion blur, CMOS model)
+  // Pixel-area integration: each pixel is the mean of msaa_samples x supersample^2
+  // point samples (GL multisampling, then a supersample x supersample box filter).
+  int msaa_samples = 4;  // 1 | 2 | 4; 4 = llvmpipe's maximum
+  int supersample = 1;   // 1..4, render at this multiple of the resolution and box-filter
 };
 
 struct Light {

@@ -1,0 +1,120 @@
+// The off-screen renderer: draws the follower camera's view of a scene as linear
+// radiance in floating point, and computes the exact labels of that view.
+// Design, projection derivation and label definitions: docs/rendering.md.
+#pragma once
+
+#include "lfsim/sim/frames.hpp"
+#include "lfsim/sim/render/render_config.hpp"
+#include "lfsim/sim/scene.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lfsim::sim {
+
+// Pinhole intrinsics resolved from CameraOptics: fx = fy from hfov_deg when fx <= 0,
+// principal point at ((w-1)/2, (h-1)/2) when cx or cy < 0.
+struct Intrinsics {
+  int width = 0, height = 0;  // px
+  double fx = 0, fy = 0, cx = 0, cy = 0;  // px, OpenCV convention
+  std::array<double, 5> dist{0, 0, 0, 0, 0};  // k1 k2 p1 p2 k3
+
+  Eigen::Matrix3d K() const;
+  bool distorted() const;  // any distortion coefficient non-zero
+};
+Intrinsics resolve_intrinsics(const CameraOptics& optics);
+
+// Brown distortion on normalised coordinates, exactly as cv::projectPoints applies it
+// (k1 k2 p1 p2 k3; no thin-prism or tilt terms).
+Eigen::Vector2d distort_normalised(const std::array<double, 5>& dist, const Eigen::Vector2d& xy);
+// Inverse of distort_normalised by Newton's method; nullopt where it does not converge
+// to 1e-12 (outside the region where the polynomial is invertible).
+std::optional<Eigen::Vector2d> undistort_normalised(const std::array<double, 5>& dist,
+                                                    const Eigen::Vector2d& xy_distorted);
+// Projects a point in the camera frame to distorted pixels (cv::projectPoints math);
+// nullopt when it is not in front of the camera (z <= 0).
+std::optional<Eigen::Vector2d> project_camera_point(const Intrinsics& in, const Eigen::Vector3d& p_camera);
+
+// Linear-RGB colour of a black body at `kelvin`, normalised so that 6500 K is
+// (1, 1, 1) and every colour has Rec. 709 luminance 1 (docs/rendering.md). Clamped
+// to [1667, 25000] K, the range of the Planckian-locus fit it uses.
+Eigen::Vector3d colour_temperature_rgb(double kelvin);
+
+// One light's effective state at a time.
+struct LightState {
+  std::string type;           // ambient | directional | point
+  Eigen::Vector3d direction;  // unit, W, direction of travel (directional)
+  Eigen::Vector3d position;   // m, W (point)
+  Eigen::Vector3d rgb;        // linear radiance scale per channel = intensity x colour
+};
+// The lights at time t after applying LightingConfig::schedule (events sorted by t;
+// each ramps linearly, in RGB, from the state at its start over ramp_s).
+std::vector<LightState> lights_at(const LightingConfig& lighting, double t);
+
+// The robots' poses for one frame (from the physics world, or the scene's start poses).
+struct RenderState {
+  double t = 0.0;  // s, scene time (lighting schedule)
+  Pose2 leader;
+  Pose2 follower;
+};
+
+// Ground truth of one frame (docs/rendering.md, "Labels").
+struct FrameLabels {
+  double t = 0.0;                       // s
+  std::int64_t frame = -1;              // frame index, -1 = not part of a sequence
+  Intrinsics intrinsics;
+  Eigen::Matrix4d T_camera_world = Eigen::Matrix4d::Identity();  // W -> C (OpenCV)
+  Pose2 leader, follower;
+  Eigen::Vector3d identifier_centre_world = Eigen::Vector3d::Zero();  // m, W
+  std::optional<Eigen::Vector2d> centre_px;  // distorted px; nullopt = behind the camera
+  std::optional<std::array<Eigen::Vector2d, 9>> grid_px;  // row by row, top row first
+  bool visible = false;
+  double occluded_fraction = 1.0;       // 0..1 of the checker area
+  double block_px = 0.0;                // px, mean distance between adjacent grid points
+  Eigen::Vector2d relative = Eigen::Vector2d::Zero();  // m, identifier centre in F (X, Y)
+  nlohmann::json camera_effects = nlohmann::json::object();  // CmosCamera::last_parameters()
+
+  nlohmann::json to_json() const;
+};
+
+struct RenderOutput {
+  cv::Mat radiance;  // CV_32FC3, linear R,G,B, rows top to bottom (reused between frames)
+  FrameLabels labels;
+};
+
+class Renderer {
+ public:
+  // Builds the static geometry and the GL state for `scene`; throws
+  // std::invalid_argument for a scene it cannot render, std::runtime_error when no GL
+  // context can be created.
+  explicit Renderer(const Scene& scene);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Draws the frame. The returned radiance shares its buffer with the next call's:
+  // clone it to keep it.
+  const RenderOutput& render(const RenderState& state);
+
+  // Labels only, without drawing (occluded_fraction from geometry is not available:
+  // it is set to 0 when the checker is fully inside the image, else the fraction outside).
+  FrameLabels labels(const RenderState& state) const;
+
+  const Intrinsics& intrinsics() const;
+  // "OpenGL renderer string | version" of the context in use.
+  std::string gl_description() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lfsim::sim

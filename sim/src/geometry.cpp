@@ -1,0 +1,62 @@
+#include "lfsim/sim/geometry.hpp"
+
+#include <cmath>
+
+namespace lfsim::sim {
+
+double half_length(const RobotConfig& cfg) { return 0.5 * cfg.footprint[0]; }
+
+Eigen::Isometry3d follower_frame_world(const Pose2& follower, const RobotConfig& follower_cfg) {
+  const double c = std::cos(follower.theta), s = std::sin(follower.theta);
+  const Eigen::Vector3d fwd(c, s, 0.0), right(s, -c, 0.0), up(0.0, 0.0, 1.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = right;  // F's X
+  T.linear().col(1) = fwd;    // F's Y
+  T.linear().col(2) = up;     // F's Z
+  T.translation() = Eigen::Vector3d(follower.x, follower.y, 0.0) + half_length(follower_cfg) * fwd;
+  return T;
+}
+
+Eigen::Isometry3d camera_pose_world(const Pose2& follower, const RobotConfig& follower_cfg) {
+  const CameraMount& m = follower_cfg.camera;
+  const double yaw = m.yaw_deg * M_PI / 180.0, tilt = m.tilt_deg * M_PI / 180.0;
+  // Camera axes in F. Optical axis d: +Y yawed left by `yaw`, then pitched down by
+  // `tilt`; x_c = the yawed right vector (pitch is about x_c, so it stays horizontal);
+  // y_c = z_c x x_c completes a right-handed frame and points down-ish.
+  const Eigen::Vector3d z_c(-std::sin(yaw) * std::cos(tilt), std::cos(yaw) * std::cos(tilt),
+                            -std::sin(tilt));
+  const Eigen::Vector3d x_c(std::cos(yaw), std::sin(yaw), 0.0);
+  const Eigen::Vector3d y_c = z_c.cross(x_c);
+  Eigen::Isometry3d T_F_C = Eigen::Isometry3d::Identity();
+  T_F_C.linear().col(0) = x_c;
+  T_F_C.linear().col(1) = y_c;
+  T_F_C.linear().col(2) = z_c;
+  T_F_C.translation() = Eigen::Vector3d(m.lateral_m, m.forward_m, m.height_m);
+  return follower_frame_world(follower, follower_cfg) * T_F_C;
+}
+
+IdentifierGeometry identifier_geometry(const Pose2& leader, const RobotConfig& leader_cfg) {
+  const IdentifierConfig& id = leader_cfg.identifier;
+  const double c = std::cos(leader.theta), s = std::sin(leader.theta);
+  const Eigen::Vector3d fwd(c, s, 0.0);
+  IdentifierGeometry g;
+  g.right = Eigen::Vector3d(s, -c, 0.0);
+  g.up = Eigen::Vector3d::UnitZ();
+  g.normal = -fwd;
+  g.block_m = id.block_size_m;
+  const double back = half_length(leader_cfg) + id.back_offset_m;
+  g.centre = Eigen::Vector3d(leader.x, leader.y, id.centre_height_m) - back * fwd;
+  for (int r = 0; r < 3; ++r) {
+    for (int col = 0; col < 3; ++col) {
+      g.grid[static_cast<std::size_t>(3 * r + col)] =
+          g.centre + (col - 1) * g.block_m * g.right + (1 - r) * g.block_m * g.up;
+    }
+  }
+  return g;
+}
+
+Eigen::Vector3d identifier_centre_world(const Pose2& leader, const RobotConfig& leader_cfg) {
+  return identifier_geometry(leader, leader_cfg).centre;
+}
+
+}  // namespace lfsim::sim

@@ -1,0 +1,569 @@
+// The renderer: one GL program, one static vertex buffer (floor, walls, obstacles,
+// distractors) and one for the leader (body, wheels, identifier plate) drawn with its
+// pose as model matrix. docs/rendering.md explains the projection and the labels.
+#include "lfsim/sim/render/renderer.hpp"
+
+#include "lfsim/sim/geometry.hpp"
+#include "render/gl.hpp"
+#include "render/gl_context.hpp"
+#include "render/mesh.hpp"
+#include "render/shaders.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace lfsim::sim {
+
+using render::Surface;
+using render::Mesh;
+using render::Pattern;
+
+namespace {
+
+constexpr double kNear = 0.01;  // m, near clip plane
+constexpr double kFar = 100.0;  // m, far clip plane
+// The identifier's block colours (linear albedo): saturated enough to pass the paper's
+// 1.15 x luma test under any plausible white balance.
+const Eigen::Vector3d kIdRed(0.70, 0.04, 0.04);
+const Eigen::Vector3d kIdGreen(0.05, 0.50, 0.08);
+const Eigen::Vector3d kIdWhite(0.85, 0.85, 0.85);
+const Eigen::Vector3d kWheel(0.03, 0.03, 0.03);
+constexpr int kOcclusionGrid = 16;  // checker sampled on 16 x 16 points for occluded_fraction
+
+Eigen::Vector3d rgb(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+Pattern pattern_of(const std::string& name) {
+  if (name == "tiles") return Pattern::tiles;
+  if (name == "carpet") return Pattern::carpet;
+  if (name == "wood") return Pattern::wood;
+  if (name == "plain") return Pattern::plain;
+  throw std::invalid_argument("material pattern '" + name + "' unknown (allowed tiles, carpet, wood, plain)");
+}
+
+Surface material(const sim::Material& m) { return {rgb(m.colour), pattern_of(m.pattern), m.tile_size_m}; }
+
+// The pinhole projection as a GL clip transform on OpenCV camera coordinates
+// (docs/rendering.md): x_ndc = 2 (u + 1/2) / W - 1 with u = fx x/z + cx, likewise y
+// with v; image row v = 0 lands on GL window row 0, which glReadPixels returns first.
+Eigen::Matrix4d gl_projection(double fx, double fy, double cx, double cy, int w, int h) {
+  Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+  P(0, 0) = 2.0 * fx / w;
+  P(0, 2) = 2.0 * (cx + 0.5) / w - 1.0;
+  P(1, 1) = 2.0 * fy / h;
+  P(1, 2) = 2.0 * (cy + 0.5) / h - 1.0;
+  P(2, 2) = (kFar + kNear) / (kFar - kNear);
+  P(2, 3) = -2.0 * kFar * kNear / (kFar - kNear);
+  P(3, 2) = 1.0;
+  return P;
+}
+
+Mesh build_static(const Scene& s) {
+  Mesh m;
+  const WorldConfig& w = s.world;
+  const double hx = 0.5 * w.size[0], hy = 0.5 * w.size[1];
+  const Surface floor = material(w.floor);
+  // Point lights are evaluated per vertex: give the floor 0.25 m cells for them.
+  const bool point_lights = std::any_of(s.lighting.lights.begin(), s.lighting.lights.end(),
+                                        [](const Light& l) { return l.type == "point"; });
+  constexpr double kPointLightCell = 0.25;  // m
+  const int nu = point_lights ? std::max(1, static_cast<int>(std::ceil(w.size[0] / kPointLightCell))) : 1;
+  const int nv = point_lights ? std::max(1, static_cast<int>(std::ceil(w.size[1] / kPointLightCell))) : 1;
+  m.quad_grid({-hx, -hy, 0}, {hx, -hy, 0}, {hx, hy, 0}, {-hx, hy, 0}, nu, nv, floor);
+  const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
+  if (w.walls) {
+    const Surface wall = material(w.wall);
+    const double t = 0.5 * w.wall_thickness, zh = 0.5 * w.wall_height;
+    m.box({0, hy + t, zh}, (hx + 2 * t) * X, t * Y, zh * Z, wall);
+    m.box({0, -hy - t, zh}, (hx + 2 * t) * X, t * Y, zh * Z, wall);
+    m.box({hx + t, 0, zh}, t * X, hy * Y, zh * Z, wall);
+    m.box({-hx - t, 0, zh}, t * X, hy * Y, zh * Z, wall);
+  }
+  for (std::size_t i = 0; i < w.obstacles.size(); ++i) {
+    const Obstacle& o = w.obstacles[i];
+    const Surface mat{rgb(o.colour), Pattern::plain, 1.0};
+    const double c = std::cos(o.pose.theta), sn = std::sin(o.pose.theta);
+    const Eigen::Vector3d a(c, sn, 0), b(-sn, c, 0);
+    const double zh = 0.5 * o.height;
+    if (o.shape == "box") {
+      m.box({o.pose.x, o.pose.y, zh}, 0.5 * o.size[0] * a, 0.5 * o.size[1] * b, zh * Z, mat);
+    } else if (o.shape == "circle") {
+      m.cylinder({o.pose.x, o.pose.y, 0}, Z, o.radius, o.height, 24, mat);
+    } else if (o.shape == "polyline") {
+      constexpr double kHalfThickness = 0.01;  // m, polylines are drawn as 2 cm walls
+      for (std::size_t k = 0; k + 1 < o.points.size(); ++k) {
+        auto world = [&](const std::array<double, 2>& p) {
+          return Eigen::Vector3d(o.pose.x + c * p[0] - sn * p[1], o.pose.y + sn * p[0] + c * p[1], zh);
+        };
+        const Eigen::Vector3d p0 = world(o.points[k]), p1 = world(o.points[k + 1]);
+        const Eigen::Vector3d d = p1 - p0;
+        if (d.norm() < 1e-9) continue;
+        const Eigen::Vector3d n = Z.cross(d).normalized();
+        m.box(0.5 * (p0 + p1), 0.5 * d, kHalfThickness * n, zh * Z, mat);
+      }
+    } else {
+      throw std::invalid_argument("world.obstacles[" + std::to_string(i) + "].shape: '" + o.shape +
+                                  "' unknown (allowed box, circle, polyline)");
+    }
+  }
+  for (std::size_t i = 0; i < s.distractors.size(); ++i) {
+    const Distractor& d = s.distractors[i];
+    const Surface mat{rgb(d.colour), Pattern::plain, 1.0};
+    const Eigen::Vector3d c(d.position[0], d.position[1], d.position[2]);
+    const Eigen::Vector3d half = 0.5 * rgb(d.size);
+    if (d.shape == "box" || d.shape == "plate") {
+      m.box(c, half.x() * X, half.y() * Y, half.z() * Z, mat, true);
+    } else if (d.shape == "sphere") {
+      m.ellipsoid(c, half, 16, 10, mat);
+    } else {
+      throw std::invalid_argument("distractors[" + std::to_string(i) + "].shape: '" + d.shape +
+                                  "' unknown (allowed box, sphere, plate)");
+    }
+  }
+  return m;
+}
+
+// The leader in its own frame: x forward, y left, z up, origin at the body centre on
+// the floor. The identifier plate is the vertical plane x = -(L/2 + back_offset_m).
+Mesh build_leader(const RobotConfig& r) {
+  Mesh m;
+  const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
+  const double L = r.footprint[0], W = r.footprint[1];
+  const double clearance = 0.5 * r.wheel_radius_m;
+  // The body stops 2 mm short of the rear edge so that a plate mounted on it
+  // (back_offset_m = 0) never shares its depth.
+  constexpr double kPlateGap = 0.002;
+  const double x0 = -0.5 * L + kPlateGap, x1 = 0.5 * L;
+  const double zb = clearance, zt = std::max(r.body_height_m, clearance + 0.01);
+  m.box({0.5 * (x0 + x1), 0, 0.5 * (zb + zt)}, 0.5 * (x1 - x0) * X, 0.5 * W * Y, 0.5 * (zt - zb) * Z,
+        {rgb(r.colour), Pattern::plain, 1.0}, true);
+  constexpr double kWheelWidth = 0.025;  // m
+  for (double side : {1.0, -1.0}) {
+    m.cylinder({0, side * 0.5 * W, r.wheel_radius_m}, side * Y, r.wheel_radius_m, kWheelWidth, 16,
+               {kWheel, Pattern::plain, 1.0});
+  }
+  const IdentifierConfig& id = r.identifier;
+  const double xp = -0.5 * L - id.back_offset_m, h = id.centre_height_m, b = id.block_size_m;
+  // As seen from behind, "right" is the leader's -y.
+  auto P = [&](double right, double up) { return Eigen::Vector3d(xp, -right, h + up); };
+  const Surface red{kIdRed, Pattern::identifier, 1.0}, green{kIdGreen, Pattern::identifier, 1.0};
+  m.quad(P(-b, 0), P(0, 0), P(0, b), P(-b, b), green);  // top left
+  m.quad(P(0, 0), P(b, 0), P(b, b), P(0, b), red);      // top right
+  m.quad(P(-b, -b), P(0, -b), P(0, 0), P(-b, 0), red);  // bottom left
+  m.quad(P(0, -b), P(b, -b), P(b, 0), P(0, 0), green);  // bottom right
+  if (id.border_m > 0.0) {
+    const double o = b + id.border_m;
+    const Surface white{kIdWhite, Pattern::plain, 1.0};
+    m.quad(P(-o, b), P(o, b), P(o, o), P(-o, o), white);
+    m.quad(P(-o, -o), P(o, -o), P(o, -b), P(-o, -b), white);
+    m.quad(P(-o, -b), P(-b, -b), P(-b, b), P(-o, b), white);
+    m.quad(P(b, -b), P(o, -b), P(o, b), P(b, b), white);
+  }
+  return m;
+}
+
+GLuint compile(GLenum type, const char* src) {
+  const GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (ok == 0) {
+    std::string log(4096, '\0');
+    glGetShaderInfoLog(s, static_cast<GLsizei>(log.size()), nullptr, log.data());
+    throw std::runtime_error("OpenGL: shader compilation failed: " + std::string(log.c_str()));
+  }
+  return s;
+}
+
+struct Program {
+  GLuint id = 0;
+  GLint model = -1, clip = -1, camera_pos = -1, ambient = -1, n_dir = -1, dir = -1, dir_rgb = -1,
+        n_point = -1, point_pos = -1, point_rgb = -1;
+
+  void build(const char* vs_src, const char* fs_src) {
+    const GLuint vs = compile(GL_VERTEX_SHADER, vs_src);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER, fs_src);
+    id = glCreateProgram();
+    glAttachShader(id, vs);
+    glAttachShader(id, fs);
+    glLinkProgram(id);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(id, GL_LINK_STATUS, &ok);
+    if (ok == 0) throw std::runtime_error("OpenGL: program link failed");
+    auto u = [&](const char* name) { return glGetUniformLocation(id, name); };
+    model = u("u_model");
+    clip = u("u_clip_from_world");
+    camera_pos = u("u_camera_pos");
+    ambient = u("u_ambient");
+    n_dir = u("u_n_dir");
+    dir = u("u_dir");
+    dir_rgb = u("u_dir_rgb");
+    n_point = u("u_n_point");
+    point_pos = u("u_point_pos");
+    point_rgb = u("u_point_rgb");
+  }
+};
+
+struct GpuMesh {
+  GLuint vao = 0, vbo = 0;
+  GLsizei count = 0;
+  void upload(const Mesh& m) {
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    const auto& v = m.vertices();
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(render::Vertex)), v.data(),
+                 GL_STATIC_DRAW);
+    const GLsizei stride = sizeof(render::Vertex);
+    const int sizes[5] = {3, 3, 3, 2, 2};
+    std::size_t offset = 0;
+    for (GLuint i = 0; i < 5; ++i) {
+      glEnableVertexAttribArray(i);
+      glVertexAttribPointer(i, sizes[i], GL_FLOAT, GL_FALSE, stride,
+                            reinterpret_cast<const void*>(offset * sizeof(float)));
+      offset += static_cast<std::size_t>(sizes[i]);
+    }
+    count = static_cast<GLsizei>(v.size());
+  }
+  void release() {
+    if (vbo != 0) glDeleteBuffers(1, &vbo);
+    if (vao != 0) glDeleteVertexArrays(1, &vao);
+  }
+};
+
+Eigen::Matrix4f to_gl(const Eigen::Matrix4d& m) { return m.cast<float>(); }
+
+Eigen::Matrix4d leader_model(const Pose2& p) {
+  Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
+  const double c = std::cos(p.theta), s = std::sin(p.theta);
+  M(0, 0) = c;
+  M(0, 1) = -s;
+  M(1, 0) = s;
+  M(1, 1) = c;
+  M(0, 3) = p.x;
+  M(1, 3) = p.y;
+  return M;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  Scene scene;
+  Intrinsics out;        // the output image's intrinsics
+  int ss = 1;            // supersample factor
+  // The undistorted pinhole render, in output-resolution pixels: render pixel
+  // (u - ou, v - ov) is output pinhole coordinate (u, v). ou = ov = 0 without distortion.
+  int rw = 0, rh = 0;
+  double ou = 0.0, ov = 0.0;
+  std::unique_ptr<render::GlContext> ctx;
+  std::unique_ptr<render::RenderTarget> target;
+  Program colour, id;
+  GpuMesh world_mesh, leader_mesh;
+  cv::Mat fine;          // CV_32FC3, rw*ss x rh*ss (readback target)
+  cv::Mat undistorted;   // CV_32FC3, rw x rh (box-filtered) when ss > 1
+  cv::Mat map_x, map_y;  // CV_32FC1, output size: output pixel -> render pixel
+  std::vector<unsigned char> id_buf;
+  RenderOutput output;
+
+  bool needs_remap() const { return out.distorted(); }
+
+  void setup_distortion() {
+    if (!needs_remap()) {
+      rw = out.width;
+      rh = out.height;
+      return;
+    }
+    // Undistort every output pixel once: the maps for cv::remap, and the extent of the
+    // undistorted view that the render has to cover.
+    map_x.create(out.height, out.width, CV_32FC1);
+    map_y.create(out.height, out.width, CV_32FC1);
+    std::vector<Eigen::Vector2d> und(static_cast<std::size_t>(out.width) * out.height);
+    std::vector<bool> ok(und.size(), false);
+    double u0 = 0, u1 = out.width - 1.0, v0 = 0, v1 = out.height - 1.0;
+    for (int v = 0; v < out.height; ++v) {
+      for (int u = 0; u < out.width; ++u) {
+        const auto p = undistort_normalised(out.dist, {(u - out.cx) / out.fx, (v - out.cy) / out.fy});
+        const std::size_t i = static_cast<std::size_t>(v) * out.width + u;
+        if (!p) continue;
+        und[i] = {out.fx * p->x() + out.cx, out.fy * p->y() + out.cy};
+        ok[i] = true;
+        u0 = std::min(u0, und[i].x());
+        u1 = std::max(u1, und[i].x());
+        v0 = std::min(v0, und[i].y());
+        v1 = std::max(v1, und[i].y());
+      }
+    }
+    // At most 2x the output on each side: stronger distortion leaves the rim black.
+    u0 = std::max(u0, -0.5 * out.width);
+    v0 = std::max(v0, -0.5 * out.height);
+    u1 = std::min(u1, 1.5 * out.width);
+    v1 = std::min(v1, 1.5 * out.height);
+    ou = std::floor(u0) - 2.0;
+    ov = std::floor(v0) - 2.0;
+    rw = static_cast<int>(std::ceil(u1 - ou)) + 3;
+    rh = static_cast<int>(std::ceil(v1 - ov)) + 3;
+    for (int v = 0; v < out.height; ++v) {
+      for (int u = 0; u < out.width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * out.width + u;
+        map_x.at<float>(v, u) = ok[i] ? static_cast<float>(und[i].x() - ou) : -1e6f;
+        map_y.at<float>(v, u) = ok[i] ? static_cast<float>(und[i].y() - ov) : -1e6f;
+      }
+    }
+  }
+
+  // Pixel coordinates in the fine (supersampled) render of an output pinhole coordinate.
+  Eigen::Vector2d fine_px(const Eigen::Vector2d& pinhole) const {
+    return {ss * (pinhole.x() - ou + 0.5) - 0.5, ss * (pinhole.y() - ov + 0.5) - 0.5};
+  }
+
+  void setup_gl() {
+    ctx = render::make_default_context();
+    target = std::make_unique<render::RenderTarget>(rw * ss, rh * ss, scene.camera.msaa_samples);
+    colour.build(render::kColourVertexShader, render::kColourFragmentShader);
+    id.build(render::kIdVertexShader, render::kIdFragmentShader);
+    world_mesh.upload(build_static(scene));
+    leader_mesh.upload(build_leader(scene.leader));
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_CULL_FACE);
+    fine.create(rh * ss, rw * ss, CV_32FC3);
+  }
+
+  void set_lights(double t) {
+    const std::vector<LightState> lights = lights_at(scene.lighting, t);
+    Eigen::Vector3f ambient = Eigen::Vector3f::Zero();
+    std::vector<float> dir, dir_rgb, pos, pos_rgb;
+    for (const LightState& l : lights) {
+      const Eigen::Vector3f c = l.rgb.cast<float>();
+      if (l.type == "ambient") {
+        ambient += c;
+      } else if (l.type == "directional") {
+        dir.insert(dir.end(), {float(l.direction.x()), float(l.direction.y()), float(l.direction.z())});
+        dir_rgb.insert(dir_rgb.end(), {c.x(), c.y(), c.z()});
+      } else {
+        pos.insert(pos.end(), {float(l.position.x()), float(l.position.y()), float(l.position.z())});
+        pos_rgb.insert(pos_rgb.end(), {c.x(), c.y(), c.z()});
+      }
+    }
+    glUniform3fv(colour.ambient, 1, ambient.data());
+    const auto nd = static_cast<GLsizei>(dir.size() / 3), np = static_cast<GLsizei>(pos.size() / 3);
+    glUniform1i(colour.n_dir, nd);
+    glUniform1i(colour.n_point, np);
+    if (nd > 0) {
+      glUniform3fv(colour.dir, nd, dir.data());
+      glUniform3fv(colour.dir_rgb, nd, dir_rgb.data());
+    }
+    if (np > 0) {
+      glUniform3fv(colour.point_pos, np, pos.data());
+      glUniform3fv(colour.point_rgb, np, pos_rgb.data());
+    }
+  }
+
+  // Labels, and the checker's sample points in fine-render pixels for the id test.
+  FrameLabels make_labels(const RenderState& st, std::vector<Eigen::Vector2d>* samples_fine,
+                          int* n_samples) const {
+    FrameLabels L;
+    L.t = st.t;
+    L.intrinsics = out;
+    L.leader = st.leader;
+    L.follower = st.follower;
+    const Eigen::Isometry3d T_world_camera = camera_pose_world(st.follower, scene.follower);
+    const Eigen::Isometry3d T_cw = T_world_camera.inverse();
+    L.T_camera_world = T_cw.matrix();
+    const IdentifierGeometry g = identifier_geometry(st.leader, scene.leader);
+    L.identifier_centre_world = g.centre;
+    L.relative = world_to_follower(st.follower, half_length(scene.follower), g.centre.head<2>());
+    L.centre_px = project_camera_point(out, T_cw * g.centre);
+    std::array<Eigen::Vector2d, 9> grid;
+    bool all = true;
+    for (std::size_t i = 0; i < 9; ++i) {
+      const auto p = project_camera_point(out, T_cw * g.grid[i]);
+      if (!p) {
+        all = false;
+        break;
+      }
+      grid[i] = *p;
+    }
+    if (all) {
+      L.grid_px = grid;
+      double sum = 0.0;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+          const std::size_t i = static_cast<std::size_t>(3 * r + c);
+          if (c < 2) sum += (grid[i + 1] - grid[i]).norm();
+          if (r < 2) sum += (grid[i + 3] - grid[i]).norm();
+        }
+      }
+      L.block_px = sum / 12.0;
+    }
+    // Sample the checker on a regular grid of cell centres: a sample counts as seen if
+    // it is in front of the camera, inside the output image and (when drawn) its pixel
+    // shows identifier geometry.
+    const bool facing = (T_world_camera.translation() - g.centre).dot(g.normal) > 0.0;
+    int inside = 0;
+    const int n = kOcclusionGrid;
+    if (samples_fine != nullptr) samples_fine->clear();
+    for (int r = 0; r < n && facing; ++r) {
+      for (int c = 0; c < n; ++c) {
+        const double a = (2.0 * (c + 0.5) / n - 1.0) * g.block_m, b = (2.0 * (r + 0.5) / n - 1.0) * g.block_m;
+        const Eigen::Vector3d pc = T_cw * (g.centre + a * g.right + b * g.up);
+        if (pc.z() <= kNear) continue;
+        const auto px = project_camera_point(out, pc);
+        if (!px || px->x() < -0.5 || px->y() < -0.5 || px->x() > out.width - 0.5 || px->y() > out.height - 0.5)
+          continue;
+        ++inside;
+        if (samples_fine != nullptr) {
+          samples_fine->push_back(
+              fine_px({out.fx * pc.x() / pc.z() + out.cx, out.fy * pc.y() / pc.z() + out.cy}));
+        }
+      }
+    }
+    *n_samples = n * n;
+    L.occluded_fraction = 1.0 - static_cast<double>(inside) / (n * n);
+    const bool centre_in = L.centre_px && L.centre_px->x() >= -0.5 && L.centre_px->y() >= -0.5 &&
+                           L.centre_px->x() <= out.width - 0.5 && L.centre_px->y() <= out.height - 0.5;
+    L.visible = facing && centre_in && L.occluded_fraction <= 0.5;
+    return L;
+  }
+};
+
+Renderer::Renderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.scene = scene;
+  m.out = resolve_intrinsics(scene.camera);
+  m.ss = scene.camera.supersample;
+  if (m.ss < 1 || m.ss > 4) throw std::invalid_argument("camera.supersample: must be in 1..4");
+  const int ms = scene.camera.msaa_samples;
+  if (ms != 1 && ms != 2 && ms != 4) throw std::invalid_argument("camera.msaa_samples: allowed 1, 2, 4");
+  int n_dir = 0, n_point = 0;
+  for (const Light& l : scene.lighting.lights) {
+    n_dir += l.type == "directional";
+    n_point += l.type == "point";
+  }
+  if (n_dir > render::kMaxLights || n_point > render::kMaxLights) {
+    throw std::invalid_argument("lighting.lights: at most " + std::to_string(render::kMaxLights) +
+                                " directional and " + std::to_string(render::kMaxLights) + " point lights");
+  }
+  m.setup_distortion();
+  m.setup_gl();
+}
+
+Renderer::~Renderer() {
+  if (impl_ && impl_->ctx) {
+    impl_->ctx->make_current();
+    impl_->world_mesh.release();
+    impl_->leader_mesh.release();
+    if (impl_->colour.id != 0) glDeleteProgram(impl_->colour.id);
+    if (impl_->id.id != 0) glDeleteProgram(impl_->id.id);
+    impl_->target.reset();
+  }
+}
+
+const Intrinsics& Renderer::intrinsics() const { return impl_->out; }
+
+std::string Renderer::gl_description() const {
+  impl_->ctx->make_current();
+  return impl_->ctx->backend() + ": " + reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + " | " +
+         reinterpret_cast<const char*>(glGetString(GL_VERSION));
+}
+
+FrameLabels Renderer::labels(const RenderState& state) const {
+  int n = 0;
+  return impl_->make_labels(state, nullptr, &n);
+}
+
+const RenderOutput& Renderer::render(const RenderState& st) {
+  Impl& m = *impl_;
+  m.ctx->make_current();
+  std::vector<Eigen::Vector2d> samples;
+  int n_samples = 0;
+  FrameLabels labels = m.make_labels(st, &samples, &n_samples);
+
+  const Eigen::Isometry3d T_world_camera = camera_pose_world(st.follower, m.scene.follower);
+  const double s = m.ss;
+  const Eigen::Matrix4d P = gl_projection(s * m.out.fx, s * m.out.fy, s * (m.out.cx - m.ou + 0.5) - 0.5,
+                                          s * (m.out.cy - m.ov + 0.5) - 0.5, m.rw * m.ss, m.rh * m.ss);
+  const Eigen::Matrix4f clip = to_gl(P * T_world_camera.inverse().matrix());
+  const Eigen::Vector3f cam = T_world_camera.translation().cast<float>();
+
+  const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
+  const Eigen::Matrix4f model = to_gl(leader_model(st.leader));
+  // The leader first: it is nearest, so the floor behind it fails the early depth test.
+  auto draw = [&](const Program& prog) {
+    glUseProgram(prog.id);
+    glUniformMatrix4fv(prog.clip, 1, GL_FALSE, clip.data());
+    glUniformMatrix4fv(prog.model, 1, GL_FALSE, model.data());
+    glBindVertexArray(m.leader_mesh.vao);
+    glDrawArrays(GL_TRIANGLES, 0, m.leader_mesh.count);
+    glUniformMatrix4fv(prog.model, 1, GL_FALSE, identity.data());
+    glBindVertexArray(m.world_mesh.vao);
+    glDrawArrays(GL_TRIANGLES, 0, m.world_mesh.count);
+  };
+
+  m.target->bind_colour();
+  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glUseProgram(m.colour.id);
+  m.set_lights(st.t);
+  glUniform3fv(m.colour.camera_pos, 1, cam.data());
+  draw(m.colour);
+
+  // Id pass, only over the rectangle that holds the checker's sample points (GL window
+  // rows are image rows here, see gl_projection).
+  if (!samples.empty()) {
+    double a0 = 1e30, b0 = 1e30, a1 = -1e30, b1 = -1e30;
+    for (const Eigen::Vector2d& p : samples) {
+      a0 = std::min(a0, p.x());
+      b0 = std::min(b0, p.y());
+      a1 = std::max(a1, p.x());
+      b1 = std::max(b1, p.y());
+    }
+    const int fw = m.target->width(), fh = m.target->height();
+    const int x0 = std::clamp(static_cast<int>(std::floor(a0)), 0, fw);
+    const int y0 = std::clamp(static_cast<int>(std::floor(b0)), 0, fh);
+    const int x1 = std::clamp(static_cast<int>(std::ceil(a1)) + 1, 0, fw);
+    const int y1 = std::clamp(static_cast<int>(std::ceil(b1)) + 1, 0, fh);
+    int seen = 0;
+    if (x1 > x0 && y1 > y0) {
+      m.target->bind_id(x0, y0, x1, y1);
+      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+      draw(m.id);
+      const int w = x1 - x0, h = y1 - y0;
+      m.id_buf.resize(static_cast<std::size_t>(w) * h);
+      m.target->read_id(x0, y0, w, h, m.id_buf.data());
+      for (const Eigen::Vector2d& p : samples) {
+        const int px = std::clamp(static_cast<int>(std::lround(p.x())), x0, x1 - 1);
+        const int py = std::clamp(static_cast<int>(std::lround(p.y())), y0, y1 - 1);
+        seen += m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] > 127;
+      }
+    }
+    labels.occluded_fraction = 1.0 - static_cast<double>(seen) / n_samples;
+    labels.visible = labels.visible && labels.occluded_fraction <= 0.5;
+  }
+  m.target->read_rgb(m.fine.ptr<float>());
+
+  const cv::Mat* undist = &m.fine;
+  if (m.ss > 1) {
+    cv::resize(m.fine, m.undistorted, cv::Size(m.rw, m.rh), 0, 0, cv::INTER_AREA);
+    undist = &m.undistorted;
+  }
+  if (m.needs_remap()) {
+    m.output.radiance.create(m.out.height, m.out.width, CV_32FC3);
+    cv::remap(*undist, m.output.radiance, m.map_x, m.map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+              cv::Scalar::all(0));
+  } else if (m.ss > 1) {
+    m.output.radiance = m.undistorted;
+  } else {
+    m.output.radiance = m.fine;
+  }
+  m.output.labels = std::move(labels);
+  return m.output;
+}
+
+}  // namespace lfsim::sim

@@ -1,0 +1,101 @@
+#include "render/shaders.hpp"
+
+namespace lfsim::sim::render {
+
+// Positions are transformed by u_model (leader body; identity for the static world) and
+// then by u_clip_from_world = P * T_camera_world, P the pinhole projection of
+// docs/rendering.md acting on OpenCV camera coordinates (w_clip = z_camera).
+//
+// Lambertian surfaces: radiance = albedo * pattern * irradiance, with the 1/pi folded
+// into the light intensities. Irradiance is evaluated per vertex (Gouraud): exact for
+// ambient and directional light on planar faces, which is all of the scene but the
+// wheels and spheres; point lights are interpolated across faces, which the mesh
+// tessellates finely enough (render/mesh.cpp) for a smooth fall-off. Normals are
+// turned towards the camera: every surface is two-sided and nothing is culled.
+const char* const kColourVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_albedo;
+layout(location = 3) in vec2 a_uv;
+layout(location = 4) in vec2 a_mat;
+uniform mat4 u_model;
+uniform mat4 u_clip_from_world;
+uniform vec3 u_camera_pos;
+uniform vec3 u_ambient;
+uniform int u_n_dir;
+uniform vec3 u_dir[8];
+uniform vec3 u_dir_rgb[8];
+uniform int u_n_point;
+uniform vec3 u_point_pos[8];
+uniform vec3 u_point_rgb[8];
+out vec3 v_colour;
+out vec2 v_uv;
+flat out vec2 v_mat;
+void main() {
+  vec4 w = u_model * vec4(a_pos, 1.0);
+  vec3 n = normalize(mat3(u_model) * a_normal);
+  if (dot(n, u_camera_pos - w.xyz) < 0.0) n = -n;
+  vec3 e = u_ambient;
+  for (int i = 0; i < u_n_dir; ++i) e += u_dir_rgb[i] * max(0.0, -dot(n, u_dir[i]));
+  for (int i = 0; i < u_n_point; ++i) {
+    vec3 l = u_point_pos[i] - w.xyz;
+    float d2 = dot(l, l);
+    e += u_point_rgb[i] * (max(0.0, dot(n, l)) * inversesqrt(d2) / d2);
+  }
+  v_colour = a_albedo * e;
+  v_uv = a_uv;
+  v_mat = a_mat;
+  gl_Position = u_clip_from_world * w;
+}
+)";
+
+// Patterns are procedural in surface metres (no textures, no samplers).
+const char* const kColourFragmentShader = R"(#version 330 core
+in vec3 v_colour;
+in vec2 v_uv;
+flat in vec2 v_mat;
+layout(location = 0) out vec3 o_radiance;
+
+float hash(vec2 c) { return fract(sin(dot(c, vec2(12.9898, 78.233))) * 43758.5453); }
+
+void main() {
+  int pattern = int(v_mat.x + 0.5);
+  float period = v_mat.y;
+  float g = 1.0;
+  if (pattern == 1) {  // tiles: 4 % grout lines, +-8 % per-tile variation
+    vec2 q = v_uv / period;
+    vec2 f = fract(q);
+    g = min(f.x, f.y) < 0.04 ? 0.45 : 0.92 + 0.16 * hash(floor(q));
+  } else if (pattern == 2) {  // carpet: 4 mm fibre noise on a coarse mottle
+    g = (0.8 + 0.4 * hash(floor(v_uv / 0.004))) * (0.9 + 0.2 * hash(floor(v_uv / period)));
+  } else if (pattern == 3) {  // wood: staggered planks (period long, period/4 wide), grain
+    float w = 0.25 * period;
+    float row = floor(v_uv.y / w);
+    float x = v_uv.x + period * hash(vec2(row, 7.0));
+    float grain = 0.9 + 0.1 * sin(v_uv.y * 300.0 + 4.0 * sin(x * 9.0 + row));
+    g = (fract(x / period) < 0.01 || fract(v_uv.y / w) < 0.04)
+            ? 0.55 : (0.8 + 0.35 * hash(vec2(row, floor(x / period)))) * grain;
+  }
+  o_radiance = v_colour * g;
+}
+)";
+
+const char* const kIdVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 4) in vec2 a_mat;
+uniform mat4 u_model;
+uniform mat4 u_clip_from_world;
+flat out float v_id;
+void main() {
+  v_id = int(a_mat.x + 0.5) == 4 ? 1.0 : 0.0;
+  gl_Position = u_clip_from_world * (u_model * vec4(a_pos, 1.0));
+}
+)";
+
+const char* const kIdFragmentShader = R"(#version 330 core
+flat in float v_id;
+layout(location = 0) out float o_id;
+void main() { o_id = v_id; }
+)";
+
+}  // namespace lfsim::sim::render

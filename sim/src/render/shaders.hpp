@@ -1,0 +1,15 @@
+// GLSL 3.30 sources of the renderer's two programs (docs/rendering.md, "Lighting").
+#pragma once
+
+namespace lfsim::sim::render {
+
+inline constexpr int kMaxLights = 8;  // per type (directional, point)
+
+// Colour pass: linear radiance.
+extern const char* const kColourVertexShader;
+extern const char* const kColourFragmentShader;
+// Id pass: 1 on identifier-checker fragments, 0 elsewhere.
+extern const char* const kIdVertexShader;
+extern const char* const kIdFragmentShader;
+
+}  // namespace lfsim::sim::render
