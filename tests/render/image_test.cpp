@@ -1,0 +1,216 @@
+// The rendered image against its labels: the identifier's saddle point, the pinhole
+// projection of markers, occlusion, lighting, determinism.
+#include "render_test_util.hpp"
+
+#include "lfsim/sim/geometry.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+namespace lfsim::sim {
+namespace {
+
+// cornerSubPix on a saddle whose edges are integrated over 4 MSAA samples x 2x2
+// supersampling (16 samples per pixel) and, with distortion, bilinearly remapped:
+// edge positions are quantised to 1/8 px, which bounds the saddle error well inside this.
+constexpr double kSaddleTolPx = 0.1;
+// A fronto-parallel square's centroid is the projection of its centre. With 4 MSAA
+// samples x 4x4 supersampling an axis-aligned edge is quantised to 1/16 px, so the
+// centroid (mean of two opposite edges) is off by at most 1/16 px.
+constexpr double kMarkerTolPx = 0.0625;
+
+// Red minus green of the radiance: +1 on red blocks, -1 on green, a saddle at the centre.
+cv::Mat red_minus_green(const cv::Mat& radiance) {
+  std::vector<cv::Mat> ch;
+  cv::split(radiance, ch);
+  cv::Mat d = ch[0] - ch[1];
+  return d;
+}
+
+cv::Point2f saddle(const cv::Mat& radiance, const Eigen::Vector2d& guess, double block_px) {
+  std::vector<cv::Point2f> pts{cv::Point2f(static_cast<float>(guess.x()), static_cast<float>(guess.y()))};
+  cv::Mat img = red_minus_green(radiance);
+  const int win = std::max(2, static_cast<int>(0.6 * block_px));
+  cv::cornerSubPix(img, pts, cv::Size(win, win), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
+  return pts[0];
+}
+
+TEST(Image, SaddlePointMatchesCentreLabel) {
+  for (bool distorted : {false, true}) {
+    Scene s = test::small_scene(320, 240);
+    s.camera.supersample = 2;
+    s.camera.msaa_samples = 4;
+    if (distorted) s.camera.dist = {-0.25, 0.08, 0.001, -0.001, 0.0};
+    s.leader.identifier.block_size_m = 0.05;
+    Renderer r(s);
+    struct Case {
+      double range, lateral, heading;
+    };
+    for (const Case c : {Case{0.6, 0.0, 0.0}, Case{1.0, 0.1, 0.2}, Case{1.5, -0.35, -0.3}, Case{0.8, 0.25, 0.5},
+                         Case{2.2, 0.3, 0.0}}) {
+      SCOPED_TRACE(::testing::Message() << "distorted " << distorted << " range " << c.range << " lateral "
+                                        << c.lateral << " heading " << c.heading);
+      const Pose2 follower{0.0, 0.0, 0.0};
+      const Pose2 leader{c.range + 0.3, c.lateral, c.heading};
+      const RenderOutput& out = r.render({0.0, leader, follower});
+      ASSERT_TRUE(out.labels.visible);
+      ASSERT_GT(out.labels.block_px, 6.0);
+      const Eigen::Vector2d centre = *out.labels.centre_px;
+      // Start 1.5 px off so that the refinement has something to do.
+      const cv::Point2f p = saddle(out.radiance, centre + Eigen::Vector2d(1.5, -1.0), out.labels.block_px);
+      EXPECT_NEAR(p.x, centre.x(), kSaddleTolPx);
+      EXPECT_NEAR(p.y, centre.y(), kSaddleTolPx);
+    }
+  }
+}
+
+TEST(Image, IdentifierLayoutAsSeenFromBehind) {
+  Scene s = test::small_scene(160, 120, 0.9);
+  Renderer r(s);
+  const RenderOutput& out = r.render(test::start_state(s));
+  const auto& g = *out.labels.grid_px;
+  auto at = [&](const Eigen::Vector2d& p) {
+    return out.radiance.at<cv::Vec3f>(static_cast<int>(std::lround(p.y())), static_cast<int>(std::lround(p.x())));
+  };
+  auto mid = [&](int a, int b) { return at(0.5 * (g[static_cast<std::size_t>(a)] + g[static_cast<std::size_t>(b)])); };
+  EXPECT_GT(mid(0, 4)[1], 2 * mid(0, 4)[0]);  // top left green
+  EXPECT_GT(mid(1, 5)[0], 2 * mid(1, 5)[1]);  // top right red
+  EXPECT_GT(mid(3, 7)[0], 2 * mid(3, 7)[1]);  // bottom left red
+  EXPECT_GT(mid(4, 8)[1], 2 * mid(4, 8)[0]);  // bottom right green
+}
+
+// Small bright squares facing a level camera on a black background: each one's
+// intensity centroid must be the pinhole projection of its centre.
+TEST(Image, MarkerCentroidsArePinholeProjections) {
+  Scene s = test::small_scene(320, 240);
+  s.camera.supersample = 4;
+  s.camera.fx = 300.0;
+  s.camera.fy = 290.0;
+  s.camera.cx = 161.3;
+  s.camera.cy = 117.8;
+  s.follower.camera.tilt_deg = 0.0;
+  s.follower.camera.height_m = 0.3;
+  s.world.walls = false;
+  s.world.floor = {"plain", {0.0, 0.0, 0.0}, 1.0};
+  s.leader.start = {-5.0, 0.0, 0.0};  // behind the camera
+  s.lighting.lights = {Light{"ambient", {0, 0, -1}, {0, 0, 2}, 1.0, 6500.0}};
+  const std::vector<Eigen::Vector3d> centres{{1.5, 0.0, 0.3}, {1.2, 0.35, 0.45}, {2.0, -0.6, 0.1}, {1.0, -0.2, 0.42}};
+  for (const Eigen::Vector3d& c : centres) {
+    // A 3 cm square, 1 mm thick, in a plane x = const (parallel to the image plane).
+    s.distractors.push_back({"plate", {c.x(), c.y(), c.z()}, {0.001, 0.03, 0.03}, {1.0, 1.0, 1.0}});
+  }
+  Renderer r(s);
+  const RenderOutput& out = r.render(test::start_state(s));
+  const Eigen::Isometry3d T_cw = Eigen::Isometry3d(out.labels.T_camera_world);
+  for (const Eigen::Vector3d& c : centres) {
+    SCOPED_TRACE(c.transpose());
+    // The visible face is the one nearer the camera.
+    const Eigen::Vector3d face = c - Eigen::Vector3d(0.0005, 0, 0);
+    const Eigen::Vector2d p = *project_camera_point(r.intrinsics(), T_cw * face);
+    const int x0 = static_cast<int>(p.x()) - 12, y0 = static_cast<int>(p.y()) - 12;
+    double sw = 0, su = 0, sv = 0;
+    for (int v = y0; v < y0 + 25; ++v) {
+      for (int u = x0; u < x0 + 25; ++u) {
+        const double w = out.radiance.at<cv::Vec3f>(v, u)[1];
+        sw += w;
+        su += w * u;
+        sv += w * v;
+      }
+    }
+    ASSERT_GT(sw, 10.0);
+    EXPECT_NEAR(su / sw, p.x(), kMarkerTolPx);
+    EXPECT_NEAR(sv / sw, p.y(), kMarkerTolPx);
+  }
+}
+
+TEST(Image, OcclusionByAnObstacle) {
+  Scene s = test::small_scene(160, 120, 1.2);
+  {
+    Renderer r(s);
+    EXPECT_DOUBLE_EQ(r.render(test::start_state(s)).labels.occluded_fraction, 0.0);
+  }
+  // The checker spans y in [-0.04, 0.04] seen from x < 0.85; a box at x = 0.5 covering
+  // y < 0 (seen from the camera on the axis) hides about half of it.
+  Obstacle half;
+  half.pose = {0.5, -0.1, 0.0};
+  half.size = {0.02, 0.2};
+  half.height = 0.4;
+  s.world.obstacles = {half};
+  {
+    Renderer r(s);
+    const FrameLabels L = r.render(test::start_state(s)).labels;
+    EXPECT_GT(L.occluded_fraction, 0.35);
+    EXPECT_LT(L.occluded_fraction, 0.65);
+  }
+  Obstacle full = half;
+  full.pose = {0.5, 0.0, 0.0};
+  full.size = {0.02, 0.4};
+  s.world.obstacles = {full};
+  {
+    Renderer r(s);
+    const FrameLabels L = r.render(test::start_state(s)).labels;
+    EXPECT_DOUBLE_EQ(L.occluded_fraction, 1.0);
+    EXPECT_FALSE(L.visible);
+    // Without drawing, only the image border counts.
+    EXPECT_DOUBLE_EQ(r.labels(test::start_state(s)).occluded_fraction, 0.0);
+  }
+}
+
+TEST(Image, OutOfViewIsNotVisible) {
+  Scene s = test::small_scene(160, 120);
+  Renderer r(s);
+  // 1 m ahead, 3 m to the left: far outside a 60 degree field of view.
+  const FrameLabels L = r.render({0.0, {1.0, 3.0, 0.0}, {0.0, 0.0, 0.0}}).labels;
+  EXPECT_FALSE(L.visible);
+  EXPECT_DOUBLE_EQ(L.occluded_fraction, 1.0);
+  // Leader turned round: the plate faces away from the camera.
+  const FrameLabels back = r.render({0.0, {1.0, 0.0, M_PI}, {0.0, 0.0, 0.0}}).labels;
+  EXPECT_FALSE(back.visible);
+}
+
+TEST(Image, LightingScheduleScalesRadiance) {
+  Scene s = test::small_scene(160, 120);
+  s.lighting.schedule = {LightingEvent{1.0, 0.5, 0.0, 2.0}, LightingEvent{5.0, 1.0, 3000.0, 0.0}};
+  Renderer r(s);
+  const cv::Vec3f p0 = r.render(test::start_state(s, 0.0)).radiance.clone().at<cv::Vec3f>(110, 80);
+  const cv::Vec3f p2 = r.render(test::start_state(s, 2.0)).radiance.clone().at<cv::Vec3f>(110, 80);
+  const cv::Vec3f p4 = r.render(test::start_state(s, 4.0)).radiance.clone().at<cv::Vec3f>(110, 80);
+  const cv::Vec3f p6 = r.render(test::start_state(s, 6.0)).radiance.clone().at<cv::Vec3f>(110, 80);
+  ASSERT_GT(p0[1], 0.05f);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(p2[k] / p0[k], 0.75, 1e-5);  // half-way down the ramp to 0.5
+    EXPECT_NEAR(p4[k] / p0[k], 0.5, 1e-5);
+  }
+  // Back to full intensity at 3000 K: the floor turns warm.
+  const Eigen::Vector3d c = colour_temperature_rgb(3000.0).cwiseQuotient(colour_temperature_rgb(5500.0));
+  EXPECT_NEAR(p6[0] / p0[0], c.x(), 1e-4);
+  EXPECT_NEAR(p6[2] / p0[2], c.z(), 1e-4);
+}
+
+// Determinism: llvmpipe's results depend only on the Mesa/LLVM build and the CPU's
+// vector width, so two renders in one process give the same bytes, and the golden hash
+// below holds for the renderer string it names (Debian 12's Mesa 22.3.6, LLVM 15).
+TEST(Image, DeterministicAndGolden) {
+  Scene s = test::small_scene(160, 120);
+  s.distractors.push_back({"sphere", {1.4, 0.3, 0.1}, {0.1, 0.1, 0.1}, {0.05, 0.6, 0.05}});
+  s.camera.dist = {-0.2, 0.05, 0, 0, 0};
+  Renderer a(s), b(s);
+  const RenderState st{0.5, {1.0, 0.05, 0.1}, {0.0, 0.0, 0.0}};
+  const cv::Mat ia = a.render(st).radiance.clone();
+  const cv::Mat ib = b.render(st).radiance.clone();
+  const cv::Mat ia2 = a.render(st).radiance.clone();
+  EXPECT_EQ(test::fnv1a(ia), test::fnv1a(ib));
+  EXPECT_EQ(test::fnv1a(ia), test::fnv1a(ia2));
+  const std::string gl = a.gl_description();
+  if (gl.find("llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6") == std::string::npos) {
+    GTEST_SKIP() << "golden hash recorded on Mesa 22.3.6 llvmpipe; this is " << gl;
+  }
+  constexpr std::uint64_t kGolden = 8553278159466436288ull;
+  EXPECT_EQ(test::fnv1a(test::srgb8(ia)), kGolden);
+}
+
+}  // namespace
+}  // namespace lfsim::sim
