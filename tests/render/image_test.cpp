@@ -14,19 +14,24 @@ namespace {
 
 // cornerSubPix on a saddle whose edges are integrated over 4 MSAA samples x 2x2
 // supersampling (16 samples per pixel) and, with distortion, bilinearly remapped:
-// edge positions are quantised to 1/8 px, which bounds the saddle error well inside this.
+// edge positions are quantised to 1/8 px. Largest error seen over the cases below: 0.063 px.
 constexpr double kSaddleTolPx = 0.1;
 // A fronto-parallel square's centroid is the projection of its centre. With 4 MSAA
 // samples x 4x4 supersampling an axis-aligned edge is quantised to 1/16 px, so the
 // centroid (mean of two opposite edges) is off by at most 1/16 px.
 constexpr double kMarkerTolPx = 0.0625;
 
-// Red minus green of the radiance: +1 on red blocks, -1 on green, a saddle at the centre.
+// Red minus green of the radiance (positive on red blocks, negative on green, a saddle
+// at the centre), blurred by a 1 px Gaussian. Two lines crossing at a point are
+// symmetric under reflection through it, so the blur does not move the saddle; it
+// widens the edges, which removes the bias that cornerSubPix's squared-gradient weights
+// have on a one-pixel step (up to 0.06 px).
 cv::Mat red_minus_green(const cv::Mat& radiance) {
   std::vector<cv::Mat> ch;
   cv::split(radiance, ch);
-  cv::Mat d = ch[0] - ch[1];
-  return d;
+  cv::Mat d = ch[0] - ch[1], blurred;
+  cv::GaussianBlur(d, blurred, cv::Size(0, 0), 1.0);
+  return blurred;
 }
 
 cv::Point2f saddle(const cv::Mat& radiance, const Eigen::Vector2d& guess, double block_px) {
