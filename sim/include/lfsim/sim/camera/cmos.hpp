@@ -16,7 +16,9 @@
 namespace lfsim::sim {
 
 // The camera's own motion during one exposure, in the image: the pixel displacement of
-// the image centre from the start to the end of the exposure (linear motion blur).
+// the image centre from the start to the end of a NOMINAL exposure
+// (CameraOptics::exposure_s; linear motion blur). The model scales it by the actual
+// exposure time over the nominal one, so auto-exposure lengthens the blur in dim light.
 struct ImageMotion {
   double du_px = 0.0;
   double dv_px = 0.0;
@@ -28,6 +30,13 @@ const std::vector<std::string>& cmos_preset_names();
 // The full configuration of a named preset; throws std::invalid_argument naming the
 // preset and the allowed names if unknown.
 CmosConfig cmos_preset(const std::string& name);
+
+// Throws std::invalid_argument naming the first parameter out of its allowed range
+// (the ranges of docs/camera.md, the same the scene parser enforces).
+void validate(const CmosConfig& config);
+
+// Every parameter of `config`, keyed as in the scene file's `cmos:` section.
+nlohmann::json to_json(const CmosConfig& config);
 
 class CmosCamera {
  public:

@@ -1,0 +1,64 @@
+// The passes of the CMOS pipeline (cmos.cpp drives them). Kept apart so that tests and
+// benchmarks can reach single stages; nothing here is public API.
+#pragma once
+
+#include "lfsim/sim/camera/cmos_config.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace lfsim::sim::camera_detail {
+
+// Relative illumination V(x, y) of the vignetting stage, CV_32FC1 (all ones if disabled).
+cv::Mat vignetting_map(const VignettingStage& v, int width, int height);
+
+// Linear motion blur of a CV_32FC3 image: the mean of the image over a straight path of
+// displacement (du, dv) px centred on each pixel, sampled at 1-px steps along the major
+// axis (fractional end weights) with linear interpolation across the minor one; borders
+// replicate. Returns `src` itself when the path is shorter than 1 px.
+cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px);
+
+// Per-frame inputs of the sensor pass.
+struct SensorParams {
+  std::array<float, 9> response{};  // sensor colour response (identity if disabled)
+  float exposure = 1.0f;            // illumination_scale * time_scale
+  float gain = 1.0f;                // analog gain
+  bool bayer = true;
+  bool noise = true;
+  float full_well_e = 6000.0f;
+  float read_noise_e = 4.0f;
+  bool saturate = true;
+  bool adc = true;
+  int adc_bits = 10;
+  std::uint64_t noise_key = 0;  // stream_key(seed, frame, kSensorNoise)
+};
+
+// Sums of the raw samples per colour channel (after gain and ADC), for gray-world white
+// balance and auto-exposure metering.
+struct RawStats {
+  std::array<double, 3> sum{};
+  std::array<double, 3> count{};
+  double mean(int c) const { return count[static_cast<std::size_t>(c)] > 0 ? sum[static_cast<std::size_t>(c)] / count[static_cast<std::size_t>(c)] : 0.0; }
+};
+
+// Exposure, vignetting, colour response, mosaic, noise, saturation, gain and ADC in one
+// pass. `rgb`: CV_32FC3 linear R,G,B. `vignette`: CV_32FC1 of the same size.
+// Output, in units of full scale: Bayer on, a CV_32FC1 mosaic padded by one pixel on
+// every side (border mirrored, BORDER_REFLECT_101, which keeps each site's colour);
+// Bayer off, a CV_32FC3 R,G,B image.
+cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorParams& p, RawStats& stats);
+
+// Tone curve as a table over [0, 1]: index round(v * kToneSize) -> 8-bit code.
+constexpr int kToneSize = 16384;
+std::vector<std::uint8_t> tone_table(const ToneStage& t);
+
+// Bilinear demosaic (if `raw` is the padded mosaic), then rgb' = colour * rgb (white
+// balance folded into the colour-correction matrix), then the tone table; writes
+// CV_8UC3 B,G,R of size width x height.
+cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const std::array<float, 9>& colour,
+                 const std::vector<std::uint8_t>& tone);
+
+}  // namespace lfsim::sim::camera_detail
