@@ -10,3 +10,8 @@ target_link_libraries(lfsim_sim
   PRIVATE lfsim_options box2d::box2d yaml-cpp PkgConfig::OSMESA PkgConfig::SPNG glm::glm)
 target_compile_definitions(lfsim_sim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}"
                            LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+# The CMOS model's per-row loops vectorise only with a sqrt that need not set errno
+# (its arguments are never negative) and selects that need not preserve FP traps.
+# Neither flag changes a computed value.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/camera/pipeline.cpp
+                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

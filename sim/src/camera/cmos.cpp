@@ -313,6 +313,7 @@ cv::Mat CmosCamera::capture(const cv::Mat& radiance, double t, std::uint64_t fra
   p.adc = c.adc.enabled;
   p.adc_bits = c.adc.bits;
   p.noise_key = camera_detail::stream_key(s.seed, frame_index, camera_detail::Stream::kSensorNoise);
+  p.poisson_key = camera_detail::stream_key(s.seed, frame_index, camera_detail::Stream::kPoissonUniform);
   RawStats stats;
   const cv::Mat raw = camera_detail::sensor_pass(blurred, s.vignette, p, stats);
 

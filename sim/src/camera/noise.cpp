@@ -42,18 +42,18 @@ const GaussianTable& GaussianTable::instance() {
 }
 
 GaussianTable::GaussianTable() {
-  // q_[0] and q_[kBins] (-inf, +inf) are never read: the outer bins take tail().
   for (int i = 1; i < kBins; ++i)
     q_[static_cast<std::size_t>(i)] = static_cast<float>(inverse_normal_cdf(static_cast<double>(i) / kBins));
-}
-
-float GaussianTable::tail(std::uint32_t bin, std::uint32_t bits32) const {
-  constexpr int kFracBits = 32 - kBits;
-  const double frac =
-      (static_cast<double>(bits32 & ((1u << kFracBits) - 1u)) + 0.5) / static_cast<double>(1u << kFracBits);
-  // Lower tail: p = frac / kBins; the upper one by symmetry, which keeps p small and exact.
-  const double p = frac / kBins;
-  return static_cast<float>(bin == 0 ? inverse_normal_cdf(p) : -inverse_normal_cdf(1.0 / kBins - p));
+  // Outer bin (-inf, c], probability p = 1/kBins: its true second moment is
+  // E[z^2 | z < c] = 1 - c phi(c) / p; a flat density on [a, c] has (a^2 + a c + c^2) / 3.
+  // Solve for a < c.
+  const double p = 1.0 / kBins;
+  const double c = inverse_normal_cdf(p);
+  const double phi = std::exp(-0.5 * c * c) / std::sqrt(2 * std::numbers::pi);
+  const double m2 = 1.0 - c * phi / p;
+  const double a = 0.5 * (-c - std::sqrt(c * c - 4 * (c * c - 3 * m2)));
+  q_[0] = static_cast<float>(a);
+  q_[kBins] = static_cast<float>(-a);
 }
 
 }  // namespace lfsim::sim::camera_detail

@@ -1,12 +1,14 @@
 // Counter-based random numbers and fast Gaussian / Poisson samplers for the CMOS model.
 //
-// RNG scheme: the value for (seed, frame, stream, index) is the SplitMix64 output
-// function (Steele, Lea, Flood 2014; the mixer of java.util.SplittableRandom) applied to
-//   key(seed, frame, stream) + (index + 1) * 0x9E3779B97F4A7C15,
-// where key = mix(mix(seed ^ stream constant) + frame) (both through the same mixer).
-// That is the index-th output of a SplitMix64 stream started at `key`, which passes
-// BigCrush; any pixel of any frame is computable on its own, so a frame's noise depends
-// only on (seed, frame), never on the frames captured before it.
+// RNG scheme (counter-based: any sample of any frame is computable on its own, so a
+// frame's noise depends only on (seed, frame), never on the frames captured before it):
+//   keys  (k1, k2) = the two 32-bit halves of SplitMix64(SplitMix64(seed ^ stream) + frame)
+//   value h(i)     = P(P(i + k1) ^ k2), i = the sample's index in the frame,
+// with P = "lowbias32" (C. Wellons' integer hash, 2 multiplies, avalanche bias 0.17%).
+// P is a bijection, so the samples of one frame are all distinct; the two rounds with
+// independent keys make coincidences between frames as rare as between independent
+// 32-bit draws (a shared key + i offset in one round would make frames shifted copies).
+// 32-bit arithmetic so that the per-sample loop vectorises.
 #pragma once
 
 #include <array>
@@ -23,62 +25,74 @@ inline std::uint64_t mix64(std::uint64_t z) {
 
 constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
 
-// Streams keep the draws of different stages independent.
-enum class Stream : std::uint64_t { kSensorNoise = 0x6E6F697365ull };
+// Streams keep the draws of different uses independent.
+enum class Stream : std::uint64_t { kSensorNoise = 0x6E6F697365ull, kPoissonUniform = 0x706F6973736Full };
 
-inline std::uint64_t stream_key(std::uint64_t seed, std::uint64_t frame, Stream s) {
-  return mix64(mix64(seed ^ static_cast<std::uint64_t>(s)) + frame);
+struct StreamKey {
+  std::uint32_t k1 = 0, k2 = 0;
+};
+
+inline StreamKey stream_key(std::uint64_t seed, std::uint64_t frame, Stream s) {
+  const std::uint64_t k = mix64(mix64(seed ^ static_cast<std::uint64_t>(s)) + frame);
+  return {static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(k >> 32)};
 }
 
-inline std::uint64_t counter_hash(std::uint64_t key, std::uint64_t index) {
-  return mix64(key + (index + 1) * kGolden);
+inline std::uint32_t lowbias32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
+
+inline std::uint32_t counter_hash(StreamKey key, std::uint32_t index) {
+  return lowbias32(lowbias32(index + key.k1) ^ key.k2);
 }
 
 // Inverse of the standard normal CDF; Acklam's rational approximation refined by one
 // Halley step on erfc, |error| < 1e-14 over (0, 1).
 double inverse_normal_cdf(double p);
 
-// Standard normal from 32 random bits, by a piecewise-linear inverse CDF:
-// the top kBits bits pick one of 2^kBits equal-probability bins, the next 20 bits place
-// the draw linearly between the bin's quantiles. The two outermost bins (probability
-// 2^-11 together) use the exact inverse CDF, so the tails are right out to 6.2 sigma.
-// Approximation error: inside a bin the density is taken as flat; the resulting
-// distribution has variance 1 - 2.4e-7 and |CDF error| < 1e-7 (tests/camera/noise_test.cpp
-// computes both from the table exactly).
+// Standard normal from 32 random bits, by a piecewise-linear inverse CDF: the top
+// kBits bits pick one of 2^kBits equal-probability bins, the other 20 place the draw
+// linearly between the bin's edge quantiles (a flat density inside each bin). The two
+// outer bins, whose true range is unbounded, span [-4.0008, -3.4871] (and its mirror):
+// the end point is chosen so that the bin's second moment equals the true tail's, which
+// keeps the variance exact. Approximation error: tails cut at 4.0 sigma (true mass
+// beyond: 6.3e-5), variance and mean exact to float rounding, |CDF error| < 1e-4 in the
+// outer bins and < 1e-7 elsewhere; noise_test.cpp integrates the table to check it.
+// No branch, so the loop that calls it vectorises (gathers on AVX2).
 class GaussianTable {
  public:
   static constexpr int kBits = 12;
   static constexpr int kBins = 1 << kBits;
+  static constexpr int kFracBits = 32 - kBits;
 
   static const GaussianTable& instance();
 
-  // `bits32`: 32 uniform random bits.
-  float operator()(std::uint32_t bits32) const {
-    const std::uint32_t bin = bits32 >> (32 - kBits);
-    const float frac = static_cast<float>(bits32 & ((1u << (32 - kBits)) - 1u)) * kFracScale;
-    if (bin - 1u < static_cast<std::uint32_t>(kBins - 2)) {
-      return q_[bin] + (q_[bin + 1] - q_[bin]) * frac;
-    }
-    return tail(bin, bits32);
-  }
-
-  // Quantile at bin edge i / kBins, i in [1, kBins - 1] (for tests).
-  float quantile(int i) const { return q_[static_cast<std::size_t>(i)]; }
+  // Edge quantile i, i in [0, kBins]: Phi^-1(i / kBins) inside, the moment-matched
+  // end points at 0 and kBins.
+  const float* edges() const { return q_.data(); }
 
  private:
   GaussianTable();
-  float tail(std::uint32_t bin, std::uint32_t bits32) const;
-
-  static constexpr float kFracScale = 1.0f / static_cast<float>(1u << (32 - kBits));
   std::array<float, kBins + 1> q_{};
 };
+
+inline float gaussian(const float* edges, std::uint32_t bits32) {
+  constexpr float kFracScale = 1.0f / static_cast<float>(1u << GaussianTable::kFracBits);
+  const std::uint32_t bin = bits32 >> GaussianTable::kFracBits;
+  const float frac = static_cast<float>(bits32 & ((1u << GaussianTable::kFracBits) - 1u)) * kFracScale;
+  return edges[bin] + (edges[bin + 1] - edges[bin]) * frac;
+}
 
 // Poisson(lambda) sampler. Exact inversion of the CDF for lambda < kExactBelow (using
 // 32 uniform bits: resolution 2.3e-10 in probability); above it, the normal
 // approximation lambda + sqrt(lambda) z, which has the exact mean and variance and drops
 // the skewness 1/sqrt(lambda) (<= 0.25); its Kolmogorov distance to Poisson(lambda)
 // with continuity is about 0.1 / sqrt(lambda) (<= 0.025 at the switch).
-// The caller draws z; see CmosCamera's sensor pass, which folds read noise into the same z.
+// The caller draws z; the sensor pass folds read noise into the same z.
 constexpr double kPoissonExactBelow = 16.0;
 
 inline double poisson_inversion(double lambda, std::uint32_t bits32) {

@@ -7,6 +7,16 @@
 #include <numbers>
 #include <stdexcept>
 
+// The per-row loops are written to auto-vectorise; on x86-64 GCC also builds an AVX2
+// copy of each and picks one at load time. Results are bit-identical either way: no
+// FMA contraction (ISO C++ mode) and no reassociation, so each element sees the same
+// IEEE operations.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define LFSIM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define LFSIM_VECTOR_CLONES
+#endif
+
 namespace lfsim::sim::camera_detail {
 
 cv::Mat vignetting_map(const VignettingStage& v, int width, int height) {
@@ -42,7 +52,7 @@ namespace {
 
 // acc[i] += wa * a[i + ca] + wb * b[i + cb] over one row of 3-channel floats, with the
 // source column clamped to the image (replicated border).
-void accumulate_tap(float* acc, const float* a, const float* b, int width, int ca, int cb, float wa, float wb) {
+LFSIM_VECTOR_CLONES void accumulate_tap(float* acc, const float* a, const float* b, int width, int ca, int cb, float wa, float wb) {
   // Columns x with both x + ca and x + cb inside [0, width) need no clamping.
   const int lo = std::clamp(std::max(-ca, -cb), 0, width);
   const int hi = std::clamp(std::min(width - ca, width - cb), lo, width);
@@ -101,36 +111,6 @@ cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
 
 namespace {
 
-// One sensor sample: `s` is the exposed signal (fraction of full well) before noise.
-struct SampleOp {
-  const GaussianTable& gauss;
-  bool noise, saturate, adc;
-  float full_well, inv_full_well, read_var, read_sd, gain, levels, inv_levels;
-  std::uint64_t key;
-
-  float operator()(float s, std::uint64_t index) const {
-    s = std::max(s, 0.0f);
-    if (noise) {
-      const std::uint64_t h = counter_hash(key, index);
-      const float z = gauss(static_cast<std::uint32_t>(h));
-      const float lambda = s * full_well;
-      float e = 0.0f;
-      if (lambda >= static_cast<float>(kPoissonExactBelow)) {
-        // Shot and read noise are independent Gaussians here: one draw with the summed
-        // variance has the same distribution as two.
-        e = lambda + std::sqrt(lambda + read_var) * z;
-      } else {
-        e = static_cast<float>(poisson_inversion(lambda, static_cast<std::uint32_t>(h >> 32))) + read_sd * z;
-      }
-      s = e * inv_full_well;
-    }
-    if (saturate) s = std::min(s, 1.0f);
-    s *= gain;
-    if (adc) s = std::nearbyint(std::clamp(s, 0.0f, 1.0f) * levels) * inv_levels;
-    return s;
-  }
-};
-
 void mirror_border(cv::Mat& padded) {
   // Reflect-101 (index -1 -> 1): period-2 colour filter sites keep their colour.
   const int H = padded.rows, W = padded.cols;
@@ -143,82 +123,150 @@ void mirror_border(cv::Mat& padded) {
   std::copy_n(padded.ptr<float>(H - 3), W, padded.ptr<float>(H - 1));
 }
 
+// Branch-free clamp to [0, 1] (std::clamp's references keep GCC from vectorising).
+inline float unit(float v) {
+  v = v < 0.0f ? 0.0f : v;
+  return v > 1.0f ? 1.0f : v;
+}
+
+struct SensorRow {
+  const SensorParams& p;
+  const float* edges;  // Gaussian table
+  StreamKey key, poisson_key;
+  float levels, inv_levels;
+};
+
+// Exposed signal s[i] = V(i) * (coef_i . rgb_i) for n samples; the coefficient rows
+// cr/cg/cb hold the colour response of each sample's filter, pre-scaled by exposure.
+LFSIM_VECTOR_CLONES void row_signal(float* s, const float* rgb, const float* vig, const float* cr,
+                                    const float* cg, const float* cb, int n) {
+  for (int i = 0; i < n; ++i) s[i] = vig[i] * (cr[i] * rgb[3 * i] + cg[i] * rgb[3 * i + 1] + cb[i] * rgb[3 * i + 2]);
+}
+
+// Without a colour filter array: three samples per pixel, s[3i + c] = V(i) (M_c . rgb_i).
+LFSIM_VECTOR_CLONES void row_signal3(float* __restrict s, const float* __restrict rgb, const float* __restrict vig,
+                                     const std::array<float, 9>& m, int w) {
+  for (int i = 0; i < w; ++i) {
+    const float r = rgb[3 * i], g = rgb[3 * i + 1], b = rgb[3 * i + 2];
+    s[3 * i + 0] = vig[i] * (m[0] * r + m[1] * g + m[2] * b);
+    s[3 * i + 1] = vig[i] * (m[3] * r + m[4] * g + m[5] * b);
+    s[3 * i + 2] = vig[i] * (m[6] * r + m[7] * g + m[8] * b);
+  }
+}
+
+// Shot + read noise, saturation, gain and ADC on n samples of signal s (fraction of
+// full well), in place; `first` is the index of s[0] in the frame (the RNG counter).
+LFSIM_VECTOR_CLONES void row_sensor(float* s, float* sig, float* z, std::uint32_t* h, int n, std::uint32_t first,
+                                    const SensorRow& r) {
+  const SensorParams& p = r.p;
+  for (int i = 0; i < n; ++i) s[i] = s[i] < 0.0f ? 0.0f : s[i];
+  if (p.noise) {
+    const float fw = p.full_well_e, inv_fw = 1.0f / p.full_well_e, rv = p.read_noise_e * p.read_noise_e;
+    const float small = static_cast<float>(kPoissonExactBelow);
+    for (int i = 0; i < n; ++i) h[i] = counter_hash(r.key, first + static_cast<std::uint32_t>(i));
+    for (int i = 0; i < n; ++i) z[i] = gaussian(r.edges, h[i]);
+    // Large means: Poisson ~ N(lambda, lambda); with the independent read noise, one
+    // Gaussian of variance lambda + sigma_r^2 has the same distribution as the two.
+    int n_small = 0;
+    for (int i = 0; i < n; ++i) {
+      const float lambda = s[i] * fw;
+      sig[i] = lambda;
+      n_small += lambda < small ? 1 : 0;
+      s[i] = (lambda + std::sqrt(lambda + rv) * z[i]) * inv_fw;
+    }
+    // Small means (deep shadow): exact Poisson by inversion plus the read noise.
+    if (n_small > 0) {
+      for (int i = 0; i < n; ++i) {
+        if (sig[i] >= small) continue;
+        const std::uint32_t u = counter_hash(r.poisson_key, first + static_cast<std::uint32_t>(i));
+        const float electrons = static_cast<float>(poisson_inversion(sig[i], u));
+        s[i] = (electrons + p.read_noise_e * z[i]) * inv_fw;
+      }
+    }
+  }
+  if (p.saturate)
+    for (int i = 0; i < n; ++i) s[i] = s[i] > 1.0f ? 1.0f : s[i];
+  const float g = p.gain;
+  for (int i = 0; i < n; ++i) s[i] *= g;
+  if (p.adc) {
+    const float lv = r.levels, inv = r.inv_levels;
+    for (int i = 0; i < n; ++i) {
+      // v >= 0 after the clamp, so truncating v + 0.5 rounds to nearest.
+      const float v = unit(s[i]) * lv + 0.5f;
+      s[i] = static_cast<float>(static_cast<int>(v)) * inv;
+    }
+  }
+}
+
+// Sum of every other element starting at p[0], with independent partial sums (one
+// accumulator would serialise on the add latency).
+double strided_sum(const float* p, int n) {
+  double a[4] = {0, 0, 0, 0};
+  int i = 0;
+  for (; i + 6 < n; i += 8) {
+    a[0] += p[i];
+    a[1] += p[i + 2];
+    a[2] += p[i + 4];
+    a[3] += p[i + 6];
+  }
+  for (; i < n; i += 2) a[0] += p[i];
+  return (a[0] + a[1]) + (a[2] + a[3]);
+}
+
 }  // namespace
 
 cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorParams& p, RawStats& stats) {
   const int w = rgb.cols, h = rgb.rows;
   const float levels = static_cast<float>((1 << p.adc_bits) - 1);
-  const SampleOp op{GaussianTable::instance(),
-                    p.noise,
-                    p.saturate,
-                    p.adc,
-                    p.full_well_e,
-                    1.0f / p.full_well_e,
-                    p.read_noise_e * p.read_noise_e,
-                    p.read_noise_e,
-                    p.gain,
-                    levels,
-                    1.0f / levels,
-                    p.noise_key};
-  // Exposure folded into the response: raw_c = exposure * V * (M_c . rgb).
+  const SensorRow row_params{p, GaussianTable::instance().edges(), p.noise_key, p.poisson_key, levels, 1.0f / levels};
+  stats = {};
+  // Each sample's filter colour along a row: RGGB on even/odd rows, or R,G,B per pixel
+  // without a colour filter array (then a row has 3w samples).
+  const int n = p.bayer ? w : 3 * w;
   std::array<float, 9> m = p.response;
   for (float& v : m) v *= p.exposure;
-  stats = {};
-
-  if (p.bayer) {
-    cv::Mat raw(h + 2, w + 2, CV_32FC1);
-    for (int y = 0; y < h; ++y) {
-      const float* in = rgb.ptr<float>(y);
-      const float* vig = vignette.ptr<float>(y);
-      float* out = raw.ptr<float>(y + 1) + 1;
-      // RGGB: even rows R G R G..., odd rows G B G B...
-      const int c0 = (y & 1) ? 1 : 0, c1 = (y & 1) ? 2 : 1;
-      const float* m0 = &m[static_cast<std::size_t>(3 * c0)];
-      const float* m1 = &m[static_cast<std::size_t>(3 * c1)];
-      double sum0 = 0, sum1 = 0;
-      const std::uint64_t base = static_cast<std::uint64_t>(y) * static_cast<std::uint64_t>(w);
-      int x = 0;
-      for (; x + 1 < w; x += 2) {
-        const float* a = in + 3 * x;
-        const float s0 = vig[x] * (m0[0] * a[0] + m0[1] * a[1] + m0[2] * a[2]);
-        const float s1 = vig[x + 1] * (m1[0] * a[3] + m1[1] * a[4] + m1[2] * a[5]);
-        out[x] = op(s0, base + static_cast<std::uint64_t>(x));
-        out[x + 1] = op(s1, base + static_cast<std::uint64_t>(x + 1));
-        sum0 += out[x];
-        sum1 += out[x + 1];
+  std::vector<float> coef[2][3];
+  for (int parity = 0; parity < 2; ++parity)
+    for (int k = 0; k < 3; ++k) {
+      coef[parity][k].resize(static_cast<std::size_t>(w));
+      for (int i = 0; i < w; ++i) {
+        const int colour = parity == 0 ? (i & 1) : 1 + (i & 1);
+        coef[parity][k][static_cast<std::size_t>(i)] = m[static_cast<std::size_t>(3 * colour + k)];
       }
-      if (x < w) {
-        const float* a = in + 3 * x;
-        out[x] = op(vig[x] * (m0[0] * a[0] + m0[1] * a[1] + m0[2] * a[2]), base + static_cast<std::uint64_t>(x));
-        sum0 += out[x];
-      }
-      stats.sum[static_cast<std::size_t>(c0)] += sum0;
-      stats.sum[static_cast<std::size_t>(c1)] += sum1;
-      stats.count[static_cast<std::size_t>(c0)] += (w + 1) / 2;
-      stats.count[static_cast<std::size_t>(c1)] += w / 2;
     }
-    mirror_border(raw);
-    return raw;
-  }
+  std::vector<float> zbuf(static_cast<std::size_t>(n)), sigbuf(static_cast<std::size_t>(n));
+  std::vector<std::uint32_t> hbuf(static_cast<std::size_t>(n));
 
-  cv::Mat raw(h, w, CV_32FC3);
+  cv::Mat raw = p.bayer ? cv::Mat(h + 2, w + 2, CV_32FC1) : cv::Mat(h, w, CV_32FC3);
   for (int y = 0; y < h; ++y) {
     const float* in = rgb.ptr<float>(y);
     const float* vig = vignette.ptr<float>(y);
-    float* out = raw.ptr<float>(y);
-    const std::uint64_t base = 3 * static_cast<std::uint64_t>(y) * static_cast<std::uint64_t>(w);
-    for (int x = 0; x < w; ++x) {
-      const float* a = in + 3 * x;
-      for (int c = 0; c < 3; ++c) {
-        const float* mc = &m[static_cast<std::size_t>(3 * c)];
-        const float v = op(vig[x] * (mc[0] * a[0] + mc[1] * a[1] + mc[2] * a[2]),
-                           base + static_cast<std::uint64_t>(3 * x + c));
-        out[3 * x + c] = v;
-        stats.sum[static_cast<std::size_t>(c)] += v;
+    float* out = p.bayer ? raw.ptr<float>(y + 1) + 1 : raw.ptr<float>(y);
+    const auto& c = coef[y & 1];
+    if (p.bayer) {
+      row_signal(out, in, vig, c[0].data(), c[1].data(), c[2].data(), w);
+    } else {
+      row_signal3(out, in, vig, m, w);
+    }
+    const std::uint32_t first = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(n);
+    row_sensor(out, sigbuf.data(), zbuf.data(), hbuf.data(), n, first, row_params);
+    if (p.bayer) {
+      const int c0 = (y & 1) ? 1 : 0, c1 = (y & 1) ? 2 : 1;
+      stats.sum[static_cast<std::size_t>(c0)] += strided_sum(out, w);
+      stats.sum[static_cast<std::size_t>(c1)] += strided_sum(out + 1, w - 1);
+      stats.count[static_cast<std::size_t>(c0)] += (w + 1) / 2;
+      stats.count[static_cast<std::size_t>(c1)] += w / 2;
+    } else {
+      double sum[3] = {0, 0, 0};
+      for (int x = 0; x < w; ++x)
+        for (int k = 0; k < 3; ++k) sum[k] += out[3 * x + k];
+      for (int k = 0; k < 3; ++k) {
+        stats.sum[static_cast<std::size_t>(k)] += sum[k];
+        stats.count[static_cast<std::size_t>(k)] += w;
       }
     }
   }
-  for (auto& c : stats.count) c = static_cast<double>(w) * h;
+  if (p.bayer) mirror_border(raw);
   return raw;
 }
 
@@ -242,58 +290,71 @@ std::vector<std::uint8_t> tone_table(const ToneStage& t) {
 
 namespace {
 
-struct ColourOut {
-  const std::array<float, 9>& a;
-  const std::uint8_t* lut;
+// Bilinear demosaic of one RGGB row into planes r, g, b: at each site the missing
+// colours are the mean of the nearest samples of that colour (4-neighbours for G at R/B
+// sites, diagonals for B at R and R at B, the two along the row or column at G sites).
+// `c` points at the row's first sample in the padded mosaic of row stride W.
+LFSIM_VECTOR_CLONES void demosaic_row(const float* __restrict c, std::ptrdiff_t W, bool odd_row, int w,
+                                      float* __restrict r, float* __restrict g, float* __restrict b) {
+  const float* up = c - W;
+  const float* dn = c + W;
+  // Even rows R G R G: R sites at even x; odd rows G B G B: B sites at odd x.
+  float* __restrict same = odd_row ? b : r;   // the row's own non-green colour
+  float* __restrict other = odd_row ? r : b;  // the colour of the rows above and below
+  const int first_rb = odd_row ? 1 : 0;
+  for (int x = first_rb; x < w; x += 2) {
+    same[x] = c[x];
+    g[x] = 0.25f * (up[x] + dn[x] + c[x - 1] + c[x + 1]);
+    other[x] = 0.25f * (up[x - 1] + up[x + 1] + dn[x - 1] + dn[x + 1]);
+  }
+  for (int x = 1 - first_rb; x < w; x += 2) {
+    g[x] = c[x];
+    same[x] = 0.5f * (c[x - 1] + c[x + 1]);
+    other[x] = 0.5f * (up[x] + dn[x]);
+  }
+}
 
-  static int index(float v) {
-    return static_cast<int>(std::clamp(v, 0.0f, 1.0f) * static_cast<float>(kToneSize) + 0.5f);
+// rgb' = A rgb, then tone-table indices round(clamp(v, 0, 1) * kToneSize), written in
+// B, G, R order. `stride` is the distance between consecutive pixels in r/g/b.
+template <int stride>
+LFSIM_VECTOR_CLONES void colour_row(const float* __restrict r, const float* __restrict g, const float* __restrict b,
+                                    int w, const std::array<float, 9>& a, std::int32_t* __restrict idx) {
+  const float n = static_cast<float>(kToneSize);
+  const float a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5], a6 = a[6], a7 = a[7], a8 = a[8];
+  for (int x = 0; x < w; ++x) {
+    const float rv = r[stride * x], gv = g[stride * x], bv = b[stride * x];
+    const float ro = a0 * rv + a1 * gv + a2 * bv;
+    const float go = a3 * rv + a4 * gv + a5 * bv;
+    const float bo = a6 * rv + a7 * gv + a8 * bv;
+    idx[3 * x + 0] = static_cast<std::int32_t>(unit(bo) * n + 0.5f);
+    idx[3 * x + 1] = static_cast<std::int32_t>(unit(go) * n + 0.5f);
+    idx[3 * x + 2] = static_cast<std::int32_t>(unit(ro) * n + 0.5f);
   }
-  // Writes B, G, R.
-  void operator()(float r, float g, float b, std::uint8_t* out) const {
-    out[2] = lut[index(a[0] * r + a[1] * g + a[2] * b)];
-    out[1] = lut[index(a[3] * r + a[4] * g + a[5] * b)];
-    out[0] = lut[index(a[6] * r + a[7] * g + a[8] * b)];
-  }
-};
+}
+
+void tone_row(const std::int32_t* idx, int n, const std::uint8_t* lut, std::uint8_t* out) {
+  for (int i = 0; i < n; ++i) out[i] = lut[idx[i]];
+}
 
 }  // namespace
 
 cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const std::array<float, 9>& colour,
                  const std::vector<std::uint8_t>& tone) {
   cv::Mat out(height, width, CV_8UC3);
-  const ColourOut put{colour, tone.data()};
-  if (!bayer) {
-    for (int y = 0; y < height; ++y) {
-      const float* in = raw.ptr<float>(y);
-      std::uint8_t* o = out.ptr<std::uint8_t>(y);
-      for (int x = 0; x < width; ++x) put(in[3 * x], in[3 * x + 1], in[3 * x + 2], o + 3 * x);
-    }
-    return out;
-  }
-  // Bilinear demosaic of RGGB: at each site the missing colours are the mean of the
-  // nearest samples of that colour (4-neighbours for G at R/B sites, diagonals for B at
-  // R and R at B, the two along the row or column at G sites).
-  const std::ptrdiff_t W = raw.cols;
+  std::vector<float> planes(3 * static_cast<std::size_t>(width));
+  float* r = planes.data();
+  float* g = r + width;
+  float* b = g + width;
+  std::vector<std::int32_t> idx(3 * static_cast<std::size_t>(width));
   for (int y = 0; y < height; ++y) {
-    const float* c = raw.ptr<float>(y + 1) + 1;
-    std::uint8_t* o = out.ptr<std::uint8_t>(y);
-    const bool odd_row = y & 1;
-    for (int x = 0; x < width; ++x) {
-      const float* p = c + x;
-      const float cross = 0.25f * (p[-W] + p[W] + p[-1] + p[1]);
-      const float diag = 0.25f * (p[-W - 1] + p[-W + 1] + p[W - 1] + p[W + 1]);
-      const float horiz = 0.5f * (p[-1] + p[1]);
-      const float vert = 0.5f * (p[-W] + p[W]);
-      const bool odd_col = x & 1;
-      if (!odd_row) {
-        if (!odd_col) put(p[0], cross, diag, o + 3 * x);  // R site
-        else put(horiz, p[0], vert, o + 3 * x);           // G site, R row
-      } else {
-        if (!odd_col) put(vert, p[0], horiz, o + 3 * x);  // G site, B row
-        else put(diag, cross, p[0], o + 3 * x);           // B site
-      }
+    if (bayer) {
+      demosaic_row(raw.ptr<float>(y + 1) + 1, raw.cols, (y & 1) != 0, width, r, g, b);
+      colour_row<1>(r, g, b, width, colour, idx.data());
+    } else {
+      const float* in = raw.ptr<float>(y);
+      colour_row<3>(in, in + 1, in + 2, width, colour, idx.data());
     }
+    tone_row(idx.data(), 3 * width, tone.data(), out.ptr<std::uint8_t>(y));
   }
   return out;
 }

@@ -2,6 +2,7 @@
 // benchmarks can reach single stages; nothing here is public API.
 #pragma once
 
+#include "camera/noise.hpp"
 #include "lfsim/sim/camera/cmos_config.hpp"
 
 #include <opencv2/core.hpp>
@@ -33,7 +34,8 @@ struct SensorParams {
   bool saturate = true;
   bool adc = true;
   int adc_bits = 10;
-  std::uint64_t noise_key = 0;  // stream_key(seed, frame, kSensorNoise)
+  StreamKey noise_key;    // stream_key(seed, frame, kSensorNoise): the Gaussian draws
+  StreamKey poisson_key;  // stream_key(seed, frame, kPoissonUniform): exact small-mean Poisson
 };
 
 // Sums of the raw samples per colour channel (after gain and ADC), for gray-world white

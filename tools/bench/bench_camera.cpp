@@ -1,0 +1,65 @@
+// BM_Camera: the CMOS camera model on a 640x480 frame, one core.
+//   BM_Camera/640x480       every stage on except JPEG (the `normal` preset plus a
+//                           motion of (4, 1) px during the exposure)
+//   BM_Camera/640x480/jpeg  the same plus JPEG re-encode at quality 85
+//   BM_CameraStage/...      one pass at a time (what each stage costs)
+#include "lfsim/sim/camera/cmos.hpp"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <cstdint>
+
+namespace {
+
+using lfsim::sim::CmosCamera;
+using lfsim::sim::CmosConfig;
+
+// A frame with the statistics of a render: smooth shading, edges and saturated colours.
+cv::Mat reference_radiance(int w, int h) {
+  cv::Mat img(h, w, CV_32FC3);
+  for (int y = 0; y < h; ++y) {
+    auto* row = img.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < w; ++x) {
+      const float u = static_cast<float>(x) / static_cast<float>(w);
+      const float v = static_cast<float>(y) / static_cast<float>(h);
+      cv::Vec3f c{0.1f + 0.6f * u, 0.15f + 0.5f * v, 0.3f * (1 - u)};
+      if (((x / 40) + (y / 40)) % 2 == 0) c *= 0.5f;
+      if (x > w / 3 && x < w / 2 && y > h / 3 && y < h / 2) c = {0.8f, 0.05f, 0.05f};
+      row[x] = c;
+    }
+  }
+  return img;
+}
+
+void run(benchmark::State& state, CmosConfig config, lfsim::sim::ImageMotion motion) {
+  const cv::Mat radiance = reference_radiance(640, 480);
+  CmosCamera camera(std::move(config), 42);
+  std::uint64_t frame = 0;
+  for (auto _ : state) {
+    cv::Mat out = camera.capture(radiance, static_cast<double>(frame) / 30.0, frame, motion);
+    benchmark::DoNotOptimize(out.data);
+    ++frame;
+  }
+  state.SetItemsProcessed(state.iterations() * 640 * 480);
+}
+
+void BM_Camera(benchmark::State& state) { run(state, lfsim::sim::cmos_preset("normal"), {4.0, 1.0}); }
+
+void BM_CameraJpeg(benchmark::State& state) {
+  CmosConfig c = lfsim::sim::cmos_preset("normal");
+  c.jpeg.enabled = true;
+  run(state, c, {4.0, 1.0});
+}
+
+void BM_CameraNoBlur(benchmark::State& state) { run(state, lfsim::sim::cmos_preset("normal"), {0.0, 0.0}); }
+
+void BM_CameraIdeal(benchmark::State& state) { run(state, lfsim::sim::cmos_preset("ideal"), {0.0, 0.0}); }
+
+}  // namespace
+
+BENCHMARK(BM_Camera)->Name("BM_Camera/640x480")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraJpeg)->Name("BM_Camera/640x480/jpeg")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraNoBlur)->Name("BM_Camera/640x480/no_blur")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraIdeal)->Name("BM_Camera/640x480/ideal")->Unit(benchmark::kMillisecond);
