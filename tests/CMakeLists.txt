@@ -15,3 +15,10 @@ foreach(area vision sim render camera control)
   add_dependencies(lfsim_${area}_tests lfsim)
   gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
 endforeach()
+
+# The camera tests also reach single pipeline stages and the `cmos:` section parser,
+# whose headers are private to sim (sim/src), and parse YAML text themselves.
+if(TARGET lfsim_camera_tests)
+  target_include_directories(lfsim_camera_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+  target_link_libraries(lfsim_camera_tests PRIVATE yaml-cpp)
+endif()

@@ -44,13 +44,17 @@ const GaussianTable& GaussianTable::instance() {
 GaussianTable::GaussianTable() {
   for (int i = 1; i < kBins; ++i)
     q_[static_cast<std::size_t>(i)] = static_cast<float>(inverse_normal_cdf(static_cast<double>(i) / kBins));
-  // Outer bin (-inf, c], probability p = 1/kBins: its true second moment is
-  // E[z^2 | z < c] = 1 - c phi(c) / p; a flat density on [a, c] has (a^2 + a c + c^2) / 3.
-  // Solve for a < c.
-  const double p = 1.0 / kBins;
-  const double c = inverse_normal_cdf(p);
-  const double phi = std::exp(-0.5 * c * c) / std::sqrt(2 * std::numbers::pi);
-  const double m2 = 1.0 - c * phi / p;
+  // The outer bins (-inf, c] and [-c, inf), probability 1/kBins each, become flat on
+  // [a, c] and [-c, -a], a chosen so that the whole table's variance is exactly 1: the
+  // flat density of the body bins overstates their share by 6.7e-5, which the tails
+  // give back (a flat density on [a, c] has second moment (a^2 + a c + c^2) / 3).
+  double body = 0.0;
+  for (int i = 1; i < kBins - 1; ++i) {
+    const double lo = q_[static_cast<std::size_t>(i)], hi = q_[static_cast<std::size_t>(i + 1)];
+    body += (lo * lo + lo * hi + hi * hi) / 3.0 / kBins;
+  }
+  const double c = q_[1];
+  const double m2 = 0.5 * (1.0 - body) * kBins;  // required second moment of one outer bin
   const double a = 0.5 * (-c - std::sqrt(c * c - 4 * (c * c - 3 * m2)));
   q_[0] = static_cast<float>(a);
   q_[kBins] = static_cast<float>(-a);

@@ -57,12 +57,11 @@ double inverse_normal_cdf(double p);
 // Standard normal from 32 random bits, by a piecewise-linear inverse CDF: the top
 // kBits bits pick one of 2^kBits equal-probability bins, the other 20 place the draw
 // linearly between the bin's edge quantiles (a flat density inside each bin). The two
-// outer bins, whose true range is unbounded, span [-4.0008, -3.4871] (and its mirror):
-// the end point is chosen so that the bin's second moment equals the true tail's, which
-// keeps the variance exact. Approximation error: tails cut at 4.0 sigma (true mass
-// beyond: 6.3e-5), variance and mean exact to float rounding, |CDF error| < 1e-4 in the
-// outer bins and < 1e-7 elsewhere; noise_test.cpp integrates the table to check it.
-// No branch, so the loop that calls it vectorises (gathers on AVX2).
+// outer bins, whose true range is unbounded, are flat on [-a, -3.4871] and its mirror,
+// with a chosen so that the table's variance is exactly 1 (noise_test.cpp integrates
+// the table): the tails are cut at a = 3.96 sigma (true mass beyond: 7.3e-5), the mean
+// and variance are exact, and |CDF error| < 2e-5 everywhere. No branch, so the loop
+// that calls it vectorises (gathers on AVX2).
 class GaussianTable {
  public:
   static constexpr int kBits = 12;

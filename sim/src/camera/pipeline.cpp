@@ -11,7 +11,7 @@
 // copy of each and picks one at load time. Results are bit-identical either way: no
 // FMA contraction (ISO C++ mode) and no reassociation, so each element sees the same
 // IEEE operations.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(LFSIM_NO_VECTOR_CLONES)
 #define LFSIM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define LFSIM_VECTOR_CLONES
