@@ -19,3 +19,9 @@ file(READ ${LFSIM_DEFAULT_SCENE_FILE} LFSIM_DEFAULT_SCENE_YAML)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/scene/default_scene.cpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
 target_sources(lfsim_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scene.cpp)
+
+# The CMOS model's per-row loops vectorise only with a sqrt that need not set errno
+# (its arguments are never negative) and selects that need not preserve FP traps.
+# Neither flag changes a computed value.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/camera/pipeline.cpp
+                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
