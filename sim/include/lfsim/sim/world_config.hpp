@@ -119,6 +119,21 @@ struct ControllerConfig {
   double coast_s = 1.0;              // s, coast on the prediction before searching
   double lost_after_s = 5.0;         // s, out of sight this long = leader lost
   MotionConfig script;               // follower motion when type == script
+
+  // Filter, limits and lost-leader behaviour of control::FollowerController
+  // (docs/control.md). Scene keys under `controller:` carry the same names.
+  double max_angular_accel = 8.0;    // rad/s^2, rate limit on omega commands
+  double max_reverse_v = 0.15;       // m/s, largest backward speed (only while tracking)
+  double stop_range_m = 0.3;         // m, no forward motion while the leader is closer
+  double feedforward = 1.0;          // 0..1, weight of the leader-velocity feed-forward
+  double search_omega = 1.0;         // rad/s, turn rate while searching
+  double miss_tolerance_s = 0.1;     // s, gap without a measurement still counted as tracking
+  double sigma_a = 1.0;              // m/s^2, std of the leader's unknown acceleration (filter)
+  double odom_sigma_v = 0.01;        // m/sqrt(s), random-walk density of odometry speed error
+  double odom_sigma_omega = 0.02;    // rad/sqrt(s), random-walk density of odometry turn error
+  double init_velocity_std = 0.5;    // m/s, prior std of the leader velocity on (re)initialisation
+  double gate_probability = 0.999;   // chi-square (2 dof) gate; a true measurement passes this often
+  int max_gate_rejections = 5;       // consecutive rejections that re-initialise the filter
 };
 
 }  // namespace lfsim::sim

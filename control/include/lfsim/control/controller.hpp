@@ -1,0 +1,89 @@
+// The controller interface the closed loop drives, and the shipped follower controller
+// (docs/control.md: control law, limits, lost-leader state machine).
+#pragma once
+
+#include "lfsim/control/measurement.hpp"
+#include "lfsim/control/tracker.hpp"
+#include "lfsim/sim/frames.hpp"
+#include "lfsim/sim/world_config.hpp"
+
+#include <optional>
+#include <string>
+
+namespace lfsim::control {
+
+// Called at the control rate. `measurement` is the newest measurement not yet given to
+// the controller (none when the source found nothing or no frame arrived since the last
+// step); `odometry` is the twist the follower drove since the previous step.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual sim::Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
+                           const sim::Twist2& odometry) = 0;
+  virtual void reset() = 0;
+  virtual std::string name() const = 0;
+};
+
+enum class FollowState {
+  kWaiting,   // the leader was never seen: stand still
+  kTracking,  // measurements arrive (gaps up to miss_tolerance_s)
+  kCoasting,  // no measurement for longer: drive on the filter's prediction, up to coast_s
+  kSearching, // lost for longer than coast_s: stop and turn toward the side last seen
+};
+
+const char* to_string(FollowState state);
+
+struct FollowStatus {
+  FollowState state = FollowState::kWaiting;
+  double time_lost_s = 0.0;     // s, since the last accepted measurement (0 while waiting)
+  double max_time_lost_s = 0.0; // s, longest such gap so far
+  bool leader_lost = false;     // time_lost_s > lost_after_s
+  int reacquisitions = 0;       // returns to tracking from coasting or searching
+  int search_direction = 0;     // +1 turn left, -1 turn right (sign of the last-seen bearing)
+  double range_m = 0.0;         // m, estimated range (filter position norm), 0 while waiting
+  double bearing_rad = 0.0;     // rad, estimated bearing, positive to the left
+  sim::Twist2 command;          // the last command
+};
+
+// Keeps the leader's identifier at desired_range_m and desired_bearing_deg in F.
+class FollowerController final : public Controller {
+ public:
+  // `pivot_to_front_m`: from the follower's pivot (the midpoint of its driven wheels,
+  // which is its body centre) to F's origin, i.e. half the footprint length.
+  FollowerController(const sim::ControllerConfig& config, double pivot_to_front_m);
+  // Takes pivot_to_front_m from the follower's footprint.
+  FollowerController(const sim::ControllerConfig& config, const sim::RobotConfig& follower);
+
+  sim::Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
+                   const sim::Twist2& odometry) override;
+  void reset() override;
+  std::string name() const override { return "follow"; }
+
+  const FollowStatus& status() const { return status_; }
+  const RelativeTracker& tracker() const { return tracker_; }
+  const sim::ControllerConfig& config() const { return config_; }
+
+  // The unsaturated control law on an estimate (position p in F, leader ground velocity
+  // V in F's axes): the (v, omega) that make range and bearing errors decay as
+  // exp(-k_range t) and exp(-k_bearing t). Exposed for tests.
+  sim::Twist2 control_law(const Eigen::Vector2d& p, const Eigen::Vector2d& V) const;
+
+ private:
+  sim::Twist2 limit(sim::Twist2 target, double dt, bool allow_reverse) const;
+
+  sim::ControllerConfig config_;
+  double pivot_to_front_m_;
+  RelativeTracker tracker_;
+  FollowStatus status_;
+  bool started_ = false;
+  double t_prev_ = 0.0;
+  double last_seen_bearing_ = 0.0;
+};
+
+// The filter settings a ControllerConfig implies.
+TrackerConfig tracker_config(const sim::ControllerConfig& config, double pivot_to_front_m);
+
+// Throws std::invalid_argument naming the first `controller.` key out of range.
+void validate(const sim::ControllerConfig& config);
+
+}  // namespace lfsim::control

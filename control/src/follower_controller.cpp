@@ -1,0 +1,232 @@
+#include "lfsim/control/controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lfsim::control {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+// The control law's matrix has determinant (Y + d): it is singular with the leader
+// abeam the pivot. Closer than this to that line the law rotates in place instead.
+constexpr double kMinAheadOfPivotM = 0.05;
+
+void require(bool ok, const std::string& key, double value, const std::string& allowed) {
+  if (!ok) {
+    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) +
+                                " (allowed " + allowed + ")");
+  }
+}
+
+}  // namespace
+
+const char* to_string(FollowState state) {
+  switch (state) {
+    case FollowState::kWaiting: return "waiting";
+    case FollowState::kTracking: return "tracking";
+    case FollowState::kCoasting: return "coasting";
+    case FollowState::kSearching: return "searching";
+  }
+  return "?";
+}
+
+void validate(const sim::ControllerConfig& c) {
+  auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
+  auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(pos(c.desired_range_m), "desired_range_m", c.desired_range_m, "> 0 m");
+  require(std::isfinite(c.desired_bearing_deg) && std::abs(c.desired_bearing_deg) < 90.0,
+          "desired_bearing_deg", c.desired_bearing_deg, "in (-90, 90) deg");
+  require(pos(c.rate_hz), "rate_hz", c.rate_hz, "> 0 Hz");
+  require(pos(c.k_range), "k_range", c.k_range, "> 0 1/s");
+  require(pos(c.k_bearing), "k_bearing", c.k_bearing, "> 0 1/s");
+  require(pos(c.max_v), "max_v", c.max_v, "> 0 m/s");
+  require(pos(c.max_omega), "max_omega", c.max_omega, "> 0 rad/s");
+  require(pos(c.max_accel), "max_accel", c.max_accel, "> 0 m/s^2");
+  require(pos(c.max_angular_accel), "max_angular_accel", c.max_angular_accel, "> 0 rad/s^2");
+  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v",
+          c.max_reverse_v, "0..max_v m/s");
+  require(nonneg(c.stop_range_m) && c.stop_range_m < c.desired_range_m, "stop_range_m",
+          c.stop_range_m, ">= 0 and < desired_range_m");
+  require(nonneg(c.feedforward) && c.feedforward <= 1.0, "feedforward", c.feedforward, "0..1");
+  require(pos(c.search_omega) && c.search_omega <= c.max_omega, "search_omega", c.search_omega,
+          "> 0 and <= max_omega rad/s");
+  require(nonneg(c.miss_tolerance_s), "miss_tolerance_s", c.miss_tolerance_s, ">= 0 s");
+  require(nonneg(c.coast_s) && c.coast_s >= c.miss_tolerance_s, "coast_s", c.coast_s,
+          ">= miss_tolerance_s");
+  require(pos(c.lost_after_s), "lost_after_s", c.lost_after_s, "> 0 s");
+  try {
+    validate(tracker_config(c, 0.0));
+  } catch (const std::invalid_argument& e) {
+    // Same fields, same names: report them as scene keys.
+    std::string what = e.what();
+    const std::string prefix = "tracker config: ";
+    if (what.rfind(prefix, 0) == 0) what = what.substr(prefix.size());
+    throw std::invalid_argument("controller." + what);
+  }
+}
+
+TrackerConfig tracker_config(const sim::ControllerConfig& c, double pivot_to_front_m) {
+  TrackerConfig t;
+  t.sigma_a = c.sigma_a;
+  t.pivot_to_front_m = pivot_to_front_m;
+  t.odom_sigma_v = c.odom_sigma_v;
+  t.odom_sigma_omega = c.odom_sigma_omega;
+  t.init_velocity_std = c.init_velocity_std;
+  t.gate_probability = c.gate_probability;
+  t.max_gate_rejections = c.max_gate_rejections;
+  return t;
+}
+
+FollowerController::FollowerController(const sim::ControllerConfig& config,
+                                       double pivot_to_front_m)
+    : config_((validate(config), config)),
+      pivot_to_front_m_(pivot_to_front_m),
+      tracker_(tracker_config(config, pivot_to_front_m)) {}
+
+FollowerController::FollowerController(const sim::ControllerConfig& config,
+                                       const sim::RobotConfig& follower)
+    : FollowerController(config, 0.5 * follower.footprint[0]) {}
+
+void FollowerController::reset() {
+  tracker_ = RelativeTracker(tracker_config(config_, pivot_to_front_m_));
+  status_ = FollowStatus{};
+  started_ = false;
+  t_prev_ = 0.0;
+  last_seen_bearing_ = 0.0;
+}
+
+// Separation-bearing feedback linearisation (Desai, Ostrowski and Kumar, "Modeling and
+// control of formations of nonholonomic mobile robots", IEEE T-RA 2001, adapted to F).
+// With the leader at p = (X, Y), range r, bearing b = atan2(-X, Y), moving over the
+// ground at V, and the follower's pivot d behind F's origin:
+//   r' = (p.V + omega d X - v Y) / r
+//   b' = (pperp.V - v X) / r^2 - omega (r^2 + d Y) / r^2,   pperp = (-Y, X).
+// Setting r' = -k_range e_r and b' = -k_bearing e_b gives two linear equations in
+// (v, omega); with both rows scaled by r the matrix's determinant is Y + d.
+sim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
+                                            const Eigen::Vector2d& V_in) const {
+  const double X = p.x(), Y = p.y();
+  const double r = p.norm();
+  const double d = pivot_to_front_m_;
+  const double e_r = r - config_.desired_range_m;
+  const double e_b = sim::wrap_angle(bearing_of(p) - config_.desired_bearing_deg * kDegToRad);
+  if (r < 1e-6 || Y + d < kMinAheadOfPivotM) {
+    // Beside or behind the pivot: no forward motion helps; turn toward it.
+    return {0.0, config_.k_bearing * e_b};
+  }
+  const Eigen::Vector2d V = config_.feedforward * V_in;
+  const double rdot = -config_.k_range * e_r;
+  const double bdot = -config_.k_bearing * e_b;
+  // Rows scaled by r: [-Y, dX; -X, -(r^2 + dY)] / r * (v, omega) = (a, b).
+  const double a = rdot - p.dot(V) / r;
+  const double b = r * bdot - (-Y * V.x() + X * V.y()) / r;
+  const double den = r * (Y + d);
+  sim::Twist2 out;
+  out.v = (-(r * r + d * Y) * a - d * X * b) / den;
+  out.omega = (X * a - Y * b) / den;
+  return out;
+}
+
+sim::Twist2 FollowerController::limit(sim::Twist2 target, double dt, bool allow_reverse) const {
+  // Scale v and omega together so that saturation keeps the path's curvature.
+  const double s = std::max({1.0, std::abs(target.v) / config_.max_v,
+                             std::abs(target.omega) / config_.max_omega});
+  target.v /= s;
+  target.omega /= s;
+  target.v = std::max(target.v, allow_reverse ? -config_.max_reverse_v : 0.0);
+  const sim::Twist2& prev = status_.command;
+  const double dv = config_.max_accel * dt;
+  const double dw = config_.max_angular_accel * dt;
+  target.v = std::clamp(target.v, prev.v - dv, prev.v + dv);
+  target.omega = std::clamp(target.omega, prev.omega - dw, prev.omega + dw);
+  return target;
+}
+
+sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasurement>& meas,
+                                     const sim::Twist2& odometry) {
+  if (!std::isfinite(t)) throw std::invalid_argument("FollowerController::step: t is not finite");
+  double dt = 1.0 / config_.rate_hz;
+  if (started_) {
+    if (t < t_prev_) {
+      throw std::invalid_argument("FollowerController::step: time goes backwards (t = " +
+                                  std::to_string(t) + " s < " + std::to_string(t_prev_) + " s)");
+    }
+    dt = t - t_prev_;
+  } else {
+    // Rate limits start from what the follower is doing now.
+    status_.command = odometry;
+  }
+  started_ = true;
+  t_prev_ = t;
+
+  const FollowState before = status_.state;
+  tracker_.predict(t, odometry);
+  bool fresh = false;
+  if (meas) {
+    if (before == FollowState::kSearching) {
+      // The prediction is stale after a search: restart the track on what is seen now.
+      tracker_.initialize(t, meas->p_follower, meas->covariance);
+      fresh = true;
+    } else {
+      const UpdateResult u = tracker_.update(meas->p_follower, meas->covariance);
+      fresh = u.outcome != UpdateOutcome::kRejected;
+    }
+    if (fresh) last_seen_bearing_ = bearing_of(meas->p_follower);
+  }
+
+  FollowState state = before;
+  if (!tracker_.initialized()) {
+    state = FollowState::kWaiting;
+  } else {
+    const double lost = tracker_.time_since_update();
+    if (fresh || lost <= config_.miss_tolerance_s) {
+      state = FollowState::kTracking;
+    } else if (lost <= config_.coast_s && before != FollowState::kSearching) {
+      state = FollowState::kCoasting;
+    } else {
+      if (before != FollowState::kSearching) {
+        // The sign of the bearing last measured; straight ahead counts as left.
+        status_.search_direction = last_seen_bearing_ < 0.0 ? -1 : 1;
+      }
+      state = FollowState::kSearching;
+    }
+  }
+  if (state == FollowState::kTracking &&
+      (before == FollowState::kCoasting || before == FollowState::kSearching)) {
+    ++status_.reacquisitions;
+  }
+
+  sim::Twist2 target{0.0, 0.0};
+  bool allow_reverse = false;
+  switch (state) {
+    case FollowState::kWaiting: break;
+    case FollowState::kTracking:
+    case FollowState::kCoasting: {
+      target = control_law(tracker_.position(), tracker_.velocity());
+      // Reverse only on a fresh view of the leader: the camera cannot see behind.
+      allow_reverse = state == FollowState::kTracking;
+      if (tracker_.position().norm() < config_.stop_range_m) target.v = std::min(target.v, 0.0);
+      break;
+    }
+    case FollowState::kSearching:
+      target.omega = status_.search_direction * config_.search_omega;
+      break;
+  }
+  const sim::Twist2 cmd = limit(target, dt, allow_reverse);
+
+  status_.state = state;
+  status_.command = cmd;
+  if (tracker_.initialized()) {
+    status_.time_lost_s = tracker_.time_since_update();
+    status_.max_time_lost_s = std::max(status_.max_time_lost_s, status_.time_lost_s);
+    status_.range_m = tracker_.position().norm();
+    status_.bearing_rad = bearing_of(tracker_.position());
+  }
+  status_.leader_lost = status_.time_lost_s > config_.lost_after_s;
+  return cmd;
+}
+
+}  // namespace lfsim::control
