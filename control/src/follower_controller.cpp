@@ -174,7 +174,13 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       const UpdateResult u = tracker_.update(meas->p_follower, meas->covariance);
       fresh = u.outcome != UpdateOutcome::kRejected;
     }
-    if (fresh) last_seen_bearing_ = bearing_of(meas->p_follower);
+    if (fresh) {
+      // Where the leader was heading when last seen: the filter's position extrapolated
+      // over coast_s with its velocity, in that moment's frame. The bearing alone misleads
+      // in turns: the identifier on the leader's back first swings the other way.
+      last_seen_bearing_ =
+          bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
+    }
   }
 
   FollowState state = before;
@@ -188,7 +194,7 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       state = FollowState::kCoasting;
     } else {
       if (before != FollowState::kSearching) {
-        // The sign of the bearing last measured; straight ahead counts as left.
+        // Toward the side the leader was last seen heading; straight ahead counts as left.
         status_.search_direction = last_seen_bearing_ < 0.0 ? -1 : 1;
       }
       state = FollowState::kSearching;

@@ -39,7 +39,8 @@ struct FollowStatus {
   double max_time_lost_s = 0.0; // s, longest such gap so far
   bool leader_lost = false;     // time_lost_s > lost_after_s
   int reacquisitions = 0;       // returns to tracking from coasting or searching
-  int search_direction = 0;     // +1 turn left, -1 turn right (sign of the last-seen bearing)
+  int search_direction = 0;     // +1 turn left, -1 turn right: the side of the last-seen
+                                //   position extrapolated over coast_s (docs/control.md)
   double range_m = 0.0;         // m, estimated range (filter position norm), 0 while waiting
   double bearing_rad = 0.0;     // rad, estimated bearing, positive to the left
   sim::Twist2 command;          // the last command

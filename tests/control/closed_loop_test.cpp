@@ -1,0 +1,279 @@
+// The follower controller in a kinematic closed loop on the oracle (kinematic_harness.hpp):
+// convergence on a straight line and a circle, limits, stop-and-go without collision,
+// losing the leader (coast, then search toward the side last seen) and re-acquiring it.
+#include "lfsim/control/controller.hpp"
+#include "lfsim/control/measurement.hpp"
+
+#include "control/kinematic_harness.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace lfsim::control {
+namespace {
+
+using testing::HarnessConfig;
+using testing::Record;
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+// A camera-like oracle: 1 cm noise plus 1 cm per metre, a 60 deg field of view, 4 m.
+OracleConfig camera_like_oracle() {
+  OracleConfig o;
+  o.noise_std_m = 0.01;
+  o.noise_per_m = 0.01;
+  o.half_fov_deg = 30.0;
+  o.max_range_m = 4.0;
+  o.seed = 11;
+  return o;
+}
+
+struct Steady {
+  double mean_range_err = 0.0, rms_range_err = 0.0;
+  double mean_bearing_err = 0.0, rms_bearing_err = 0.0;  // rad
+};
+
+Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg, double from_s) {
+  Steady s;
+  int n = 0;
+  for (const Record& r : rec) {
+    if (r.t < from_s) continue;
+    const double er = r.range - cfg.desired_range_m;
+    const double eb = sim::wrap_angle(r.bearing - cfg.desired_bearing_deg * kDegToRad);
+    s.mean_range_err += er;
+    s.rms_range_err += er * er;
+    s.mean_bearing_err += eb;
+    s.rms_bearing_err += eb * eb;
+    ++n;
+  }
+  s.mean_range_err /= n;
+  s.mean_bearing_err /= n;
+  s.rms_range_err = std::sqrt(s.rms_range_err / n);
+  s.rms_bearing_err = std::sqrt(s.rms_bearing_err / n);
+  return s;
+}
+
+// Every command within the configured limits, every step.
+void expect_within_limits(const std::vector<Record>& rec, const sim::ControllerConfig& cfg,
+                          double dt) {
+  constexpr double kEps = 1e-12;
+  sim::Twist2 prev{0.0, 0.0};
+  for (const Record& r : rec) {
+    ASSERT_LE(r.cmd.v, cfg.max_v + kEps) << "t = " << r.t;
+    ASSERT_GE(r.cmd.v, -cfg.max_reverse_v - kEps) << "t = " << r.t;
+    ASSERT_LE(std::abs(r.cmd.omega), cfg.max_omega + kEps) << "t = " << r.t;
+    ASSERT_LE(std::abs(r.cmd.v - prev.v), cfg.max_accel * dt + kEps) << "t = " << r.t;
+    ASSERT_LE(std::abs(r.cmd.omega - prev.omega), cfg.max_angular_accel * dt + kEps) << "t = " << r.t;
+    if (r.state != FollowState::kTracking) {
+      ASSERT_GE(r.cmd.v, -kEps) << "blind reverse, t = " << r.t;
+    }
+    prev = r.cmd;
+  }
+}
+
+double min_range(const std::vector<Record>& rec) {
+  double m = 1e9;
+  for (const Record& r : rec) m = std::min(m, r.range);
+  return m;
+}
+
+int count_state(const std::vector<Record>& rec, FollowState s) {
+  return static_cast<int>(std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
+}
+
+TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
+  // Starts 1.0 m away, 11 deg to the left; steady state over the last 10 s of 30.
+  // Tolerances: the oracle's 1.6 cm noise at 0.6 m filtered by the tracker leaves a
+  // few mm of range jitter; the mean must be near zero (no lag on a straight line).
+  constexpr double kMeanRangeTolM = 0.005;
+  constexpr double kRmsRangeTolM = 0.015;
+  constexpr double kMeanBearingTolDeg = 0.5;
+  constexpr double kRmsBearingTolDeg = 1.5;
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.leader_start = {1.3, 0.2, 0.0};
+  h.leader_twist = [](double) { return sim::Twist2{0.3, 0.0}; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  const Steady s = steady_state(rec, cfg, 20.0);
+  EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
+  EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
+  EXPECT_NEAR(s.mean_bearing_err / kDegToRad, 0.0, kMeanBearingTolDeg);
+  EXPECT_LT(s.rms_bearing_err / kDegToRad, kRmsBearingTolDeg);
+  expect_within_limits(rec, cfg, h.control_dt);
+  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
+  RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
+  RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
+  RecordProperty("rms_bearing_err_deg", std::to_string(s.rms_bearing_err / kDegToRad));
+}
+
+TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
+  // 0.3 m/s on a 1 m radius circle. The constant-velocity filter lags a turning
+  // leader (measured: -10.6 mm mean range error with this noise, -5.5 mm without noise,
+  // -0.7 mm noise-free with sigma_a = 20): the range tolerance allows for that lag.
+  constexpr double kMeanRangeTolM = 0.015;
+  constexpr double kRmsRangeTolM = 0.02;
+  constexpr double kMeanBearingTolDeg = 1.5;
+  constexpr double kRmsBearingTolDeg = 2.5;
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.duration_s = 40.0;
+  h.leader_start = {0.9, 0.0, 0.0};
+  h.leader_twist = [](double) { return sim::Twist2{0.3, 0.3}; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  const Steady s = steady_state(rec, cfg, 25.0);
+  EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
+  EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
+  EXPECT_NEAR(s.mean_bearing_err / kDegToRad, 0.0, kMeanBearingTolDeg);
+  EXPECT_LT(s.rms_bearing_err / kDegToRad, kRmsBearingTolDeg);
+  expect_within_limits(rec, cfg, h.control_dt);
+  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
+  RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
+  RecordProperty("mean_bearing_err_deg", std::to_string(s.mean_bearing_err / kDegToRad));
+}
+
+TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
+  // The leader drives 0.4 m/s for 3 s, stops dead for 2 s, repeatedly. The follower
+  // must never close in below kMinRangeM (the stop range, 0.3 m, plus margin).
+  constexpr double kMinRangeM = 0.4;
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.leader_twist = [](double t) {
+    return std::fmod(t, 5.0) < 3.0 ? sim::Twist2{0.4, 0.0} : sim::Twist2{0.0, 0.0};
+  };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  const double closest = min_range(rec);
+  EXPECT_GT(closest, kMinRangeM);
+  // Each stop settles back to the desired range.
+  for (const double t_end_of_stop : {9.9, 14.9, 19.9, 24.9, 29.9}) {
+    const auto it = std::find_if(rec.begin(), rec.end(), [&](const Record& r) { return r.t >= t_end_of_stop; });
+    ASSERT_NE(it, rec.end());
+    EXPECT_NEAR(it->range, cfg.desired_range_m, 0.03) << "t = " << it->t;
+  }
+  expect_within_limits(rec, cfg, h.control_dt);
+  RecordProperty("min_range_mm", std::to_string(closest * 1e3));
+}
+
+TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires) {
+  for (const int side : {-1, +1}) {
+    SCOPED_TRACE(side < 0 ? "leader turns right" : "leader turns left");
+    const sim::ControllerConfig cfg;
+    FollowerController ctl(cfg, 0.15);
+    OracleSource oracle(camera_like_oracle());
+    HarnessConfig h;
+    constexpr double kHideS = 9.2, kShowS = 11.5;
+    // Straight, then a sharp turn to `side` during which the view is cut, then a stop.
+    h.leader_twist = [side](double t) {
+      if (t < 8.0) return sim::Twist2{0.3, 0.0};
+      if (t < 9.5) return sim::Twist2{0.3, side * 1.0};
+      if (t < 13.0) return sim::Twist2{0.0, 0.0};
+      return sim::Twist2{0.3, 0.0};
+    };
+    h.occluded = [&](double t) { return t >= kHideS && t < kShowS; };
+    const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+    expect_within_limits(rec, cfg, h.control_dt);
+
+    // The last measurement comes just before the cut.
+    const auto last_seen = std::find_if(rec.rbegin(), rec.rend(), [&](const Record& r) {
+      return r.t < kHideS && r.measured;
+    });
+    ASSERT_NE(last_seen, rec.rend());
+
+    // Tracking through the miss tolerance, then coasting until coast_s, then searching.
+    const double t_last = last_seen->t;
+    for (const Record& r : rec) {
+      if (r.t <= t_last || r.t >= kShowS) continue;
+      SCOPED_TRACE("t = " + std::to_string(r.t));
+      const double lost = r.t - t_last;
+      const double dt_tol = 1e-9;
+      if (lost <= cfg.miss_tolerance_s + dt_tol) {
+        EXPECT_EQ(r.state, FollowState::kTracking);
+      } else if (lost <= cfg.coast_s + dt_tol) {
+        EXPECT_EQ(r.state, FollowState::kCoasting);
+      } else {
+        EXPECT_EQ(r.state, FollowState::kSearching);
+        EXPECT_EQ(r.status.search_direction, side);
+        EXPECT_GE(side * r.cmd.omega, 0.0);  // never turns away from the last-seen side
+        EXPECT_GE(r.cmd.v, 0.0);
+      }
+      EXPECT_NEAR(r.status.time_lost_s, lost, 1e-9);
+    }
+    // After the ramp (omega and v limited by the rate limits) the search is a pure turn.
+    const auto searching_late = std::find_if(rec.begin(), rec.end(), [&](const Record& r) {
+      return r.state == FollowState::kSearching && r.t > t_last + cfg.coast_s + 0.6;
+    });
+    ASSERT_NE(searching_late, rec.end());
+    EXPECT_NEAR(searching_late->cmd.omega, side * cfg.search_omega, 1e-12);
+    EXPECT_NEAR(searching_late->cmd.v, 0.0, 1e-12);
+
+    // Re-acquired once, the track restarted from the new measurement.
+    const auto reacq = std::find_if(rec.begin(), rec.end(), [&](const Record& r) {
+      return r.t >= kShowS && r.state == FollowState::kTracking;
+    });
+    ASSERT_NE(reacq, rec.end());
+    const auto before = std::prev(reacq);
+    EXPECT_EQ(before->state, FollowState::kSearching);
+    EXPECT_EQ(reacq->status.reacquisitions, 1);
+    EXPECT_DOUBLE_EQ(reacq->status.time_lost_s, 0.0);
+    EXPECT_EQ(reacq->v_est, Eigen::Vector2d::Zero());
+    EXPECT_DOUBLE_EQ(reacq->vel_var, 2.0 * cfg.init_velocity_std * cfg.init_velocity_std);
+    EXPECT_LT(reacq->t, 25.0);
+    EXPECT_EQ(rec.back().status.reacquisitions, 1);
+    EXPECT_FALSE(rec.back().status.leader_lost);
+    EXPECT_GT(rec.back().status.max_time_lost_s, kShowS - kHideS - 1e-9);
+    // And following again by the end.
+    EXPECT_NEAR(rec.back().range, cfg.desired_range_m, 0.05);
+    RecordProperty(side < 0 ? "reacquired_right_s" : "reacquired_left_s", std::to_string(reacq->t));
+  }
+}
+
+TEST(ClosedLoop, LeaderHiddenForGoodIsReportedLostAfterLostAfterS) {
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.duration_s = 15.0;
+  constexpr double kHideS = 5.0;
+  h.occluded = [](double t) { return t >= kHideS; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  for (const Record& r : rec) {
+    const double lost = r.status.time_lost_s;
+    EXPECT_EQ(r.status.leader_lost, lost > cfg.lost_after_s) << "t = " << r.t;
+  }
+  EXPECT_TRUE(rec.back().status.leader_lost);
+  EXPECT_EQ(rec.back().state, FollowState::kSearching);
+  EXPECT_EQ(rec.back().status.reacquisitions, 0);
+}
+
+TEST(ClosedLoop, SameSeedSameBytes) {
+  // Repeated runs agree exactly; the stored hash pins the behaviour across changes
+  // (values are rounded to 1e-9 before hashing, see hash_records).
+  auto run = [] {
+    const sim::ControllerConfig cfg;
+    FollowerController ctl(cfg, 0.15);
+    OracleSource oracle(camera_like_oracle());
+    HarnessConfig h;
+    h.duration_s = 10.0;
+    h.leader_twist = [](double t) { return sim::Twist2{0.3, 0.4 * std::sin(0.5 * t)}; };
+    return testing::hash_records(testing::run_loop(h, ctl, oracle));
+  };
+  // Update kStoredHash only for an intended change of behaviour, and say so.
+  constexpr std::uint64_t kStoredHash = 7897420409649480237ull;
+  const std::uint64_t a = run();
+  EXPECT_EQ(a, run());
+  EXPECT_EQ(a, kStoredHash);
+  RecordProperty("hash", std::to_string(a));
+}
+
+}  // namespace
+}  // namespace lfsim::control
