@@ -234,6 +234,8 @@ TEST(RelativeTracker, NeesAndNisAreConsistentOnModelData) {
   const double nis_dof = 2.0 * c.nis_count;
   EXPECT_NEAR(c.nis_sum, nis_dof, kSigmas * std::sqrt(2.0 * nis_dof))
       << "mean NIS " << c.nis_sum / c.nis_count << " (expected 2)";
+  RecordProperty("mean_nees", std::to_string(c.nees_sum / kRuns));
+  RecordProperty("mean_nis", std::to_string(c.nis_sum / c.nis_count));
   // Unbiased: the mean error per state within kSigmas standard errors.
   for (int i = 0; i < 4; ++i) {
     const double se = std::sqrt(c.var_sum(i) / kRuns) / std::sqrt(static_cast<double>(kRuns));
