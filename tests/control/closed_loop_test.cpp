@@ -171,12 +171,12 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     FollowerController ctl(cfg, 0.15);
     OracleSource oracle(camera_like_oracle());
     HarnessConfig h;
-    constexpr double kHideS = 9.2, kShowS = 11.5;
-    // Straight, then a sharp turn to `side` during which the view is cut, then a stop.
+    constexpr double kHideS = 9.2, kShowS = 10.8;
+    // Straight, then a turn to `side` during which the view is cut: the leader leaves
+    // the predicted straight-ahead path toward `side`.
     h.leader_twist = [side](double t) {
       if (t < 8.0) return sim::Twist2{0.3, 0.0};
-      if (t < 9.5) return sim::Twist2{0.3, side * 1.0};
-      if (t < 13.0) return sim::Twist2{0.0, 0.0};
+      if (t < 11.0) return sim::Twist2{0.3, side * 0.8};
       return sim::Twist2{0.3, 0.0};
     };
     h.occluded = [&](double t) { return t >= kHideS && t < kShowS; };
@@ -208,11 +208,17 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
       }
       EXPECT_NEAR(r.status.time_lost_s, lost, 1e-9);
     }
-    // After the ramp (omega and v limited by the rate limits) the search is a pure turn.
-    const auto searching_late = std::find_if(rec.begin(), rec.end(), [&](const Record& r) {
-      return r.state == FollowState::kSearching && r.t > t_last + cfg.coast_s + 0.6;
+    // After the ramp (v from ~0.3 m/s at max_accel, omega at max_angular_accel: under
+    // 0.25 s) the search is a pure turn.
+    const auto search_start = std::find_if(rec.begin(), rec.end(), [](const Record& r) {
+      return r.state == FollowState::kSearching;
+    });
+    ASSERT_NE(search_start, rec.end());
+    const auto searching_late = std::find_if(search_start, rec.end(), [&](const Record& r) {
+      return r.t >= search_start->t + 0.25;
     });
     ASSERT_NE(searching_late, rec.end());
+    ASSERT_EQ(searching_late->state, FollowState::kSearching);
     EXPECT_NEAR(searching_late->cmd.omega, side * cfg.search_omega, 1e-12);
     EXPECT_NEAR(searching_late->cmd.v, 0.0, 1e-12);
 
@@ -227,7 +233,7 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     EXPECT_DOUBLE_EQ(reacq->status.time_lost_s, 0.0);
     EXPECT_EQ(reacq->v_est, Eigen::Vector2d::Zero());
     EXPECT_DOUBLE_EQ(reacq->vel_var, 2.0 * cfg.init_velocity_std * cfg.init_velocity_std);
-    EXPECT_LT(reacq->t, 25.0);
+    EXPECT_LT(reacq->t, kShowS + 0.1);  // the search has the leader in view when it reappears
     EXPECT_EQ(rec.back().status.reacquisitions, 1);
     EXPECT_FALSE(rec.back().status.leader_lost);
     EXPECT_GT(rec.back().status.max_time_lost_s, kShowS - kHideS - 1e-9);
