@@ -1,0 +1,100 @@
+// Pixel colour classification for the red/green identifier.
+//
+// Formulas are written in R, G, B; OpenCV images store pixels as B, G, R.
+//
+// Two classifiers:
+//  - classify_paper: Section II of the paper, exactly. With the luma-like threshold
+//      G_T = (612 R + 1202 G + 233 B) / 2^11,
+//    a pixel is red   if R > f G_T  and G <= f G_T and B < f G_T,
+//    and green        if G > f G_T  and R <  f G_T and B < f G_T   (f = 1.15 in the paper).
+//    Note the `<=` on the green side of the red test. G_T is taken as the exact rational
+//    value (no integer truncation); the comparisons are done in integers as
+//    2^11 R > f S with S = 612 R + 1202 G + 233 B, so that no rounding decides a pixel.
+//  - ChromaClassifier (mode `refined`): the same kind of test on white-balanced values,
+//    with a dominance margin relative to the pixel's brightness and an absolute noise
+//    floor. White balance comes from a grey-world estimate over a sparse sample of the
+//    image, so a global colour cast (the paper's "large weighted green component") is
+//    removed before classification instead of being absorbed by a fixed factor.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+
+namespace lfsim::vision {
+
+enum class PixelClass : std::uint8_t { none = 0, red = 1, green = 2 };
+
+// Paper's classification (Section II). `factor` is the paper's 1.15.
+PixelClass classify_paper(std::uint8_t r, std::uint8_t g, std::uint8_t b, double factor = 1.15);
+
+// Integer form of classify_paper for a fixed factor. The factor is taken to six decimal
+// places (num / 10^6), so that 1.15 is exactly 23/20 and the `<=` edge of the paper's
+// red test is decided exactly: f G_T < x  <=>  num S < 10^6 2^11 x.
+class PaperClassifier {
+ public:
+  explicit PaperClassifier(double factor = 1.15);
+  // Pixel given as OpenCV's B, G, R bytes.
+  PixelClass operator()(const std::uint8_t* bgr) const {
+    const std::int64_t r = bgr[2], g = bgr[1], b = bgr[0];
+    const std::int64_t fs = num_ * (612 * r + 1202 * g + 233 * b);
+    constexpr std::int64_t k = std::int64_t{1000000} << 11;
+    if (b * k >= fs) return PixelClass::none;
+    if (r * k > fs && g * k <= fs) return PixelClass::red;
+    if (g * k > fs && r * k < fs) return PixelClass::green;
+    return PixelClass::none;
+  }
+  double factor() const { return static_cast<double>(num_) * 1e-6; }
+
+ private:
+  std::int64_t num_ = 1150000;
+};
+
+// Per-channel gains that make the sampled image grey on average (grey-world white
+// balance), clamped so that a scene dominated by one colour cannot flip the identifier.
+struct WhiteBalanceConfig {
+  int sample_step_px = 16;     // px; sparse grid for the grey-world means (typ. 16: 1200 samples)
+  double max_gain = 2.5;       // 1; clamp of each channel gain relative to the mean (typ. 2.5)
+  std::uint8_t saturated = 250;  // 8-bit level; samples with any channel above are skipped
+};
+struct WhiteBalance {
+  std::array<double, 3> gain_bgr{1.0, 1.0, 1.0};  // multiply B, G, R by these
+};
+WhiteBalance estimate_white_balance(const cv::Mat& bgr8, const WhiteBalanceConfig& cfg = {});
+
+// Refined classifier on white-balanced values r', g', b' (8-bit scale):
+//   red   if r' - max(g', b') > margin * (r' + g' + b') / 3 + floor
+//   green if g' - max(r', b') > margin * (r' + g' + b') / 3 + floor
+// Scale-invariant (the margin is relative) except for `floor`, which rejects dark noise.
+struct ChromaConfig {
+  double margin = 0.22;      // 1; dominance relative to the mean level (typ. 0.2-0.3)
+  double floor_levels = 6;   // 8-bit levels; absolute dominance floor against sensor noise (typ. 6)
+};
+class ChromaClassifier {
+ public:
+  ChromaClassifier(const WhiteBalance& wb = {}, const ChromaConfig& cfg = {});
+  // Pixel given as OpenCV's B, G, R bytes. Fixed point: balanced values * 2^6, margin * 2^8.
+  PixelClass operator()(const std::uint8_t* bgr) const {
+    const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
+    const int thr3 = ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
+    const int mgb = g > b ? g : b;
+    if (3 * (r - mgb) > thr3) return PixelClass::red;
+    const int mrb = r > b ? r : b;
+    if (3 * (g - mrb) > thr3) return PixelClass::green;
+    return PixelClass::none;
+  }
+  // Signed chroma in [-1, 1]: (r' - g') / (r' + g' + b' + eps). Positive on red.
+  float red_minus_green(const std::uint8_t* bgr) const {
+    const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
+    return static_cast<float>(r - g) / static_cast<float>(r + g + b + eps_q_);
+  }
+
+ private:
+  std::array<std::array<int, 256>, 3> lut_{};  // balanced channel value * 2^6, per B, G, R
+  int margin_q8_ = 0;
+  int floor3_q_ = 0;  // 3 * floor * 2^6
+  int eps_q_ = 1;
+};
+
+}  // namespace lfsim::vision

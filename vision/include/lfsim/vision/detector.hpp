@@ -1,0 +1,110 @@
+// Finding the red/green identifier's centre in an image.
+//
+// Conventions (docs/vision-detection.md; sim/include/lfsim/sim/frames.hpp for the rest):
+//  - Input: 8-bit, 3-channel BGR image (OpenCV order).
+//  - Image coordinates: u = column (right), v = row (down); (0, 0) is the centre of the
+//    top-left pixel, so a pixel covers [u - 0.5, u + 0.5] x [v - 0.5, v + 0.5].
+//  - The identifier as the camera sees it is a 2x2 checker: top row green | red, bottom
+//    row red | green. Its centre is the point where the four blocks meet.
+//  - P_mark (paper, Section II), with i the column and j the row: red at (i, j), green at
+//    (i + k, j), red at (i + k, j - k), green at (i, j - k); the mark is (i + k/2, j - k/2).
+//
+// Modes:
+//  - paper:   Algorithm 1 exactly (coarse grid with k_i = 10, ROIs of at most 47 x 47,
+//             fine grid with k_i = 5, the ROI with most fine marks wins, centre = mean of
+//             its fine marks), with the paper's colour test (colour.hpp).
+//  - refined: grey-world white balance and a relative chroma test; a multi-scale P_mark
+//             search (offsets down to 4 px); candidates merged; each candidate's centre
+//             refined to the checker's saddle point with sub-pixel accuracy; each checker
+//             verified (four alternating sectors on a ring, opposite sectors alike, red
+//             sectors where the layout puts them) before it may win.
+#pragma once
+
+#include "lfsim/vision/colour.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace lfsim::vision {
+
+enum class DetectMode { paper, refined };
+
+struct DetectorConfig {
+  DetectMode mode = DetectMode::refined;
+
+  // --- Algorithm 1 (both modes use the colour factor; `paper` uses all of these) ---
+  int coarse_interval_px = 8;  // px; grid step k_s of the coarse stage. Not given by the
+                               // paper; must not exceed the pass region of the k_i = 10
+                               // test (10 x 10 px for blocks >= 10 px), typ. 8
+  int coarse_offset_px = 10;   // px; k_i of the coarse stage (paper: 10)
+  int fine_interval_px = 1;    // px; grid step of the fine stage ("minor k_s"), typ. 1
+  int fine_offset_px = 5;      // px; k_i of the fine stage (paper: 5)
+  int roi_size_px = 47;        // px; side of the fine-stage ROI, clipped at the border (paper: 47)
+  double colour_factor = 1.15;  // 1; the paper's factor on G_T (paper: 1.15)
+
+  // --- refined mode ---
+  int refined_interval_px = 3;  // px; coarse grid step; <= 3 so that 4-px blocks are hit
+  std::vector<int> refined_offsets_px{4, 6, 9, 13, 18};  // px; P_mark offsets k tried at
+                                                        // each grid point (multi-scale)
+  std::vector<double> refined_probe_angles_deg{0, -30, 30};  // deg; rotations of the P_mark
+                                  // probe square (each covers about +-15 deg of identifier roll)
+  WhiteBalanceConfig white_balance{};  // grey-world estimate (colour.hpp)
+  ChromaConfig chroma{};               // refined colour test (colour.hpp)
+  double merge_radius_px = 6;   // px; coarse marks closer than this to a candidate join it (typ. 6)
+  int max_candidates = 24;      // 1; candidates refined and verified per frame, most marks first
+  int saddle_max_iter = 12;     // 1; iterations of the saddle refinement (typ. converges in 3-6)
+  double saddle_eps_px = 0.005;  // px; stop when the centre moves less than this
+  double min_ring_contrast = 0.10;  // 1; min |red-minus-green chroma| averaged per sector on
+                                    // the verification ring (chroma in [-1, 1]; typ. 0.1)
+  double max_saddle_shift_px = 6;  // px; reject a candidate whose refined centre moved farther
+                                   // than this plus its scale from the coarse estimate
+};
+
+struct Detection {
+  bool found = false;
+  double u = 0, v = 0;  // px; centre (see conventions above)
+  int marks = 0;        // paper: fine marks in the winning ROI; refined: coarse marks of the winner
+  cv::Rect roi;         // px; paper: winning ROI; refined: window around the verified checker
+  double block_px = 0;  // px; estimated block side (refined: from the ring test; paper: 0)
+  double score = 0;     // refined: mean |chroma| on the verification ring; paper: marks
+  int candidates = 0;   // candidates examined (ROIs in paper mode)
+};
+
+// The interface a user plugs their own detector into.
+class IdentifierDetector {
+ public:
+  virtual ~IdentifierDetector() = default;
+  virtual Detection detect(const cv::Mat& bgr8) = 0;
+  virtual std::string name() const = 0;
+};
+
+// Throws std::invalid_argument for an image that is not 8-bit 3-channel, or a bad config.
+Detection detect_identifier(const cv::Mat& bgr8, const DetectorConfig& cfg = {});
+
+// What a user would otherwise write with OpenCV: HSV inRange for red and green, external
+// contours, and the centre of the closest red/green contour pair (midpoint of their centroids).
+Detection detect_opencv_baseline(const cv::Mat& bgr8);
+
+// "paper" | "refined" | "opencv". Throws std::invalid_argument on an unknown name, listing
+// the allowed ones. For "paper"/"refined", cfg.mode is overridden by the name.
+std::unique_ptr<IdentifierDetector> make_detector(const std::string& name,
+                                                  const DetectorConfig& cfg = {});
+
+// --- building blocks, exposed for tests and for users composing their own detector ---
+
+// The paper's P_mark at grid point (i, j) = (column, row) with offset k, using the paper's
+// colour test. False when any of the four points falls outside the image.
+bool p_mark(const cv::Mat& bgr8, int i, int j, int k, double factor = 1.15);
+
+// Sub-pixel saddle point of the checker near (u0, v0): the point q minimising
+// sum_p w(p) (grad D(p) . (p - q))^2 over a (2 half_window + 1)^2 window, where D is the
+// white-balanced red-minus-green chroma, iterated with the window re-centred (the
+// gradient-orthogonality corner model of Foerstner / cv::cornerSubPix, on chroma).
+// Returns false when the system is singular or the point leaves the image.
+bool refine_saddle(const cv::Mat& bgr8, const ChromaClassifier& chroma, double u0, double v0,
+                   int half_window, int max_iter, double eps_px, double& u, double& v);
+
+}  // namespace lfsim::vision

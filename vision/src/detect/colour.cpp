@@ -1,0 +1,59 @@
+#include "lfsim/vision/colour.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lfsim::vision {
+
+PaperClassifier::PaperClassifier(double factor) {
+  if (!std::isfinite(factor) || factor <= 0.0 || factor > 100.0)
+    throw std::invalid_argument("colour factor must be in (0, 100], got " + std::to_string(factor));
+  num_ = std::llround(factor * 1e6);
+}
+
+PixelClass classify_paper(std::uint8_t r, std::uint8_t g, std::uint8_t b, double factor) {
+  const std::uint8_t bgr[3] = {b, g, r};
+  return PaperClassifier(factor)(bgr);
+}
+
+WhiteBalance estimate_white_balance(const cv::Mat& bgr8, const WhiteBalanceConfig& cfg) {
+  WhiteBalance wb;
+  if (bgr8.empty() || bgr8.type() != CV_8UC3) return wb;
+  const int step = std::max(1, cfg.sample_step_px);
+  double sum[3] = {0, 0, 0};
+  long n = 0;
+  for (int y = step / 2; y < bgr8.rows; y += step) {
+    const std::uint8_t* row = bgr8.ptr<std::uint8_t>(y);
+    for (int x = step / 2; x < bgr8.cols; x += step) {
+      const std::uint8_t* p = row + 3 * x;
+      if (p[0] > cfg.saturated || p[1] > cfg.saturated || p[2] > cfg.saturated) continue;
+      sum[0] += p[0];
+      sum[1] += p[1];
+      sum[2] += p[2];
+      ++n;
+    }
+  }
+  if (n == 0) return wb;
+  const double mean = (sum[0] + sum[1] + sum[2]) / (3.0 * static_cast<double>(n));
+  if (mean < 1.0) return wb;  // a black frame has no colour to balance
+  const double lo = 1.0 / cfg.max_gain, hi = cfg.max_gain;
+  for (int c = 0; c < 3; ++c) {
+    const double mc = sum[c] / static_cast<double>(n);
+    wb.gain_bgr[static_cast<std::size_t>(c)] = mc > 0 ? std::clamp(mean / mc, lo, hi) : hi;
+  }
+  return wb;
+}
+
+ChromaClassifier::ChromaClassifier(const WhiteBalance& wb, const ChromaConfig& cfg) {
+  for (std::size_t c = 0; c < 3; ++c)
+    for (int x = 0; x < 256; ++x)
+      lut_[c][static_cast<std::size_t>(x)] =
+          static_cast<int>(std::lround(x * wb.gain_bgr[c] * 64.0));
+  margin_q8_ = static_cast<int>(std::lround(cfg.margin * 256.0));
+  floor3_q_ = static_cast<int>(std::lround(3.0 * cfg.floor_levels * 64.0));
+  eps_q_ = 24 * 64;  // 24 levels: keeps the chroma of near-black pixels near 0
+}
+
+}  // namespace lfsim::vision

@@ -1,0 +1,326 @@
+// Mode `refined`: the paper's P_mark search made multi-scale and colour-cast tolerant,
+// followed by a sub-pixel saddle fit and a structural check of the 2x2 checker.
+#include "detect_internal.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace lfsim::vision {
+
+namespace {
+
+// Red-minus-green chroma D on an integer-pixel patch; bilinear samples in between.
+class ChromaPatch {
+ public:
+  ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r) : rect_(r) {
+    data_.resize(static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height));
+    for (int y = 0; y < r.height; ++y) {
+      const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
+      float* out = &data_[static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width)];
+      for (int x = 0; x < r.width; ++x) out[x] = chroma.red_minus_green(row + 3 * x);
+    }
+    smooth();
+  }
+  // True when bilinear sampling at image point (u, v) stays inside the patch.
+  bool inside(double u, double v) const {
+    const double x = u - rect_.x, y = v - rect_.y;
+    return x >= 0 && y >= 0 && x <= rect_.width - 1.001 && y <= rect_.height - 1.001;
+  }
+  float at(double u, double v) const {
+    const double x = u - rect_.x, y = v - rect_.y;
+    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    const float* p = &data_[static_cast<std::size_t>(y0) * static_cast<std::size_t>(rect_.width) +
+                            static_cast<std::size_t>(x0)];
+    const float top = p[0] + fx * (p[1] - p[0]);
+    const float bot = p[rect_.width] + fx * (p[rect_.width + 1] - p[rect_.width]);
+    return top + fy * (bot - top);
+  }
+
+ private:
+  // Binomial [1 4 6 4 1] / 16 (sigma = 1 px), separable, edges clamped. An anti-aliased
+  // 8-bit edge is about one pixel wide; bilinear sampling of so narrow a ramp makes the
+  // saddle estimate lock towards pixel positions (up to ~0.07 px). Widening the edges
+  // first reduces that bias several-fold at no cost in symmetry.
+  void smooth() {
+    const int w = rect_.width, h = rect_.height;
+    std::vector<float> tmp(data_.size());
+    auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        auto a = [&](int dx) { return data_[idx(std::clamp(x + dx, 0, w - 1), y)]; };
+        tmp[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+      }
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
+        data_[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+      }
+  }
+
+  cv::Rect rect_;
+  std::vector<float> data_;
+};
+
+// Gradient-orthogonality saddle refinement on a chroma patch (see detector.hpp). The
+// window is resampled around the current estimate each iteration, so that it is
+// symmetric about it: a point-symmetric pattern (two straight edges crossing, which a
+// homography keeps) then has its crossing as the exact fixed point.
+bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
+                     double eps, double& u, double& v) {
+  const int n = 2 * h + 3;  // window plus a one-sample border for central differences
+  std::vector<float> s(static_cast<std::size_t>(n * n));
+  // Gaussian weight, sigma = h / 1.5 + 0.5: falls off before the window edge.
+  const double sigma = h / 1.5 + 0.5;
+  std::vector<double> w(static_cast<std::size_t>(2 * h + 1));
+  for (int d = -h; d <= h; ++d)
+    w[static_cast<std::size_t>(d + h)] = std::exp(-0.5 * d * d / (sigma * sigma));
+  u = u0;
+  v = v0;
+  for (int it = 0; it < max_iter; ++it) {
+    if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        s[static_cast<std::size_t>(y * n + x)] = patch.at(u + x - h - 1, v + y - h - 1);
+    double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
+    for (int dy = -h; dy <= h; ++dy) {
+      for (int dx = -h; dx <= h; ++dx) {
+        const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
+        const double gx = 0.5 * (s[c + 1] - s[c - 1]);
+        const double gy = 0.5 * (s[c + static_cast<std::size_t>(n)] - s[c - static_cast<std::size_t>(n)]);
+        const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
+        const double gxx = wt * gx * gx, gxy = wt * gx * gy, gyy = wt * gy * gy;
+        a11 += gxx;
+        a12 += gxy;
+        a22 += gyy;
+        b1 += gxx * dx + gxy * dy;
+        b2 += gxy * dx + gyy * dy;
+      }
+    }
+    const double det = a11 * a22 - a12 * a12;
+    // Both edge directions must be present: a single edge gives a rank-1 system.
+    if (!(det > 1e-6 * (a11 + a22) * (a11 + a22)) || a11 + a22 < 1e-9) return false;
+    const double du = (a22 * b1 - a12 * b2) / det, dv = (a11 * b2 - a12 * b1) / det;
+    u += du;
+    v += dv;
+    if (du * du + dv * dv < eps * eps) return true;
+  }
+  return true;
+}
+
+struct RingResult {
+  bool ok = false;
+  double contrast = 0;
+};
+
+// Structural check of the 2x2 checker on a ring of radius rho around (u, v): exactly four
+// alternating chroma sectors, the ring point-symmetric (opposite sectors alike: the two
+// diagonals agree), each sector at least 36 degrees wide, and the red sectors on the
+// top-right / bottom-left diagonal (the layout; rotations within +-45 degrees).
+RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, double min_contrast) {
+  constexpr int kN = 40;
+  RingResult res;
+  std::array<float, kN> d{};
+  double cx = 0, cy = 0;  // sum of D e^{2i alpha}: points to the red diagonal's doubled angle
+  for (int n = 0; n < kN; ++n) {
+    const double a = 2.0 * std::numbers::pi * n / kN;
+    const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
+    if (!patch.inside(x, y)) return res;
+    d[static_cast<std::size_t>(n)] = patch.at(x, y);
+    cx += d[static_cast<std::size_t>(n)] * std::cos(2 * a);
+    cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
+  }
+  // Red diagonal top-right (alpha = -45 deg) doubles to -90 deg: cy must be negative and
+  // dominate cx (|doubled angle + 90| < 90 deg).
+  if (!(cy < 0)) return res;
+  const float t = static_cast<float>(0.5 * min_contrast);
+  std::array<int, kN> sgn{};
+  for (int n = 0; n < kN; ++n)
+    sgn[static_cast<std::size_t>(n)] = d[static_cast<std::size_t>(n)] > t ? 1 : (d[static_cast<std::size_t>(n)] < -t ? -1 : 0);
+  // Point symmetry: opposite samples must not disagree in sign.
+  int clash = 0;
+  for (int n = 0; n < kN / 2; ++n)
+    if (sgn[static_cast<std::size_t>(n)] * sgn[static_cast<std::size_t>(n + kN / 2)] < 0) ++clash;
+  if (clash > kN / 20) return res;
+  // Runs of equal non-zero sign around the circle (zeros, at edges, are skipped).
+  int start = -1;
+  for (int n = 0; n < kN; ++n)
+    if (sgn[static_cast<std::size_t>(n)] != 0 &&
+        sgn[static_cast<std::size_t>(n)] != sgn[static_cast<std::size_t>((n + kN - 1) % kN)]) {
+      start = n;
+      break;
+    }
+  if (start < 0) return res;  // no sign change at all
+  std::vector<int> run_len;
+  std::vector<double> run_abs;
+  int cur = 0;
+  for (int m = 0; m < kN; ++m) {
+    const std::size_t n = static_cast<std::size_t>((start + m) % kN);
+    if (sgn[n] == 0) continue;
+    if (sgn[n] != cur) {
+      cur = sgn[n];
+      run_len.push_back(0);
+      run_abs.push_back(0);
+    }
+    ++run_len.back();
+    run_abs.back() += std::abs(d[n]);
+  }
+  if (run_len.size() != 4) return res;
+  double worst = 1e9;
+  for (std::size_t r = 0; r < 4; ++r) {
+    if (run_len[r] < kN / 10) return res;
+    worst = std::min(worst, run_abs[r] / run_len[r]);
+  }
+  if (worst < min_contrast) return res;
+  res.ok = true;
+  res.contrast = worst;
+  return res;
+}
+
+}  // namespace
+
+bool refine_saddle(const cv::Mat& bgr8, const ChromaClassifier& chroma, double u0, double v0,
+                   int half_window, int max_iter, double eps_px, double& u, double& v) {
+  const int r = half_window + 3 + 8;  // room for the window to move by up to 8 px
+  const cv::Rect rect =
+      cv::Rect(static_cast<int>(std::lround(u0)) - r, static_cast<int>(std::lround(v0)) - r,
+               2 * r + 1, 2 * r + 1) &
+      cv::Rect(0, 0, bgr8.cols, bgr8.rows);
+  if (rect.width < 4 || rect.height < 4) return false;
+  const ChromaPatch patch(bgr8, chroma, rect);
+  return saddle_on_patch(patch, u0, v0, half_window, max_iter, eps_px, u, v);
+}
+
+namespace detail {
+
+namespace {
+
+struct Candidate {
+  double su = 0, sv = 0;
+  int count = 0;
+  int kmax = 0;
+  double u() const { return su / count; }
+  double v() const { return sv / count; }
+};
+
+}  // namespace
+
+Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
+  const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
+  std::vector<int> ks = cfg.refined_offsets_px;
+  std::sort(ks.begin(), ks.end());
+  const int step = cfg.refined_interval_px;
+
+  // Probe patterns: P_mark's square of side k, rotated by each probe angle (positive =
+  // clockwise on screen, v pointing down). "Right" (k, 0) becomes k (c, s) and "up"
+  // (0, -k) becomes k (s, -c); rounded to whole pixels.
+  struct Probe {
+    int k;
+    int dx1, dy1, dx2, dy2, dx3, dy3;  // green, red, green probes relative to the red anchor
+    double mx, my;                     // mark point relative to the anchor
+    int reach_x_lo, reach_x_hi, reach_y_lo, reach_y_hi;
+  };
+  std::vector<Probe> probes;
+  for (const int k : ks)
+    for (const double deg : cfg.refined_probe_angles_deg) {
+      const double a = deg * std::numbers::pi / 180.0, c = std::cos(a), s = std::sin(a);
+      Probe p{};
+      p.k = k;
+      p.dx1 = static_cast<int>(std::lround(k * c));
+      p.dy1 = static_cast<int>(std::lround(k * s));
+      p.dx2 = static_cast<int>(std::lround(k * (c + s)));
+      p.dy2 = static_cast<int>(std::lround(k * (s - c)));
+      p.dx3 = static_cast<int>(std::lround(k * s));
+      p.dy3 = static_cast<int>(std::lround(-k * c));
+      p.mx = 0.5 * k * (c + s);
+      p.my = 0.5 * k * (s - c);
+      p.reach_x_lo = std::min({0, p.dx1, p.dx2, p.dx3});
+      p.reach_x_hi = std::max({0, p.dx1, p.dx2, p.dx3});
+      p.reach_y_lo = std::min({0, p.dy1, p.dy2, p.dy3});
+      p.reach_y_hi = std::max({0, p.dy1, p.dy2, p.dy3});
+      probes.push_back(p);
+    }
+
+  // Multi-scale coarse search: every grid point that is red is tried with each probe.
+  std::vector<Candidate> cands;
+  for (int j = 0; j < bgr8.rows; j += step) {
+    const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
+    for (int i = 0; i < bgr8.cols; i += step) {
+      if (cls(row + 3 * i) != PixelClass::red) continue;
+      for (const Probe& p : probes) {
+        const int k = p.k;
+        if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||
+            j + p.reach_y_hi >= bgr8.rows)
+          continue;
+        if (cls(px(bgr8, i + p.dx1, j + p.dy1)) != PixelClass::green ||
+            cls(px(bgr8, i + p.dx2, j + p.dy2)) != PixelClass::red ||
+            cls(px(bgr8, i + p.dx3, j + p.dy3)) != PixelClass::green)
+          continue;
+        const double mu = i + p.mx, mv = j + p.my;
+        // ROI merging: a mark joins the first candidate near enough, else opens one.
+        Candidate* into = nullptr;
+        for (Candidate& c : cands) {
+          const double r = std::max(cfg.merge_radius_px, 0.5 * std::max(k, c.kmax));
+          const double du = c.u() - mu, dv = c.v() - mv;
+          if (du * du + dv * dv <= r * r) {
+            into = &c;
+            break;
+          }
+        }
+        if (!into) into = &cands.emplace_back();
+        into->su += mu;
+        into->sv += mv;
+        ++into->count;
+        into->kmax = std::max(into->kmax, k);
+      }
+    }
+  }
+
+  Detection best;
+  best.candidates = static_cast<int>(cands.size());
+  std::stable_sort(cands.begin(), cands.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
+  if (static_cast<int>(cands.size()) > cfg.max_candidates)
+    cands.resize(static_cast<std::size_t>(cfg.max_candidates));
+
+  const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
+  for (const Candidate& c : cands) {
+    // Window and ring scale with the largest offset that passed: a block is at least about
+    // that wide, so a window of +-k/4 stays clear of the blocks' outer edges.
+    const int h = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
+    const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
+    const double max_shift = cfg.max_saddle_shift_px + 0.5 * c.kmax;
+    const int r = h + 3 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
+    const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r,
+                                   static_cast<int>(std::lround(c.v())) - r, 2 * r + 1, 2 * r + 1) &
+                          image;
+    if (rect.width < 2 * h + 4 || rect.height < 2 * h + 4) continue;
+    const ChromaPatch patch(bgr8, cls, rect);
+    double u = 0, v = 0;
+    if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v))
+      continue;
+    const double du = u - c.u(), dv = v - c.v();
+    if (du * du + dv * dv > max_shift * max_shift) continue;
+    const RingResult ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+    if (!ring.ok) continue;
+    if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
+      continue;
+    best.found = true;
+    best.u = u;
+    best.v = v;
+    best.marks = c.count;
+    best.score = ring.contrast;
+    best.block_px = c.kmax;
+    const int half = 2 * c.kmax;
+    best.roi = cv::Rect(static_cast<int>(u) - half, static_cast<int>(v) - half, 2 * half + 1,
+                        2 * half + 1) &
+               image;
+  }
+  return best;
+}
+
+}  // namespace detail
+}  // namespace lfsim::vision

@@ -1,0 +1,84 @@
+#include "detect_internal.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace lfsim::vision {
+
+namespace detail {
+
+void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
+  if (bgr8.empty()) throw std::invalid_argument("detect: empty image");
+  if (bgr8.type() != CV_8UC3)
+    throw std::invalid_argument("detect: image must be 8-bit 3-channel BGR (CV_8UC3), got type " +
+                                std::to_string(bgr8.type()));
+  auto positive = [](int value, const char* key) {
+    if (value < 1)
+      throw std::invalid_argument(std::string("detector config: ") + key + " must be >= 1, got " +
+                                  std::to_string(value));
+  };
+  positive(cfg.coarse_interval_px, "coarse_interval_px");
+  positive(cfg.coarse_offset_px, "coarse_offset_px");
+  positive(cfg.fine_interval_px, "fine_interval_px");
+  positive(cfg.fine_offset_px, "fine_offset_px");
+  positive(cfg.roi_size_px, "roi_size_px");
+  positive(cfg.refined_interval_px, "refined_interval_px");
+  positive(cfg.max_candidates, "max_candidates");
+  positive(cfg.saddle_max_iter, "saddle_max_iter");
+  if (cfg.refined_offsets_px.empty())
+    throw std::invalid_argument("detector config: refined_offsets_px must not be empty");
+  for (int k : cfg.refined_offsets_px) positive(k, "refined_offsets_px[]");
+}
+
+}  // namespace detail
+
+Detection detect_identifier(const cv::Mat& bgr8, const DetectorConfig& cfg) {
+  detail::validate(bgr8, cfg);
+  return cfg.mode == DetectMode::paper ? detail::detect_paper(bgr8, cfg)
+                                       : detail::detect_refined(bgr8, cfg);
+}
+
+bool p_mark(const cv::Mat& bgr8, int i, int j, int k, double factor) {
+  if (bgr8.type() != CV_8UC3) throw std::invalid_argument("p_mark: image must be CV_8UC3");
+  if (k < 1 || i < 0 || j - k < 0 || i + k >= bgr8.cols || j >= bgr8.rows) return false;
+  return detail::p_mark_unchecked(bgr8, PaperClassifier(factor), i, j, k);
+}
+
+namespace {
+
+class ConfiguredDetector final : public IdentifierDetector {
+ public:
+  ConfiguredDetector(std::string name, DetectorConfig cfg)
+      : name_(std::move(name)), cfg_(std::move(cfg)) {}
+  Detection detect(const cv::Mat& bgr8) override { return detect_identifier(bgr8, cfg_); }
+  std::string name() const override { return name_; }
+
+ private:
+  std::string name_;
+  DetectorConfig cfg_;
+};
+
+class BaselineDetector final : public IdentifierDetector {
+ public:
+  Detection detect(const cv::Mat& bgr8) override {
+    detail::validate(bgr8, DetectorConfig{});
+    return detect_opencv_baseline(bgr8);
+  }
+  std::string name() const override { return "opencv"; }
+};
+
+}  // namespace
+
+std::unique_ptr<IdentifierDetector> make_detector(const std::string& name,
+                                                  const DetectorConfig& cfg) {
+  if (name == "paper" || name == "refined") {
+    DetectorConfig c = cfg;
+    c.mode = name == "paper" ? DetectMode::paper : DetectMode::refined;
+    return std::make_unique<ConfiguredDetector>(name, std::move(c));
+  }
+  if (name == "opencv") return std::make_unique<BaselineDetector>();
+  throw std::invalid_argument("unknown detector '" + name +
+                              "' (allowed: paper, refined, opencv)");
+}
+
+}  // namespace lfsim::vision
