@@ -8,6 +8,13 @@
 #include <numbers>
 #include <vector>
 
+#ifdef LFSIM_DETECT_DEBUG
+#include <cstdio>
+#define DBG(...) std::fprintf(stderr, __VA_ARGS__)
+#else
+#define DBG(...) (void)0
+#endif
+
 namespace lfsim::vision {
 
 namespace {
@@ -15,54 +22,58 @@ namespace {
 // Red-minus-green chroma D on an integer-pixel patch; bilinear samples in between.
 class ChromaPatch {
  public:
-  ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r) : rect_(r) {
+  ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r,
+              bool smoothed)
+      : rect_(r) {
     data_.resize(static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height));
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
       float* out = &data_[static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width)];
       for (int x = 0; x < r.width; ++x) out[x] = chroma.red_minus_green(row + 3 * x);
     }
-    smooth();
+    if (smoothed) smooth(data_);
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
   bool inside(double u, double v) const {
     const double x = u - rect_.x, y = v - rect_.y;
     return x >= 0 && y >= 0 && x <= rect_.width - 1.001 && y <= rect_.height - 1.001;
   }
-  float at(double u, double v) const {
+  float at(double u, double v) const { return sample(data_, u, v); }
+
+ private:
+  float sample(const std::vector<float>& img, double u, double v) const {
     const double x = u - rect_.x, y = v - rect_.y;
     const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-    const float* p = &data_[static_cast<std::size_t>(y0) * static_cast<std::size_t>(rect_.width) +
+    const float* p = &img[static_cast<std::size_t>(y0) * static_cast<std::size_t>(rect_.width) +
                             static_cast<std::size_t>(x0)];
     const float top = p[0] + fx * (p[1] - p[0]);
     const float bot = p[rect_.width] + fx * (p[rect_.width + 1] - p[rect_.width]);
     return top + fy * (bot - top);
   }
 
- private:
   // Binomial [1 4 6 4 1] / 16 (sigma = 1 px), separable, edges clamped. An anti-aliased
   // 8-bit edge is about one pixel wide; bilinear sampling of so narrow a ramp makes the
   // saddle estimate lock towards pixel positions (up to ~0.07 px). Widening the edges
   // first reduces that bias several-fold at no cost in symmetry.
-  void smooth() {
+  void smooth(std::vector<float>& img) const {
     const int w = rect_.width, h = rect_.height;
-    std::vector<float> tmp(data_.size());
+    std::vector<float> tmp(img.size());
     auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
-        auto a = [&](int dx) { return data_[idx(std::clamp(x + dx, 0, w - 1), y)]; };
+        auto a = [&](int dx) { return img[idx(std::clamp(x + dx, 0, w - 1), y)]; };
         tmp[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
       }
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
-        data_[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+        img[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
       }
   }
 
   cv::Rect rect_;
-  std::vector<float> data_;
+  std::vector<float> data_;  // red-minus-green chroma
 };
 
 // Gradient-orthogonality saddle refinement on a chroma patch (see detector.hpp). The
@@ -89,8 +100,8 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     for (int dy = -h; dy <= h; ++dy) {
       for (int dx = -h; dx <= h; ++dx) {
         const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
-        const double gx = 0.5 * (s[c + 1] - s[c - 1]);
-        const double gy = 0.5 * (s[c + static_cast<std::size_t>(n)] - s[c - static_cast<std::size_t>(n)]);
+        const std::size_t nn = static_cast<std::size_t>(n);
+        const double gx = 0.5 * (s[c + 1] - s[c - 1]), gy = 0.5 * (s[c + nn] - s[c - nn]);
         const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
         const double gxx = wt * gx * gx, gxy = wt * gx * gy, gyy = wt * gy * gy;
         a11 += gxx;
@@ -190,7 +201,7 @@ bool refine_saddle(const cv::Mat& bgr8, const ChromaClassifier& chroma, double u
                2 * r + 1, 2 * r + 1) &
       cv::Rect(0, 0, bgr8.cols, bgr8.rows);
   if (rect.width < 4 || rect.height < 4) return false;
-  const ChromaPatch patch(bgr8, chroma, rect);
+  const ChromaPatch patch(bgr8, chroma, rect, half_window >= 3);
   return saddle_on_patch(patch, u0, v0, half_window, max_iter, eps_px, u, v);
 }
 
@@ -289,22 +300,32 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
   for (const Candidate& c : cands) {
     // Window and ring scale with the largest offset that passed: a block is at least about
-    // that wide, so a window of +-k/4 stays clear of the blocks' outer edges.
-    const int h = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
+    // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
+    // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
+    // subsampling), one retry with a wider window.
+    const int h0 = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
     const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
-    const double max_shift = cfg.max_saddle_shift_px + 0.5 * c.kmax;
-    const int r = h + 3 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
+    const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
+    const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
     const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r,
                                    static_cast<int>(std::lround(c.v())) - r, 2 * r + 1, 2 * r + 1) &
                           image;
-    if (rect.width < 2 * h + 4 || rect.height < 2 * h + 4) continue;
-    const ChromaPatch patch(bgr8, cls, rect);
+    if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) continue;
+    // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
+    // closer by the smoothing, outweighs the pixel-locking bias it removes.
+    const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
     double u = 0, v = 0;
-    if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v))
-      continue;
-    const double du = u - c.u(), dv = v - c.v();
-    if (du * du + dv * dv > max_shift * max_shift) continue;
-    const RingResult ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+    RingResult ring;
+    for (int h = h0; h <= h0 + 1 && !ring.ok; ++h) {
+      if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v)) {
+        DBG("saddle fail at %.2f %.2f k %d h %d\n", c.u(), c.v(), c.kmax, h);
+        continue;
+      }
+      DBG("cand %.2f %.2f k %d count %d h %d -> %.2f %.2f\n", c.u(), c.v(), c.kmax, c.count, h, u, v);
+      const double du = u - c.u(), dv = v - c.v();
+      if (du * du + dv * dv > max_shift * max_shift) continue;
+      ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+    }
     if (!ring.ok) continue;
     if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
       continue;
