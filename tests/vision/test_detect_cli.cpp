@@ -1,0 +1,147 @@
+// `lfsim detect` end to end: the binary (LFSIM_CLI) run on files in a temporary directory.
+#include "synth_checker.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out;
+};
+
+// Single-quoted for the shell (built with append: GCC 12 misreports operator+ chains
+// starting from a one-character literal under -Wrestrict).
+std::string quote(const std::string& s) {
+  std::string q;
+  q.append(1, '\'').append(s).append(1, '\'');
+  return q;
+}
+
+// Runs the CLI with stderr discarded; returns exit code and stdout.
+CliRun run_cli(const std::string& args) {
+  std::string cmd = quote(LFSIM_CLI);
+  cmd.append(" ").append(args).append(" 2>/dev/null");
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::vector<nlohmann::json> json_lines(const std::string& s) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(s);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+// The input files are written once for the suite (rendering and process start-up dominate).
+class DetectCli : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("lfsim_detect_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const lfsim::test::SampleFrame f = lfsim::test::make_sample_frame();
+    centre_ = f.centre;
+    cv::imwrite((dir_ / "frame.png").string(), f.image);
+    cv::imwrite((dir_ / "frame.jpg").string(), f.image, {cv::IMWRITE_JPEG_QUALITY, 92});
+    cv::imwrite((dir_ / "frame.ppm").string(), f.image);
+    cv::imwrite((dir_ / "empty.png").string(), lfsim::test::floor_texture(160, 120, 4));
+    std::ofstream((dir_ / "broken.png").string()) << "not an image";
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  void SetUp() override { ASSERT_TRUE(fs::exists(dir_ / "frame.ppm")); }
+  static std::string p(const std::string& name) { return quote((dir_ / name).string()); }
+
+  static inline fs::path dir_;
+  static inline cv::Point2d centre_;
+};
+
+// The CLI rounds to 1e-3 px; the detector itself is within 0.25 px on this frame
+// (SampleImage golden case), JPEG at quality 92 adds a little.
+constexpr double kCliTolPx = 0.35;
+
+TEST_F(DetectCli, JsonOneLinePerImageAllFormats) {
+  const CliRun r = run_cli("detect --json " + p("frame.png") + " " + p("frame.jpg") + " " +
+                        p("frame.ppm") + " " + p("empty.png"));
+  EXPECT_EQ(r.code, 0);
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 4u);
+  for (int n = 0; n < 3; ++n) {
+    SCOPED_TRACE(n);
+    EXPECT_TRUE(lines[n]["found"].get<bool>());
+    EXPECT_NEAR(lines[n]["u"].get<double>(), centre_.x, kCliTolPx);
+    EXPECT_NEAR(lines[n]["v"].get<double>(), centre_.y, kCliTolPx);
+    EXPECT_GT(lines[n]["marks"].get<int>(), 0);
+  }
+  EXPECT_EQ(lines[0]["image"], (dir_ / "frame.png").string());  // the path as given
+  EXPECT_FALSE(lines[3]["found"].get<bool>());
+  EXPECT_FALSE(lines[3].contains("u"));
+  EXPECT_FALSE(lines[3].contains("v"));
+}
+
+TEST_F(DetectCli, UnreadableImagesGetAnErrorAndExitOne) {
+  const CliRun r = run_cli("detect --json " + p("missing.png") + " " + p("broken.png") + " " +
+                        p("frame.png"));
+  EXPECT_EQ(r.code, 1);
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_TRUE(lines[0].contains("error"));
+  EXPECT_TRUE(lines[1].contains("error"));
+  EXPECT_FALSE(lines[2].contains("error"));
+  EXPECT_TRUE(lines[2]["found"].get<bool>());  // the others are still processed
+}
+
+TEST_F(DetectCli, ModesAndTable) {
+  for (const std::string mode : {"paper", "refined", "opencv"}) {
+    SCOPED_TRACE(mode);
+    const CliRun r = run_cli("detect --mode " + mode + " " + p("frame.png"));
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.out.find("frame.png"), std::string::npos);
+    EXPECT_NE(r.out.find("yes"), std::string::npos);
+  }
+}
+
+TEST_F(DetectCli, BadUsageExitsTwo) {
+  EXPECT_EQ(run_cli("detect --bogus " + p("frame.png")).code, 2);
+  EXPECT_EQ(run_cli("detect --mode sift " + p("frame.png")).code, 2);
+  EXPECT_EQ(run_cli("detect").code, 2);
+}
+
+TEST_F(DetectCli, DrawWritesAnnotatedCopies) {
+  const fs::path out = dir_ / "drawn" / "nested";
+  const CliRun r = run_cli("detect --draw " + quote(out.string()) + " " + p("frame.png") + " " + p("empty.png"));
+  EXPECT_EQ(r.code, 0);
+  const cv::Mat a = cv::imread((out / "frame.detect.png").string());
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.size(), cv::Size(640, 480));
+  EXPECT_TRUE(fs::exists(out / "empty.detect.png"));
+}
+
+TEST_F(DetectCli, DrawIntoUncreatableDirectoryIsBadInput) {
+  // A path below a regular file cannot be a directory.
+  const CliRun r = run_cli("detect --draw " + p("broken.png/sub") + " " + p("frame.png"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(r.out.empty());  // nothing half-done
+}
+
+}  // namespace

@@ -1,0 +1,64 @@
+// Golden case: the bundled sample frame tests/data/sample.png and its expected centre in
+// tests/data/sample.expected ("u v tolerance_px", the truth from the generator).
+//
+// Both files come from test::make_sample_frame (synth_checker.hpp). To regenerate them:
+//   LFSIM_REGENERATE_SAMPLE=1 build/tests/lfsim_vision_tests --gtest_filter='SampleImage.*'
+#include "synth_checker.hpp"
+
+#include "lfsim/vision/detector.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+namespace lfsim::vision {
+namespace {
+
+const std::string kPng = std::string(LFSIM_TEST_DATA_DIR) + "/sample.png";
+const std::string kExpected = std::string(LFSIM_TEST_DATA_DIR) + "/sample.expected";
+// Light noise and blur in the frame move the saddle by a few hundredths; 0.25 px leaves
+// room for that and nothing more.
+constexpr double kSampleTolPx = 0.25;
+
+TEST(SampleImage, RegenerateWhenAsked) {
+  if (!std::getenv("LFSIM_REGENERATE_SAMPLE")) GTEST_SKIP() << "set LFSIM_REGENERATE_SAMPLE=1";
+  const test::SampleFrame f = test::make_sample_frame();
+  ASSERT_TRUE(cv::imwrite(kPng, f.image));
+  std::ofstream out(kExpected);
+  out.precision(6);
+  out << std::fixed << f.centre.x << ' ' << f.centre.y << ' ' << kSampleTolPx << '\n';
+}
+
+// The stored PNG is what the generator makes (lossless PNG, deterministic generator): the
+// file and its description cannot drift apart.
+TEST(SampleImage, FileMatchesGenerator) {
+  const cv::Mat stored = cv::imread(kPng, cv::IMREAD_COLOR);
+  ASSERT_FALSE(stored.empty()) << kPng;
+  const test::SampleFrame f = test::make_sample_frame();
+  ASSERT_EQ(stored.size(), f.image.size());
+  cv::Mat diff;
+  cv::absdiff(stored, f.image, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+  // A libm differing in the last bit may flip a rounding somewhere: at most one level.
+  EXPECT_LE(max_diff, 1.0);
+}
+
+TEST(SampleImage, RefinedFindsTheGoldenCentre) {
+  std::ifstream in(kExpected);
+  ASSERT_TRUE(in) << kExpected;
+  double u = 0, v = 0, tol = 0;
+  in >> u >> v >> tol;
+  ASSERT_TRUE(in) << kExpected << ": expected 'u v tolerance_px'";
+  const cv::Mat img = cv::imread(kPng, cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty()) << kPng;
+  const Detection d = detect_identifier(img);
+  ASSERT_TRUE(d.found);
+  EXPECT_NEAR(d.u, u, tol);
+  EXPECT_NEAR(d.v, v, tol);
+}
+
+}  // namespace
+}  // namespace lfsim::vision

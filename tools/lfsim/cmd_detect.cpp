@@ -1,0 +1,153 @@
+// `lfsim detect`: find the identifier's centre in image files (PNG, JPEG, PPM, ...).
+#include "command.hpp"
+
+#include "lfsim/vision/detector.hpp"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <set>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace lfsim::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DetectOptions {
+  std::string mode = "refined";
+  bool json = false;
+  std::string draw_dir;
+  std::vector<std::string> images;
+};
+
+double round3(double x) { return std::round(x * 1000.0) / 1000.0; }
+
+// Annotated copy: ROI rectangle, a cross at the sub-pixel centre (cv::line with 4
+// fractional bits), and a label.
+cv::Mat annotate(const cv::Mat& img, const vision::Detection& d, const std::string& mode) {
+  cv::Mat out = img.clone();
+  const cv::Scalar white(255, 255, 255), black(0, 0, 0);
+  if (d.found) {
+    if (d.roi.area() > 0) cv::rectangle(out, d.roi, white, 1);
+    constexpr int kShift = 4;
+    const double s = 1 << kShift;
+    const cv::Point c(static_cast<int>(std::lround(d.u * s)), static_cast<int>(std::lround(d.v * s)));
+    const int arm = static_cast<int>(6 * s);
+    for (const cv::Scalar& col : {black, white}) {
+      const int t = col == black ? 3 : 1;
+      cv::line(out, c - cv::Point(arm, 0), c + cv::Point(arm, 0), col, t, cv::LINE_AA, kShift);
+      cv::line(out, c - cv::Point(0, arm), c + cv::Point(0, arm), col, t, cv::LINE_AA, kShift);
+    }
+  }
+  char label[128];
+  if (d.found)
+    std::snprintf(label, sizeof label, "%s: (%.2f, %.2f) marks %d", mode.c_str(), d.u, d.v, d.marks);
+  else
+    std::snprintf(label, sizeof label, "%s: not found", mode.c_str());
+  cv::putText(out, label, {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 3, cv::LINE_AA);
+  cv::putText(out, label, {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, white, 1, cv::LINE_AA);
+  return out;
+}
+
+// Where the annotated copy of `image` goes: DIR/<stem>.detect.png, with -2, -3, ...
+// appended when two inputs share a stem.
+fs::path draw_path(const fs::path& dir, const std::string& image, std::set<std::string>& used) {
+  const std::string stem = fs::path(image).stem().string();
+  std::string name = stem + ".detect.png";
+  for (int n = 2; used.count(name); ++n) name = stem + "-" + std::to_string(n) + ".detect.png";
+  used.insert(name);
+  return dir / name;
+}
+
+int run_detect(const DetectOptions& opt) {
+  const auto detector = vision::make_detector(opt.mode);
+  if (!opt.draw_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(opt.draw_dir, ec);
+    if (ec || !fs::is_directory(opt.draw_dir))
+      throw UsageError("--draw: cannot create directory '" + opt.draw_dir + "'" +
+                       (ec ? ": " + ec.message() : std::string(": not a directory")));
+  }
+
+  bool any_failed = false;
+  std::set<std::string> used_names;
+  if (!opt.json)
+    std::printf("%-40s %-6s %10s %10s %6s\n", "image", "found", "u", "v", "marks");
+  for (const std::string& path : opt.images) {
+    nlohmann::ordered_json line;
+    line["image"] = path;
+    std::string error;
+    cv::Mat img;
+    std::error_code ec;
+    if (!fs::exists(path, ec))
+      error = "no such file";
+    else if (fs::is_directory(path, ec))
+      error = "is a directory";
+    else {
+      img = cv::imread(path, cv::IMREAD_COLOR);
+      if (img.empty()) error = "cannot decode image (PNG, JPEG, PPM expected)";
+    }
+
+    if (!error.empty()) {
+      any_failed = true;
+      std::cerr << "lfsim detect: " << path << ": " << error << '\n';
+      if (opt.json) {
+        line["found"] = false;
+        line["error"] = error;
+        std::cout << line.dump() << '\n';
+      } else {
+        std::printf("%-40s %-6s %s\n", path.c_str(), "error", error.c_str());
+      }
+      continue;
+    }
+
+    const vision::Detection d = detector->detect(img);
+    if (opt.json) {
+      line["found"] = d.found;
+      if (d.found) {
+        line["u"] = round3(d.u);
+        line["v"] = round3(d.v);
+      }
+      line["marks"] = d.marks;
+      std::cout << line.dump() << '\n';
+    } else if (d.found) {
+      std::printf("%-40s %-6s %10.3f %10.3f %6d\n", path.c_str(), "yes", d.u, d.v, d.marks);
+    } else {
+      std::printf("%-40s %-6s %10s %10s %6d\n", path.c_str(), "no", "-", "-", d.marks);
+    }
+    if (!opt.draw_dir.empty()) {
+      const fs::path out = draw_path(opt.draw_dir, path, used_names);
+      if (!cv::imwrite(out.string(), annotate(img, d, opt.mode))) {
+        any_failed = true;
+        std::cerr << "lfsim detect: " << out.string() << ": cannot write annotated image\n";
+      }
+    }
+  }
+  std::cout.flush();
+  return any_failed ? kExitFailed : kExitOk;
+}
+
+const Register reg(10, [](CLI::App& root) {
+  auto opt = std::make_shared<DetectOptions>();
+  CLI::App* app = root.add_subcommand(
+      "detect", "Find the red/green identifier's centre in images (PNG, JPEG, PPM)");
+  app->add_option("--mode", opt->mode, "Detector: paper (Algorithm 1 exactly), refined "
+                                       "(default; sub-pixel, multi-scale, cast-tolerant), "
+                                       "opencv (HSV/contour baseline)")
+      ->check(CLI::IsMember({"paper", "refined", "opencv"}));
+  app->add_flag("--json", opt->json, "One JSON object per image and line");
+  app->add_option("--draw", opt->draw_dir, "Write annotated copies into this directory");
+  app->add_option("images", opt->images, "Image files")->required();
+  return Command{app, [opt] { return run_detect(*opt); }};
+});
+
+}  // namespace
+}  // namespace lfsim::cli
