@@ -4,7 +4,7 @@
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/world.hpp"
-#include "lfsim/vision/measure.hpp"
+#include "lfsim/vision/homography.hpp"
 
 #include <chrono>
 #include <cmath>

@@ -48,6 +48,9 @@ class MeasurementSource {
   // Back to the state right after construction (same seed, same sequence).
   virtual void reset() = 0;
   virtual std::string name() const = 0;
+  // The image point the source measured from in the last frame, if it looks at images
+  // (the loop records it to score the detector); none for sources that do not.
+  virtual std::optional<Eigen::Vector2d> last_pixel() const { return std::nullopt; }
 };
 
 struct OracleConfig {
