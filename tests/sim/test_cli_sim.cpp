@@ -64,16 +64,23 @@ TEST(CliSim, WritesTheTrajectoryAtTheCameraRate) {
 }
 
 TEST(CliSim, BadInputIsOneLineAndExitTwo) {
-  for (const std::string& args : {"sim " + kScenes + "nope.yaml", std::string("sim --set leader.mass_kg=-1"),
-                                 std::string("sim --set bogus=1"), std::string("sim --set novalue")}) {
-    SCOPED_TRACE(args);
-    const Result r = run(args);
+  struct Case {
+    std::string args, expect;
+  };
+  const Case cases[] = {
+      {"sim " + kScenes + "nope.yaml", "nope.yaml: cannot open scene file"},
+      {"sim --set leader.mass_kg=-1", "--set: leader.mass_kg: value -1 out of range"},
+      {"sim --set bogus=1", "--set: bogus: unknown key"},
+      {"sim --set novalue", "expected key.path=value"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const Result r = run(c.args);
     EXPECT_EQ(r.code, 2);
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
     EXPECT_THAT(r.out, HasSubstr("lfsim sim: "));
+    EXPECT_THAT(r.out, HasSubstr(c.expect));
   }
-  const Result r = run("sim --set leader.mass_kg=-1");
-  EXPECT_THAT(r.out, HasSubstr("--set: leader.mass_kg: value -1 out of range"));
 }
 
 }  // namespace
