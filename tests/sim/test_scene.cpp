@@ -95,6 +95,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"unknown_camera", "camera:\n  widht: 320\n", "<test>:2: camera.widht: unknown key"},
         BadCase{"unknown_mount", "follower:\n  camera: {height_m: 0.2, pitch: 3}\n",
                 "<test>:2: follower.camera.pitch: unknown key"},
+        BadCase{"duplicate", "leader_motion:\n  v: 0.3\n  v: 0.5\n",
+                "<test>:3: leader_motion.v: duplicate key (first given at line 2)"},
         BadCase{"wrong_type", "duration: long\n", "<test>:1: duration: expected a number, got 'long'"},
         BadCase{"wrong_type_map", "leader: 3\n", "<test>:1: leader: expected a map of keys"},
         BadCase{"wrong_type_bool", "world: {walls: maybe}\n", "<test>:1: world.walls: expected true or false"},

@@ -76,6 +76,15 @@ TEST(Reader, FinishReportsTheFirstUnreadKey) {
   EXPECT_THAT(error_of([&] { r.finish(); }), HasSubstr("f.yaml:2: bogus: unknown key"));
 }
 
+// yaml-cpp keeps a repeated key and returns the first value: the second one was
+// silently ignored.
+TEST(Reader, DuplicateKeysAreErrors) {
+  EXPECT_THAT(error_of([] { reader("a: 1\nb: 2\na: 3\n"); }),
+              HasSubstr("f.yaml:3: a: duplicate key (first given at line 1)"));
+  Reader r = reader("outer:\n  x: 1\n  x: 2\n");
+  EXPECT_THAT(error_of([&] { r.child("outer"); }), HasSubstr("f.yaml:3: outer.x: duplicate key"));
+}
+
 TEST(Reader, ListElementsCarryTheirIndex) {
   Reader r = reader("items:\n  - {a: 1}\n  - {a: 2, b: 3}\n");
   auto items = r.list("items");

@@ -1,6 +1,7 @@
 #include "scene/yaml_reader.hpp"
 
 #include <cmath>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -66,6 +67,19 @@ Reader::Reader(YAML::Node node, std::shared_ptr<const std::string> file, std::st
   if (node_ && !node_.IsNull() && !node_.IsMap()) {
     throw std::invalid_argument(where(node_) + ": " + (path_.empty() ? "<document>" : path_) +
                                 ": expected a map of keys");
+  }
+  // yaml-cpp keeps both entries of a repeated key and lookups return the first, so the
+  // second would be dropped without a word.
+  if (node_ && node_.IsMap()) {
+    std::map<std::string, YAML::Mark> seen;
+    for (const auto& kv : node_) {
+      const auto [it, fresh] = seen.emplace(kv.first.Scalar(), kv.first.Mark());
+      if (!fresh) {
+        const std::string first = it->second.is_null() ? "--set" : "line " + std::to_string(it->second.line + 1);
+        throw std::invalid_argument(where(kv.first) + ": " + key_path(kv.first.Scalar()) +
+                                    ": duplicate key (first given at " + first + ")");
+      }
+    }
   }
 }
 
