@@ -177,3 +177,33 @@ TEST(Motion, OperatorCsvErrorsNameFileAndLine) {
 
 }  // namespace
 }  // namespace lfsim::sim
+
+namespace lfsim::sim {
+namespace {
+
+// The operator scene replays its recording: the leader's path matches the unicycle
+// integral of the CSV commands. The motor lag (tau = 0.05 s) and the acceleration limit
+// delay the robot by about tau against the ideal unicycle; measured 1.3 cm at most.
+TEST(Motion, OperatorSceneFollowsTheRecording) {
+  const Scene s = load_scene(test::scene_path("operator.yaml"));
+  World w(s);
+  auto src = make_motion_source(s.leader_motion, s.seed, s.world);
+  Pose2 ref = s.leader.start;
+  const double dt = w.dt();
+  double max_err = 0.0;
+  while (w.time() < 40.0) {
+    const Twist2 c = src->command(w.time(), ref, {});
+    w.step();
+    ref.x += c.v * std::cos(ref.theta) * dt;
+    ref.y += c.v * std::sin(ref.theta) * dt;
+    ref.theta += c.omega * dt;
+    const Pose2 p = w.pose(RobotId::leader);
+    max_err = std::max(max_err, std::hypot(p.x - ref.x, p.y - ref.y));
+  }
+  constexpr double kPathTol = 0.03;  // m, twice the measured lag error
+  EXPECT_LT(max_err, kPathTol);
+  EXPECT_GT(std::hypot(ref.x - s.leader.start.x, ref.y - s.leader.start.y), 1.0);  // it went somewhere
+}
+
+}  // namespace
+}  // namespace lfsim::sim

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -222,6 +223,20 @@ TEST(World, GroundTruthGeometryAtTheStart) {
   EXPECT_GT(pc.z(), 0.5);
   const double below = std::atan2(0.1, 0.6) - tilt;  // angle under the optical axis
   EXPECT_NEAR(std::atan2(pc.y(), pc.z()), below, 1e-6);
+}
+
+// The camera pose and the follower frame agree: the identifier mapped W -> C -> F is
+// the identifier in F, for followers anywhere and headed anywhere.
+TEST(World, CameraPoseAgreesWithTheFollowerFrame) {
+  World w(default_scene({{"follower.camera.yaw_deg", "20"}, {"follower.camera.lateral_m", "0.03"}}));
+  const std::array<Pose2, 3> poses{Pose2{1.0, -2.0, 0.3}, Pose2{-1.5, 0.5, -2.0}, Pose2{0.0, -1.5, 3.0}};
+  for (const Pose2& p : poses) {
+    SCOPED_TRACE(p.theta);
+    w.teleport(RobotId::follower, p);
+    const Eigen::Vector3d via_camera =
+        w.T_follower_camera() * (w.T_world_camera().inverse() * w.identifier_world());
+    EXPECT_LT((via_camera - w.identifier_follower()).norm(), 1e-6);
+  }
 }
 
 TEST(World, CameraMountYawAndOffsets) {
