@@ -26,8 +26,9 @@ Scene with_motion(const std::string& motion, const std::string& size = "[12, 12]
                     "leader_motion: " + motion + "\ncontroller: {type: parked}\n");
 }
 
-// After one period (two lobes) the leader is back at its start pose. The motors lag
-// the lobe switches by about tau, which shifts the loop by a few millimetres.
+// After one period (two lobes) the leader is back at its start pose. Starting from rest
+// it trails the ideal path by up to v tau + v^2 / (2 a_max) = 1.5 + 2.25 cm along the
+// track (measured: 2.5 cm along, 0.8 mm across, 0.9 deg of heading).
 TEST(Motion, FigureEightReturnsNearTheStart) {
   const Scene s = with_motion("{type: figure-eight, v: 0.3, radius_m: 0.8, start_delay_s: 1.0}");
   World w(s);
@@ -38,7 +39,7 @@ TEST(Motion, FigureEightReturnsNearTheStart) {
   EXPECT_NEAR(half.x, 0.0, 0.05);  // back at the crossing after the first lobe
   w.advance_to(1.0 + period);
   const Pose2 p = w.pose(RobotId::leader);
-  constexpr double kPosTol = 0.05;  // m
+  constexpr double kPosTol = 0.05;  // m, the start-up lag above plus margin
   EXPECT_NEAR(p.x, 0.0, kPosTol);
   EXPECT_NEAR(p.y, 0.0, kPosTol);
   EXPECT_NEAR(wrap_angle(p.theta - M_PI / 2), 0.0, 3.0 * M_PI / 180.0);
