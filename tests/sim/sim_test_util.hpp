@@ -1,4 +1,4 @@
-// Shared helpers for the sim tests.
+// Shared test utilities for the sim tests: inline scenes, the pose hash, error capture.
 #pragma once
 
 #include "lfsim/sim/scene.hpp"
