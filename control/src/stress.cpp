@@ -118,7 +118,9 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
 
   auto render = [&](const sim::Pose2& leader, const sim::Pose2& f, bool positive) -> std::optional<Shot> {
     const sim::RenderOutput& out = renderer.render({0.0, leader, f});
-    if (positive && !(out.labels.visible && out.labels.centre_px && out.labels.occluded_fraction < 0.01))
+    // The label's occlusion comes from a depth pass whose precision leaves a few percent
+    // "hidden" at 3 m and beyond; a tenth is clearly an object in the way.
+    if (positive && !(out.labels.visible && out.labels.centre_px && out.labels.occluded_fraction < 0.1))
       return std::nullopt;
     Shot s;
     s.radiance = out.radiance.clone();

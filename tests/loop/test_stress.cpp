@@ -1,0 +1,80 @@
+// The stress sweep reproduces the paper's known failures and the refined detector's
+// envelope contains the paper mode's.
+#include "lfsim/control/stress.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <utility>
+
+namespace lfsim::control {
+namespace {
+
+class StressSweep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // 320x240 keeps the sweep to seconds; the identifier blocks are then 5-15 px, inside
+    // both modes' nominal range.
+    const sim::Scene scene = sim::default_scene({{"camera.width", "320"}, {"camera.height", "240"}});
+    StressOptions o;
+    o.quick = true;
+    o.detectors = {"paper", "refined"};
+    result_ = new StressResult(run_stress(scene, o));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    result_ = nullptr;
+  }
+  static const StressCell& cell(const std::string& det, double cast, double illumination) {
+    for (const StressCell* c : cells_of(*result_, "cast_illumination", det))
+      if (c->a == cast && c->b == illumination) return *c;
+    throw std::logic_error("no such cell");
+  }
+  static StressResult* result_;
+};
+StressResult* StressSweep::result_ = nullptr;
+
+TEST_F(StressSweep, EveryCellRanEverySample) {
+  for (const StressCell& c : result_->cells) {
+    SCOPED_TRACE(c.sweep + " " + c.detector);
+    EXPECT_EQ(c.samples, 6);
+  }
+}
+
+TEST_F(StressSweep, BothModesWorkAtNominal) {
+  EXPECT_EQ(cell("paper", 1.0, 1.0).detection_rate(), 1.0);
+  EXPECT_EQ(cell("refined", 1.0, 1.0).detection_rate(), 1.0);
+}
+
+// The paper's fixed 1.15 factor on a luma threshold: a strong green cast pushes red
+// blocks below the red test, and deep underexposure leaves too little contrast.
+TEST_F(StressSweep, PaperModeKnownFailuresAreReproduced) {
+  const double strongest_cast = result_->casts.back();
+  const double darkest = result_->illuminations.front();
+  EXPECT_LT(cell("paper", strongest_cast, 1.0).detection_rate(), 0.99);
+  EXPECT_LT(cell("paper", 1.0, darkest).detection_rate(), 0.99);
+  EXPECT_EQ(cell("refined", strongest_cast, 1.0).detection_rate(), 1.0);
+}
+
+TEST_F(StressSweep, RefinedEnvelopeContainsThePaperEnvelope) {
+  const nlohmann::json& paper = result_->summary.at("paper");
+  const nlohmann::json& refined = result_->summary.at("refined");
+  for (const char* axis : {"illumination_scale", "green_gain", "colour_temperature_k", "read_noise_e", "blur_px",
+                           "jpeg_quality", "distance_m", "angle_deg"}) {
+    SCOPED_TRACE(axis);
+    if (paper[axis].is_null()) continue;
+    ASSERT_FALSE(refined[axis].is_null());
+    const double p_lo = paper[axis][0], p_hi = paper[axis][1], r_lo = refined[axis][0], r_hi = refined[axis][1];
+    EXPECT_LE(std::min(r_lo, r_hi), std::min(p_lo, p_hi));
+    EXPECT_GE(std::max(r_lo, r_hi), std::max(p_lo, p_hi));
+  }
+  std::set<std::pair<double, double>> refined_cells;
+  for (const auto& c : refined["cast_illumination_cells"]) refined_cells.insert({c[0], c[1]});
+  for (const auto& c : paper["cast_illumination_cells"]) {
+    SCOPED_TRACE(c.dump());
+    EXPECT_TRUE(refined_cells.count({c[0], c[1]}));
+  }
+}
+
+}  // namespace
+}  // namespace lfsim::control
