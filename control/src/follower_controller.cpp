@@ -96,6 +96,7 @@ void FollowerController::reset() {
   started_ = false;
   t_prev_ = 0.0;
   last_seen_bearing_ = 0.0;
+  last_seen_static_.setZero();
 }
 
 // Separation-bearing feedback linearisation (Desai, Ostrowski and Kumar, "Modeling and
@@ -164,6 +165,12 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
 
   const FollowState before = status_.state;
   tracker_.predict(t, odometry);
+  if (tracker_.initialized() && dt > 0.0) {
+    // Where the leader would be had it stopped dead when last seen: moved by the ego-motion only.
+    Vector4d x;
+    x << last_seen_static_, 0.0, 0.0;
+    last_seen_static_ = predict_state(x, odometry, dt, pivot_to_front_m_).head<2>();
+  }
   bool fresh = false;
   if (meas) {
     if (before == FollowState::kSearching) {
@@ -175,6 +182,7 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       fresh = u.outcome != UpdateOutcome::kRejected;
     }
     if (fresh) {
+      last_seen_static_ = tracker_.position();
       // Where the leader was heading when last seen: the filter's position extrapolated
       // over coast_s with its velocity, in that moment's frame. The bearing alone misleads
       // in turns: the identifier on the leader's back first swings the other way.
@@ -214,7 +222,15 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       target = control_law(tracker_.position(), tracker_.velocity());
       // Reverse only on a fresh view of the leader: the camera cannot see behind.
       allow_reverse = state == FollowState::kTracking;
-      if (tracker_.position().norm() < config_.stop_range_m) target.v = std::min(target.v, 0.0);
+      // Blind, assume the worst: a leader that stopped when last seen (the prediction
+      // assumes it drove on) must not be approached inside the stop range either.
+      const double range = state == FollowState::kTracking
+                               ? tracker_.position().norm()
+                               : std::min(tracker_.position().norm(), last_seen_static_.norm());
+      // Braking takes v^2 / (2 max_accel): stop early enough to end outside the range.
+      const double v_now = std::max(status_.command.v, 0.0);
+      const double braking = v_now * v_now / (2.0 * config_.max_accel);
+      if (range - braking < config_.stop_range_m) target.v = std::min(target.v, 0.0);
       break;
     }
     case FollowState::kSearching:

@@ -243,6 +243,29 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
   }
 }
 
+TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
+  // The leader drives 0.5 m/s and stops dead the moment the view is cut. Coasting on
+  // the prediction drives on as if it had not; the worst-case range (the leader stopped
+  // where last seen) with braking distance must halt the follower outside the stop
+  // range. Tolerance: the 50 ms motor lag at 0.5 m/s carries it 2.5 cm further, and
+  // one 33 ms control step at up to 0.5 m/s another 1.7 cm.
+  constexpr double kLagAndStepM = 0.045;
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.duration_s = 14.0;
+  constexpr double kStopS = 8.0;
+  h.leader_twist = [](double t) { return t < kStopS ? sim::Twist2{0.5, 0.0} : sim::Twist2{0.0, 0.0}; };
+  h.occluded = [](double t) { return t >= kStopS; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  expect_within_limits(rec, cfg, h.control_dt);
+  const double closest = min_range(rec);
+  EXPECT_GT(closest, cfg.stop_range_m - kLagAndStepM);
+  EXPECT_EQ(rec.back().state, FollowState::kSearching);
+  RecordProperty("min_range_mm", std::to_string(closest * 1e3));
+}
+
 TEST(ClosedLoop, LeaderHiddenForGoodIsReportedLostAfterLostAfterS) {
   const sim::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);

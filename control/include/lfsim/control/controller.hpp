@@ -79,6 +79,7 @@ class FollowerController final : public Controller {
   bool started_ = false;
   double t_prev_ = 0.0;
   double last_seen_bearing_ = 0.0;
+  Eigen::Vector2d last_seen_static_ = Eigen::Vector2d::Zero();  // m, in F
 };
 
 // The filter settings a ControllerConfig implies.
