@@ -16,8 +16,8 @@ constexpr double kMinAheadOfPivotM = 0.05;
 
 void require(bool ok, const std::string& key, double value, const std::string& allowed) {
   if (!ok) {
-    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) +
-                                " (allowed " + allowed + ")");
+    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) + " (allowed " +
+                                allowed + ")");
   }
 }
 
@@ -25,10 +25,14 @@ void require(bool ok, const std::string& key, double value, const std::string& a
 
 const char* to_string(FollowState state) {
   switch (state) {
-    case FollowState::kWaiting: return "waiting";
-    case FollowState::kTracking: return "tracking";
-    case FollowState::kCoasting: return "coasting";
-    case FollowState::kSearching: return "searching";
+    case FollowState::kWaiting:
+      return "waiting";
+    case FollowState::kTracking:
+      return "tracking";
+    case FollowState::kCoasting:
+      return "coasting";
+    case FollowState::kSearching:
+      return "searching";
   }
   return "?";
 }
@@ -46,8 +50,8 @@ void validate(const sim::ControllerConfig& c) {
   require(pos(c.max_omega), "max_omega", c.max_omega, "> 0 rad/s");
   require(pos(c.max_accel), "max_accel", c.max_accel, "> 0 m/s^2");
   require(pos(c.max_angular_accel), "max_angular_accel", c.max_angular_accel, "> 0 rad/s^2");
-  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v",
-          c.max_reverse_v, "0..max_v m/s");
+  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v", c.max_reverse_v,
+          "0..max_v m/s");
   require(nonneg(c.stop_range_m) && c.stop_range_m < c.desired_range_m, "stop_range_m",
           c.stop_range_m, ">= 0 and < desired_range_m");
   require(nonneg(c.feedforward) && c.feedforward <= 1.0, "feedforward", c.feedforward, "0..1");
@@ -80,8 +84,7 @@ TrackerConfig tracker_config(const sim::ControllerConfig& c, double pivot_to_fro
   return t;
 }
 
-FollowerController::FollowerController(const sim::ControllerConfig& config,
-                                       double pivot_to_front_m)
+FollowerController::FollowerController(const sim::ControllerConfig& config, double pivot_to_front_m)
     : config_((validate(config), config)),
       pivot_to_front_m_(pivot_to_front_m),
       tracker_(tracker_config(config, pivot_to_front_m)) {}
@@ -133,8 +136,8 @@ sim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
 
 sim::Twist2 FollowerController::limit(sim::Twist2 target, double dt, bool allow_reverse) const {
   // Scale v and omega together so that saturation keeps the path's curvature.
-  const double s = std::max({1.0, std::abs(target.v) / config_.max_v,
-                             std::abs(target.omega) / config_.max_omega});
+  const double s = std::max(
+      {1.0, std::abs(target.v) / config_.max_v, std::abs(target.omega) / config_.max_omega});
   target.v /= s;
   target.omega /= s;
   target.v = std::max(target.v, allow_reverse ? -config_.max_reverse_v : 0.0);
@@ -157,8 +160,9 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
     }
     dt = t - t_prev_;
   } else {
-    // Rate limits start from what the follower is doing now.
-    status_.command = odometry;
+    // Rate limits start from what the follower is doing now, within the limits.
+    status_.command = {std::clamp(odometry.v, -config_.max_reverse_v, config_.max_v),
+                       std::clamp(odometry.omega, -config_.max_omega, config_.max_omega)};
   }
   started_ = true;
   t_prev_ = t;
@@ -186,8 +190,7 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       // Where the leader was heading when last seen: the filter's position extrapolated
       // over coast_s with its velocity, in that moment's frame. The bearing alone misleads
       // in turns: the identifier on the leader's back first swings the other way.
-      last_seen_bearing_ =
-          bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
+      last_seen_bearing_ = bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
     }
   }
 
@@ -216,7 +219,8 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
   sim::Twist2 target{0.0, 0.0};
   bool allow_reverse = false;
   switch (state) {
-    case FollowState::kWaiting: break;
+    case FollowState::kWaiting:
+      break;
     case FollowState::kTracking:
     case FollowState::kCoasting: {
       target = control_law(tracker_.position(), tracker_.velocity());

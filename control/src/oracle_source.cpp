@@ -43,7 +43,7 @@ double OracleSource::gaussian() {
     has_spare_ = false;
     return spare_;
   }
-  constexpr double k2p53 = 1.0 / 9007199254740992.0;  // 2^-53
+  constexpr double k2p53 = 1.0 / 9007199254740992.0;                    // 2^-53
   const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * k2p53;  // (0, 1]
   const double u2 = static_cast<double>(rng_() >> 11) * k2p53;          // [0, 1)
   const double r = std::sqrt(-2.0 * std::log(u1));
@@ -57,8 +57,7 @@ std::optional<RelativeMeasurement> OracleSource::measure(const CameraFrame& fram
   if (!frame.truth.visible || !p.allFinite()) return std::nullopt;
   const double range = p.norm();
   if (config_.max_range_m > 0.0 && range > config_.max_range_m) return std::nullopt;
-  if (config_.half_fov_deg > 0.0 &&
-      std::abs(bearing_of(p)) > config_.half_fov_deg * M_PI / 180.0) {
+  if (config_.half_fov_deg > 0.0 && std::abs(bearing_of(p)) > config_.half_fov_deg * M_PI / 180.0) {
     return std::nullopt;
   }
   const double sigma = config_.noise_std_m + config_.noise_per_m * range;

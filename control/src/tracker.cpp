@@ -27,7 +27,8 @@ ArcFactors arc_factors(double phi) {
             -phi / 3.0 + phi * p2 / 30.0, 0.5 - p2 / 8.0 + p2 * p2 / 144.0};
   }
   const double s = std::sin(phi), c = std::cos(phi);
-  return {s / phi, (1.0 - c) / phi, (phi * c - s) / (phi * phi), (phi * s - (1.0 - c)) / (phi * phi)};
+  return {s / phi, (1.0 - c) / phi, (phi * c - s) / (phi * phi),
+          (phi * s - (1.0 - c)) / (phi * phi)};
 }
 
 void require(bool ok, const std::string& what) {
@@ -76,8 +77,7 @@ EgoMotion ego_motion(const sim::Twist2& twist, double dt, double d) {
   // A vector with old-F components w has new-F components R(phi)^T w.
   m.R_new_old << cp, sp, -sp, cp;
   m.d_origin_d_twist.col(0) = Eigen::Vector2d(-dt * k.C, dt * k.S);
-  m.d_origin_d_twist.col(1) =
-      dt * Eigen::Vector2d(-s * k.dC - d * cp, s * k.dS - d * sp);
+  m.d_origin_d_twist.col(1) = dt * Eigen::Vector2d(-s * k.dC - d * cp, s * k.dS - d * sp);
   m.dR_new_old_d_omega << -sp, cp, -cp, -sp;
   m.dR_new_old_d_omega *= dt;
   return m;
@@ -174,8 +174,10 @@ void RelativeTracker::predict(double t, const sim::Twist2& twist) {
 }
 
 UpdateResult RelativeTracker::update(const Eigen::Vector2d& z, const Eigen::Matrix2d& R) {
-  if (!z.allFinite()) throw std::invalid_argument("RelativeTracker::update: measurement is not finite");
-  if (!R.allFinite() || std::abs(R(0, 1) - R(1, 0)) > 1e-12 * (std::abs(R(0, 0)) + std::abs(R(1, 1))) ||
+  if (!z.allFinite())
+    throw std::invalid_argument("RelativeTracker::update: measurement is not finite");
+  if (!R.allFinite() ||
+      std::abs(R(0, 1) - R(1, 0)) > 1e-12 * (std::abs(R(0, 0)) + std::abs(R(1, 1))) ||
       R.llt().info() != Eigen::Success || R(0, 0) <= 0.0 || R(1, 1) <= 0.0 ||
       R.determinant() <= 0.0) {
     throw std::invalid_argument(

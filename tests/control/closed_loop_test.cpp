@@ -38,7 +38,8 @@ struct Steady {
   double mean_bearing_err = 0.0, rms_bearing_err = 0.0;  // rad
 };
 
-Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg, double from_s) {
+Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg,
+                    double from_s) {
   Steady s;
   int n = 0;
   for (const Record& r : rec) {
@@ -68,7 +69,8 @@ void expect_within_limits(const std::vector<Record>& rec, const sim::ControllerC
     ASSERT_GE(r.cmd.v, -cfg.max_reverse_v - kEps) << "t = " << r.t;
     ASSERT_LE(std::abs(r.cmd.omega), cfg.max_omega + kEps) << "t = " << r.t;
     ASSERT_LE(std::abs(r.cmd.v - prev.v), cfg.max_accel * dt + kEps) << "t = " << r.t;
-    ASSERT_LE(std::abs(r.cmd.omega - prev.omega), cfg.max_angular_accel * dt + kEps) << "t = " << r.t;
+    ASSERT_LE(std::abs(r.cmd.omega - prev.omega), cfg.max_angular_accel * dt + kEps)
+        << "t = " << r.t;
     if (r.state != FollowState::kTracking) {
       ASSERT_GE(r.cmd.v, -kEps) << "blind reverse, t = " << r.t;
     }
@@ -83,7 +85,8 @@ double min_range(const std::vector<Record>& rec) {
 }
 
 int count_state(const std::vector<Record>& rec, FollowState s) {
-  return static_cast<int>(std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
+  return static_cast<int>(
+      std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
 }
 
 TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
@@ -156,7 +159,8 @@ TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
   EXPECT_GT(closest, kMinRangeM);
   // Each stop settles back to the desired range.
   for (const double t_end_of_stop : {9.9, 14.9, 19.9, 24.9, 29.9}) {
-    const auto it = std::find_if(rec.begin(), rec.end(), [&](const Record& r) { return r.t >= t_end_of_stop; });
+    const auto it =
+        std::find_if(rec.begin(), rec.end(), [&](const Record& r) { return r.t >= t_end_of_stop; });
     ASSERT_NE(it, rec.end());
     EXPECT_NEAR(it->range, cfg.desired_range_m, 0.03) << "t = " << it->t;
   }
@@ -184,9 +188,8 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     expect_within_limits(rec, cfg, h.control_dt);
 
     // The last measurement comes just before the cut.
-    const auto last_seen = std::find_if(rec.rbegin(), rec.rend(), [&](const Record& r) {
-      return r.t < kHideS && r.measured;
-    });
+    const auto last_seen = std::find_if(
+        rec.rbegin(), rec.rend(), [&](const Record& r) { return r.t < kHideS && r.measured; });
     ASSERT_NE(last_seen, rec.rend());
 
     // Tracking through the miss tolerance, then coasting until coast_s, then searching.
@@ -210,13 +213,11 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     }
     // After the ramp (v from ~0.3 m/s at max_accel, omega at max_angular_accel: under
     // 0.25 s) the search is a pure turn.
-    const auto search_start = std::find_if(rec.begin(), rec.end(), [](const Record& r) {
-      return r.state == FollowState::kSearching;
-    });
+    const auto search_start = std::find_if(
+        rec.begin(), rec.end(), [](const Record& r) { return r.state == FollowState::kSearching; });
     ASSERT_NE(search_start, rec.end());
-    const auto searching_late = std::find_if(search_start, rec.end(), [&](const Record& r) {
-      return r.t >= search_start->t + 0.25;
-    });
+    const auto searching_late = std::find_if(
+        search_start, rec.end(), [&](const Record& r) { return r.t >= search_start->t + 0.25; });
     ASSERT_NE(searching_late, rec.end());
     ASSERT_EQ(searching_late->state, FollowState::kSearching);
     EXPECT_NEAR(searching_late->cmd.omega, side * cfg.search_omega, 1e-12);
@@ -256,7 +257,9 @@ TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
   HarnessConfig h;
   h.duration_s = 14.0;
   constexpr double kStopS = 8.0;
-  h.leader_twist = [](double t) { return t < kStopS ? sim::Twist2{0.5, 0.0} : sim::Twist2{0.0, 0.0}; };
+  h.leader_twist = [](double t) {
+    return t < kStopS ? sim::Twist2{0.5, 0.0} : sim::Twist2{0.0, 0.0};
+  };
   h.occluded = [](double t) { return t >= kStopS; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
   expect_within_limits(rec, cfg, h.control_dt);

@@ -16,7 +16,9 @@ namespace {
 
 constexpr double kFront = 0.15;
 
-sim::ControllerConfig default_config() { return sim::ControllerConfig{}; }
+sim::ControllerConfig default_config() {
+  return sim::ControllerConfig{};
+}
 
 RelativeMeasurement at(double t, const Eigen::Vector2d& p) {
   RelativeMeasurement m;

@@ -33,11 +33,11 @@ inline sim::Pose2 drive(const sim::Pose2& p, const sim::Twist2& u, double dt) {
 }
 
 struct HarnessConfig {
-  double duration_s = 30.0;     // s
+  double duration_s = 30.0;        // s
   double control_dt = 1.0 / 30.0;  // s, control and camera period
-  int substeps = 8;             // kinematic substeps per control period
-  double motor_tau_s = 0.05;    // s, first-order lag from command to twist
-  double length_m = 0.30;       // m, both robots' footprint length
+  int substeps = 8;                // kinematic substeps per control period
+  double motor_tau_s = 0.05;       // s, first-order lag from command to twist
+  double length_m = 0.30;          // m, both robots' footprint length
   sim::Pose2 leader_start{0.9, 0.0, 0.0};
   sim::Pose2 follower_start{0.0, 0.0, 0.0};
   std::function<sim::Twist2(double)> leader_twist = [](double) { return sim::Twist2{0.3, 0.0}; };

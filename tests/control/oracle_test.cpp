@@ -99,7 +99,8 @@ TEST(OracleSource, SameSeedSameSequenceAndResetRestarts) {
     first.push_back(ma->p_follower);
   }
   a.reset();
-  for (int i = 0; i < 7; ++i) EXPECT_EQ(a.measure(frame_at({0.0, 1.0}))->p_follower, first[static_cast<size_t>(i)]);
+  for (int i = 0; i < 7; ++i)
+    EXPECT_EQ(a.measure(frame_at({0.0, 1.0}))->p_follower, first[static_cast<size_t>(i)]);
   cfg.seed = 6;
   OracleSource c(cfg);
   EXPECT_NE(c.measure(frame_at({0.0, 1.0}))->p_follower, first[0]);

@@ -21,7 +21,9 @@ constexpr double kFront = 0.15;  // m, pivot to F origin used throughout
 // Fine RK4 integration of a unicycle: independent of the closed form under test.
 sim::Pose2 integrate_rk4(sim::Pose2 p, const sim::Twist2& u, double dt, int n) {
   const double h = dt / n;
-  auto f = [&](double th) { return Eigen::Vector3d(u.v * std::cos(th), u.v * std::sin(th), u.omega); };
+  auto f = [&](double th) {
+    return Eigen::Vector3d(u.v * std::cos(th), u.v * std::sin(th), u.omega);
+  };
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d k1 = f(p.theta);
     const Eigen::Vector3d k2 = f(p.theta + 0.5 * h * k1.z());
@@ -47,9 +49,12 @@ struct TwistCase {
 };
 
 const std::vector<TwistCase> kTwists = {
-    {"straight", {0.4, 0.0}},       {"spin in place", {0.0, 1.3}},
-    {"left arc", {0.3, 0.8}},       {"right arc", {0.5, -1.1}},
-    {"tiny omega", {0.4, 1e-7}},    {"reverse arc", {-0.2, 0.6}},
+    {"straight", {0.4, 0.0}},
+    {"spin in place", {0.0, 1.3}},
+    {"left arc", {0.3, 0.8}},
+    {"right arc", {0.5, -1.1}},
+    {"tiny omega", {0.4, 1e-7}},
+    {"reverse arc", {-0.2, 0.6}},
     {"phi at series edge", {0.3, 0.03}},  // phi = 1e-3 at dt = 1/30
 };
 
@@ -68,7 +73,8 @@ TEST(EgoMotion, StaticLeaderMatchesExactGeometryWithoutMeasurements) {
     RelativeTracker tr(cfg);
     sim::Pose2 f{0.1, -0.2, 0.3};
     const double dt = 1.0 / 30.0;
-    tr.initialize(0.0, sim::world_to_follower(f, kFront, leader_w), Eigen::Matrix2d::Identity() * 1e-6);
+    tr.initialize(0.0, sim::world_to_follower(f, kFront, leader_w),
+                  Eigen::Matrix2d::Identity() * 1e-6);
     // The initial velocity is exactly zero (a static leader), so the prior's spread is
     // irrelevant to the mean.
     for (int k = 1; k <= 45; ++k) {
@@ -123,15 +129,19 @@ TEST(EgoMotion, JacobiansMatchCentralDifferences) {
         sim::Twist2 up = c.u, um = c.u;
         (j == 0 ? up.v : up.omega) += kH;
         (j == 0 ? um.v : um.omega) -= kH;
-        const Vector4d fd = (predict_state(x, up, dt, kFront) - predict_state(x, um, dt, kFront)) / (2 * kH);
-        for (int i = 0; i < 4; ++i) EXPECT_NEAR(Fu(i, j), fd(i), kTol) << "d x" << i << " / d u" << j;
+        const Vector4d fd =
+            (predict_state(x, up, dt, kFront) - predict_state(x, um, dt, kFront)) / (2 * kH);
+        for (int i = 0; i < 4; ++i)
+          EXPECT_NEAR(Fu(i, j), fd(i), kTol) << "d x" << i << " / d u" << j;
       }
       for (int j = 0; j < 4; ++j) {
         Vector4d xp = x, xm = x;
         xp(j) += kH;
         xm(j) -= kH;
-        const Vector4d fd = (predict_state(xp, c.u, dt, kFront) - predict_state(xm, c.u, dt, kFront)) / (2 * kH);
-        for (int i = 0; i < 4; ++i) EXPECT_NEAR(Fx(i, j), fd(i), kTol) << "d x" << i << " / d x" << j;
+        const Vector4d fd =
+            (predict_state(xp, c.u, dt, kFront) - predict_state(xm, c.u, dt, kFront)) / (2 * kH);
+        for (int i = 0; i < 4; ++i)
+          EXPECT_NEAR(Fx(i, j), fd(i), kTol) << "d x" << i << " / d x" << j;
       }
     }
   }
@@ -160,8 +170,8 @@ TEST(Chi2, TwoDofThresholdMatchesTables) {
 // over each step with std sigma_a per axis, initial velocity from the prior, odometry
 // twist error with the random-walk density, measurement noise with covariance R.
 struct Consistency {
-  double nees_sum = 0.0;     // final-step NEES summed over runs
-  double nis_sum = 0.0;      // all NIS (after initialisation) summed over runs and steps
+  double nees_sum = 0.0;  // final-step NEES summed over runs
+  double nis_sum = 0.0;   // all NIS (after initialisation) summed over runs and steps
   int nis_count = 0;
   Vector4d err_sum = Vector4d::Zero();
   Vector4d var_sum = Vector4d::Zero();  // sum of the filter's variances at the final step

@@ -25,25 +25,25 @@ class Controller {
 };
 
 enum class FollowState {
-  kWaiting,   // the leader was never seen: stand still
-  kTracking,  // measurements arrive (gaps up to miss_tolerance_s)
-  kCoasting,  // no measurement for longer: drive on the filter's prediction, up to coast_s
-  kSearching, // lost for longer than coast_s: stop and turn toward the side last seen
+  kWaiting,    // the leader was never seen: stand still
+  kTracking,   // measurements arrive (gaps up to miss_tolerance_s)
+  kCoasting,   // no measurement for longer: drive on the filter's prediction, up to coast_s
+  kSearching,  // lost for longer than coast_s: stop and turn toward the side last seen
 };
 
 const char* to_string(FollowState state);
 
 struct FollowStatus {
   FollowState state = FollowState::kWaiting;
-  double time_lost_s = 0.0;     // s, since the last accepted measurement (0 while waiting)
-  double max_time_lost_s = 0.0; // s, longest such gap so far
-  bool leader_lost = false;     // time_lost_s > lost_after_s
-  int reacquisitions = 0;       // returns to tracking from coasting or searching
-  int search_direction = 0;     // +1 turn left, -1 turn right: the side of the last-seen
-                                //   position extrapolated over coast_s (docs/control.md)
-  double range_m = 0.0;         // m, estimated range (filter position norm), 0 while waiting
-  double bearing_rad = 0.0;     // rad, estimated bearing, positive to the left
-  sim::Twist2 command;          // the last command
+  double time_lost_s = 0.0;      // s, since the last accepted measurement (0 while waiting)
+  double max_time_lost_s = 0.0;  // s, longest such gap so far
+  bool leader_lost = false;      // time_lost_s > lost_after_s
+  int reacquisitions = 0;        // returns to tracking from coasting or searching
+  int search_direction = 0;      // +1 turn left, -1 turn right: the side of the last-seen
+                                 //   position extrapolated over coast_s (docs/control.md)
+  double range_m = 0.0;          // m, estimated range (filter position norm), 0 while waiting
+  double bearing_rad = 0.0;      // rad, estimated bearing, positive to the left
+  sim::Twist2 command;           // the last command
 };
 
 // Keeps the leader's identifier at desired_range_m and desired_bearing_deg in F.

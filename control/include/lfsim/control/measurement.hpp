@@ -17,16 +17,16 @@ namespace lfsim::control {
 
 // A measured position of the identifier centre in the follower frame F.
 struct RelativeMeasurement {
-  double t = 0.0;                                        // s, time of the camera frame
-  Eigen::Vector2d p_follower = Eigen::Vector2d::Zero();  // m, (X right, Y forward) in F
+  double t = 0.0;                                                   // s, time of the camera frame
+  Eigen::Vector2d p_follower = Eigen::Vector2d::Zero();             // m, (X right, Y forward) in F
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity() * 1e-4;  // m^2, symmetric PD
 };
 
 // Exact state of the world at a camera frame, from the simulator. Sources that model a
 // real sensor must not read it; the oracle reads nothing else.
 struct GroundTruth {
-  sim::Pose2 leader;    // leader body centre in W
-  sim::Pose2 follower;  // follower body centre in W
+  sim::Pose2 leader;                                     // leader body centre in W
+  sim::Pose2 follower;                                   // follower body centre in W
   Eigen::Vector2d p_follower = Eigen::Vector2d::Zero();  // m, true identifier centre in F
   bool visible = true;  // the identifier is in the image and unoccluded (the loop decides)
 };
@@ -51,13 +51,13 @@ class MeasurementSource {
 };
 
 struct OracleConfig {
-  double noise_std_m = 0.0;       // m, std of the isotropic Gaussian noise per axis (e.g. 0.01)
-  double noise_per_m = 0.0;       // m/m, extra std per metre of range (e.g. 0.01)
+  double noise_std_m = 0.0;           // m, std of the isotropic Gaussian noise per axis (e.g. 0.01)
+  double noise_per_m = 0.0;           // m/m, extra std per metre of range (e.g. 0.01)
   double min_reported_std_m = 0.005;  // m, floor of the reported std so the covariance is
                                       //   positive definite even without noise
-  double half_fov_deg = 0.0;      // deg, report only within |bearing| <= this; 0 = no limit
-  double max_range_m = 0.0;       // m, report only up to this range; 0 = no limit
-  std::uint64_t seed = 1;         // seeds the noise
+  double half_fov_deg = 0.0;          // deg, report only within |bearing| <= this; 0 = no limit
+  double max_range_m = 0.0;           // m, report only up to this range; 0 = no limit
+  std::uint64_t seed = 1;             // seeds the noise
 };
 
 // Throws std::invalid_argument naming the first field out of range.

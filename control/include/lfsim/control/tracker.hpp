@@ -40,9 +40,9 @@ double chi2_2dof_threshold(double p);
 // The follower's motion over one step: a unicycle with constant twist (v, omega) for
 // dt, rotating about its pivot, which lies `pivot_to_front_m` behind F's origin.
 struct EgoMotion {
-  double phi = 0.0;                  // rad, heading change omega * dt (counter-clockwise)
-  Eigen::Vector2d origin_old;        // m, the new F origin expressed in the old F
-  Eigen::Matrix2d R_new_old;         // rotates vectors from old-F axes to new-F axes
+  double phi = 0.0;            // rad, heading change omega * dt (counter-clockwise)
+  Eigen::Vector2d origin_old;  // m, the new F origin expressed in the old F
+  Eigen::Matrix2d R_new_old;   // rotates vectors from old-F axes to new-F axes
   // Derivatives with respect to the twist (columns: v, omega).
   Eigen::Matrix<double, 2, 2> d_origin_d_twist;  // m/(m/s), m/(rad/s)
   Eigen::Matrix2d dR_new_old_d_omega;            // 1/(rad/s)
@@ -56,8 +56,7 @@ EgoMotion ego_motion(const sim::Twist2& twist, double dt, double pivot_to_front_
 // Linear in the state (the matrix is returned in F_x when non-null) and nonlinear in
 // the twist (its Jacobian in F_u when non-null).
 Vector4d predict_state(const Vector4d& x, const sim::Twist2& twist, double dt,
-                       double pivot_to_front_m, Matrix4d* F_x = nullptr,
-                       Matrix42d* F_u = nullptr);
+                       double pivot_to_front_m, Matrix4d* F_x = nullptr, Matrix42d* F_u = nullptr);
 
 // Discrete white-noise acceleration covariance for one step (per axis
 // sigma_a^2 [dt^4/4, dt^3/2; dt^3/2, dt^2]); isotropic, hence the same in any axes.
@@ -97,9 +96,9 @@ class RelativeTracker {
   bool initialized() const { return initialized_; }
   const Vector4d& state() const { return x_; }
   const Matrix4d& covariance() const { return P_; }
-  Eigen::Vector2d position() const { return x_.head<2>(); }  // m, in F
-  Eigen::Vector2d velocity() const { return x_.tail<2>(); }  // m/s, in F's axes
-  double time() const { return t_; }                          // s
+  Eigen::Vector2d position() const { return x_.head<2>(); }    // m, in F
+  Eigen::Vector2d velocity() const { return x_.tail<2>(); }    // m/s, in F's axes
+  double time() const { return t_; }                           // s
   double time_since_update() const { return t_ - t_update_; }  // s, since init or accept
   double gate_threshold() const { return gate_; }
   int accepted() const { return accepted_; }
