@@ -143,6 +143,28 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
   RecordProperty("mean_bearing_err_deg", std::to_string(s.mean_bearing_err / kDegToRad));
 }
 
+TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
+  // Camera at 10 Hz, control at 30 Hz: two steps in three run on the prediction alone.
+  // Gaps of 0.1 s must stay within miss_tolerance_s (raised to 0.15 s: the gap must
+  // exceed the camera period), so no coasting and no spurious re-acquisitions.
+  sim::ControllerConfig cfg;
+  cfg.miss_tolerance_s = 0.15;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.camera_every = 3;
+  h.leader_start = {1.3, 0.2, 0.0};
+  h.leader_twist = [](double t) { return sim::Twist2{0.3, 0.3 * std::sin(0.3 * t)}; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
+  EXPECT_EQ(rec.back().status.reacquisitions, 0);
+  const Steady s = steady_state(rec, cfg, 20.0);
+  EXPECT_LT(s.rms_range_err, 0.02);
+  EXPECT_LT(s.rms_bearing_err / kDegToRad, 3.0);
+  expect_within_limits(rec, cfg, h.control_dt);
+  RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
+}
+
 TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
   // The leader drives 0.4 m/s for 3 s, stops dead for 2 s, repeatedly. The follower
   // must never close in below kMinRangeM (the stop range, 0.3 m, plus margin).

@@ -35,6 +35,7 @@ inline sim::Pose2 drive(const sim::Pose2& p, const sim::Twist2& u, double dt) {
 struct HarnessConfig {
   double duration_s = 30.0;        // s
   double control_dt = 1.0 / 30.0;  // s, control and camera period
+  int camera_every = 1;            // a camera frame every this many control steps
   int substeps = 8;                // kinematic substeps per control period
   double motor_tau_s = 0.05;       // s, first-order lag from command to twist
   double length_m = 0.30;          // m, both robots' footprint length
@@ -80,7 +81,8 @@ inline std::vector<Record> run_loop(const HarnessConfig& h, FollowerController& 
     frame.truth.p_follower =
         sim::world_to_follower(follower, front, identifier_world(leader, h.length_m));
     frame.truth.visible = !h.occluded(t);
-    const std::optional<RelativeMeasurement> m = source.measure(frame);
+    std::optional<RelativeMeasurement> m;
+    if (k % h.camera_every == 0) m = source.measure(frame);
     cmd = controller.step(t, m, odometry);
 
     Record r;
