@@ -16,8 +16,8 @@ constexpr double kMinAheadOfPivotM = 0.05;
 
 void require(bool ok, const std::string& key, double value, const std::string& allowed) {
   if (!ok) {
-    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) +
-                                " (allowed " + allowed + ")");
+    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) + " (allowed " +
+                                allowed + ")");
   }
 }
 
@@ -25,10 +25,14 @@ void require(bool ok, const std::string& key, double value, const std::string& a
 
 const char* to_string(FollowState state) {
   switch (state) {
-    case FollowState::kWaiting: return "waiting";
-    case FollowState::kTracking: return "tracking";
-    case FollowState::kCoasting: return "coasting";
-    case FollowState::kSearching: return "searching";
+    case FollowState::kWaiting:
+      return "waiting";
+    case FollowState::kTracking:
+      return "tracking";
+    case FollowState::kCoasting:
+      return "coasting";
+    case FollowState::kSearching:
+      return "searching";
   }
   return "?";
 }
@@ -46,8 +50,8 @@ void validate(const sim::ControllerConfig& c) {
   require(pos(c.max_omega), "max_omega", c.max_omega, "> 0 rad/s");
   require(pos(c.max_accel), "max_accel", c.max_accel, "> 0 m/s^2");
   require(pos(c.max_angular_accel), "max_angular_accel", c.max_angular_accel, "> 0 rad/s^2");
-  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v",
-          c.max_reverse_v, "0..max_v m/s");
+  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v", c.max_reverse_v,
+          "0..max_v m/s");
   require(nonneg(c.stop_range_m) && c.stop_range_m < c.desired_range_m, "stop_range_m",
           c.stop_range_m, ">= 0 and < desired_range_m");
   require(nonneg(c.feedforward) && c.feedforward <= 1.0, "feedforward", c.feedforward, "0..1");
@@ -80,8 +84,7 @@ TrackerConfig tracker_config(const sim::ControllerConfig& c, double pivot_to_fro
   return t;
 }
 
-FollowerController::FollowerController(const sim::ControllerConfig& config,
-                                       double pivot_to_front_m)
+FollowerController::FollowerController(const sim::ControllerConfig& config, double pivot_to_front_m)
     : config_((validate(config), config)),
       pivot_to_front_m_(pivot_to_front_m),
       tracker_(tracker_config(config, pivot_to_front_m)) {}
@@ -96,6 +99,7 @@ void FollowerController::reset() {
   started_ = false;
   t_prev_ = 0.0;
   last_seen_bearing_ = 0.0;
+  last_seen_static_.setZero();
 }
 
 // Separation-bearing feedback linearisation (Desai, Ostrowski and Kumar, "Modeling and
@@ -132,8 +136,8 @@ sim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
 
 sim::Twist2 FollowerController::limit(sim::Twist2 target, double dt, bool allow_reverse) const {
   // Scale v and omega together so that saturation keeps the path's curvature.
-  const double s = std::max({1.0, std::abs(target.v) / config_.max_v,
-                             std::abs(target.omega) / config_.max_omega});
+  const double s = std::max(
+      {1.0, std::abs(target.v) / config_.max_v, std::abs(target.omega) / config_.max_omega});
   target.v /= s;
   target.omega /= s;
   target.v = std::max(target.v, allow_reverse ? -config_.max_reverse_v : 0.0);
@@ -156,14 +160,21 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
     }
     dt = t - t_prev_;
   } else {
-    // Rate limits start from what the follower is doing now.
-    status_.command = odometry;
+    // Rate limits start from what the follower is doing now, within the limits.
+    status_.command = {std::clamp(odometry.v, -config_.max_reverse_v, config_.max_v),
+                       std::clamp(odometry.omega, -config_.max_omega, config_.max_omega)};
   }
   started_ = true;
   t_prev_ = t;
 
   const FollowState before = status_.state;
   tracker_.predict(t, odometry);
+  if (tracker_.initialized() && dt > 0.0) {
+    // Where the leader would be had it stopped dead when last seen: moved by the ego-motion only.
+    Vector4d x;
+    x << last_seen_static_, 0.0, 0.0;
+    last_seen_static_ = predict_state(x, odometry, dt, pivot_to_front_m_).head<2>();
+  }
   bool fresh = false;
   if (meas) {
     if (before == FollowState::kSearching) {
@@ -175,11 +186,11 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       fresh = u.outcome != UpdateOutcome::kRejected;
     }
     if (fresh) {
+      last_seen_static_ = tracker_.position();
       // Where the leader was heading when last seen: the filter's position extrapolated
       // over coast_s with its velocity, in that moment's frame. The bearing alone misleads
       // in turns: the identifier on the leader's back first swings the other way.
-      last_seen_bearing_ =
-          bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
+      last_seen_bearing_ = bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
     }
   }
 
@@ -208,13 +219,22 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
   sim::Twist2 target{0.0, 0.0};
   bool allow_reverse = false;
   switch (state) {
-    case FollowState::kWaiting: break;
+    case FollowState::kWaiting:
+      break;
     case FollowState::kTracking:
     case FollowState::kCoasting: {
       target = control_law(tracker_.position(), tracker_.velocity());
       // Reverse only on a fresh view of the leader: the camera cannot see behind.
       allow_reverse = state == FollowState::kTracking;
-      if (tracker_.position().norm() < config_.stop_range_m) target.v = std::min(target.v, 0.0);
+      // Blind, assume the worst: a leader that stopped when last seen (the prediction
+      // assumes it drove on) must not be approached inside the stop range either.
+      const double range = state == FollowState::kTracking
+                               ? tracker_.position().norm()
+                               : std::min(tracker_.position().norm(), last_seen_static_.norm());
+      // Braking takes v^2 / (2 max_accel): stop early enough to end outside the range.
+      const double v_now = std::max(status_.command.v, 0.0);
+      const double braking = v_now * v_now / (2.0 * config_.max_accel);
+      if (range - braking < config_.stop_range_m) target.v = std::min(target.v, 0.0);
       break;
     }
     case FollowState::kSearching:

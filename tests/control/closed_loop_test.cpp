@@ -38,7 +38,8 @@ struct Steady {
   double mean_bearing_err = 0.0, rms_bearing_err = 0.0;  // rad
 };
 
-Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg, double from_s) {
+Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg,
+                    double from_s) {
   Steady s;
   int n = 0;
   for (const Record& r : rec) {
@@ -68,7 +69,8 @@ void expect_within_limits(const std::vector<Record>& rec, const sim::ControllerC
     ASSERT_GE(r.cmd.v, -cfg.max_reverse_v - kEps) << "t = " << r.t;
     ASSERT_LE(std::abs(r.cmd.omega), cfg.max_omega + kEps) << "t = " << r.t;
     ASSERT_LE(std::abs(r.cmd.v - prev.v), cfg.max_accel * dt + kEps) << "t = " << r.t;
-    ASSERT_LE(std::abs(r.cmd.omega - prev.omega), cfg.max_angular_accel * dt + kEps) << "t = " << r.t;
+    ASSERT_LE(std::abs(r.cmd.omega - prev.omega), cfg.max_angular_accel * dt + kEps)
+        << "t = " << r.t;
     if (r.state != FollowState::kTracking) {
       ASSERT_GE(r.cmd.v, -kEps) << "blind reverse, t = " << r.t;
     }
@@ -83,7 +85,8 @@ double min_range(const std::vector<Record>& rec) {
 }
 
 int count_state(const std::vector<Record>& rec, FollowState s) {
-  return static_cast<int>(std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
+  return static_cast<int>(
+      std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
 }
 
 TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
@@ -140,6 +143,28 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
   RecordProperty("mean_bearing_err_deg", std::to_string(s.mean_bearing_err / kDegToRad));
 }
 
+TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
+  // Camera at 10 Hz, control at 30 Hz: two steps in three run on the prediction alone.
+  // Gaps of 0.1 s must stay within miss_tolerance_s (raised to 0.15 s: the gap must
+  // exceed the camera period), so no coasting and no spurious re-acquisitions.
+  sim::ControllerConfig cfg;
+  cfg.miss_tolerance_s = 0.15;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.camera_every = 3;
+  h.leader_start = {1.3, 0.2, 0.0};
+  h.leader_twist = [](double t) { return sim::Twist2{0.3, 0.3 * std::sin(0.3 * t)}; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
+  EXPECT_EQ(rec.back().status.reacquisitions, 0);
+  const Steady s = steady_state(rec, cfg, 20.0);
+  EXPECT_LT(s.rms_range_err, 0.02);
+  EXPECT_LT(s.rms_bearing_err / kDegToRad, 3.0);
+  expect_within_limits(rec, cfg, h.control_dt);
+  RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
+}
+
 TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
   // The leader drives 0.4 m/s for 3 s, stops dead for 2 s, repeatedly. The follower
   // must never close in below kMinRangeM (the stop range, 0.3 m, plus margin).
@@ -156,7 +181,8 @@ TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
   EXPECT_GT(closest, kMinRangeM);
   // Each stop settles back to the desired range.
   for (const double t_end_of_stop : {9.9, 14.9, 19.9, 24.9, 29.9}) {
-    const auto it = std::find_if(rec.begin(), rec.end(), [&](const Record& r) { return r.t >= t_end_of_stop; });
+    const auto it =
+        std::find_if(rec.begin(), rec.end(), [&](const Record& r) { return r.t >= t_end_of_stop; });
     ASSERT_NE(it, rec.end());
     EXPECT_NEAR(it->range, cfg.desired_range_m, 0.03) << "t = " << it->t;
   }
@@ -184,9 +210,8 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     expect_within_limits(rec, cfg, h.control_dt);
 
     // The last measurement comes just before the cut.
-    const auto last_seen = std::find_if(rec.rbegin(), rec.rend(), [&](const Record& r) {
-      return r.t < kHideS && r.measured;
-    });
+    const auto last_seen = std::find_if(
+        rec.rbegin(), rec.rend(), [&](const Record& r) { return r.t < kHideS && r.measured; });
     ASSERT_NE(last_seen, rec.rend());
 
     // Tracking through the miss tolerance, then coasting until coast_s, then searching.
@@ -210,13 +235,11 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     }
     // After the ramp (v from ~0.3 m/s at max_accel, omega at max_angular_accel: under
     // 0.25 s) the search is a pure turn.
-    const auto search_start = std::find_if(rec.begin(), rec.end(), [](const Record& r) {
-      return r.state == FollowState::kSearching;
-    });
+    const auto search_start = std::find_if(
+        rec.begin(), rec.end(), [](const Record& r) { return r.state == FollowState::kSearching; });
     ASSERT_NE(search_start, rec.end());
-    const auto searching_late = std::find_if(search_start, rec.end(), [&](const Record& r) {
-      return r.t >= search_start->t + 0.25;
-    });
+    const auto searching_late = std::find_if(
+        search_start, rec.end(), [&](const Record& r) { return r.t >= search_start->t + 0.25; });
     ASSERT_NE(searching_late, rec.end());
     ASSERT_EQ(searching_late->state, FollowState::kSearching);
     EXPECT_NEAR(searching_late->cmd.omega, side * cfg.search_omega, 1e-12);
@@ -241,6 +264,31 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     EXPECT_NEAR(rec.back().range, cfg.desired_range_m, 0.05);
     RecordProperty(side < 0 ? "reacquired_right_s" : "reacquired_left_s", std::to_string(reacq->t));
   }
+}
+
+TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
+  // The leader drives 0.5 m/s and stops dead the moment the view is cut. Coasting on
+  // the prediction drives on as if it had not; the worst-case range (the leader stopped
+  // where last seen) with braking distance must halt the follower outside the stop
+  // range. Tolerance: the 50 ms motor lag at 0.5 m/s carries it 2.5 cm further, and
+  // one 33 ms control step at up to 0.5 m/s another 1.7 cm.
+  constexpr double kLagAndStepM = 0.045;
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.duration_s = 14.0;
+  constexpr double kStopS = 8.0;
+  h.leader_twist = [](double t) {
+    return t < kStopS ? sim::Twist2{0.5, 0.0} : sim::Twist2{0.0, 0.0};
+  };
+  h.occluded = [](double t) { return t >= kStopS; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  expect_within_limits(rec, cfg, h.control_dt);
+  const double closest = min_range(rec);
+  EXPECT_GT(closest, cfg.stop_range_m - kLagAndStepM);
+  EXPECT_EQ(rec.back().state, FollowState::kSearching);
+  RecordProperty("min_range_mm", std::to_string(closest * 1e3));
 }
 
 TEST(ClosedLoop, LeaderHiddenForGoodIsReportedLostAfterLostAfterS) {
