@@ -26,6 +26,8 @@ double seconds_since(Clock::time_point t0) {
 // most half of it is hidden: a detector cannot be blamed for a mostly covered target.
 constexpr double kMaxScoredOcclusion = 0.5;
 
+constexpr double kMinMeasurementVariance = 0.005 * 0.005;  // m^2
+
 // Horizontal image motion of the camera's own yaw over the exposure: a rotation by
 // omega * T about the (nearly vertical) camera y axis shifts the image by fx * omega * T.
 sim::ImageMotion yaw_motion(double fx, double omega, double exposure_s) {
@@ -54,7 +56,10 @@ std::optional<RelativeMeasurement> VisionSource::measure(const CameraFrame& fram
   RelativeMeasurement m;
   m.t = frame.t;
   m.p_follower = pm.p_follower;
-  m.covariance = pm.covariance;
+  // A floor of (5 mm)^2 keeps the covariance positive definite where the Jacobian
+  // degenerates (and covers what the pixel noise model leaves out: the homography's
+  // own error).
+  m.covariance = pm.covariance + Eigen::Matrix2d::Identity() * kMinMeasurementVariance;
   return m;
 }
 

@@ -185,6 +185,18 @@ void parse_controller(const yaml::Reader& r, ControllerConfig& out) {
   out.max_accel = r.get("max_accel", out.max_accel, Range::closed(0.001, 100.0));
   out.coast_s = r.get("coast_s", out.coast_s, Range::non_negative());
   out.lost_after_s = r.get("lost_after_s", out.lost_after_s, Range::positive());
+  out.max_angular_accel = r.get("max_angular_accel", out.max_angular_accel, Range::closed(0.001, 1000.0));
+  out.max_reverse_v = r.get("max_reverse_v", out.max_reverse_v, Range::closed(0.0, 20.0));
+  out.stop_range_m = r.get("stop_range_m", out.stop_range_m, Range::closed(0.0, 10.0));
+  out.feedforward = r.get("feedforward", out.feedforward, Range::closed(0.0, 1.0));
+  out.search_omega = r.get("search_omega", out.search_omega, Range::closed(0.0, 50.0));
+  out.miss_tolerance_s = r.get("miss_tolerance_s", out.miss_tolerance_s, Range::positive());
+  out.sigma_a = r.get("sigma_a", out.sigma_a, Range::positive());
+  out.odom_sigma_v = r.get("odom_sigma_v", out.odom_sigma_v, Range::non_negative());
+  out.odom_sigma_omega = r.get("odom_sigma_omega", out.odom_sigma_omega, Range::non_negative());
+  out.init_velocity_std = r.get("init_velocity_std", out.init_velocity_std, Range::positive());
+  out.gate_probability = r.get("gate_probability", out.gate_probability, {0.0, 1.0, true, true});
+  out.max_gate_rejections = r.get_int("max_gate_rejections", out.max_gate_rejections, Range::closed(1, 1000));
   out.script.type = "none";  // a follower script must be asked for
   parse_motion(r.child("script"), out.script);
   r.finish();
