@@ -144,9 +144,9 @@ void parse_cmos(const yaml::Reader& r, CmosConfig& out) {
       } else {
         er.get("illumination_scale", e.illumination_scale);
       }
+      er.finish();  // an unknown key (a misspelt change) is the better message
       if (!e.set_white_balance_gains && !e.set_colour_matrix && !e.set_illumination_scale)
         er.fail("t", "the event changes nothing (set white_balance_gains, colour_matrix or illumination_scale)");
-      er.finish();
       out.schedule.push_back(e);
     }
   } else {
