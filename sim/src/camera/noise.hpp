@@ -81,8 +81,9 @@ class GaussianTable {
 
 inline float gaussian(const float* edges, std::uint32_t bits32) {
   constexpr float kFracScale = 1.0f / static_cast<float>(1u << GaussianTable::kFracBits);
-  const std::uint32_t bin = bits32 >> GaussianTable::kFracBits;
-  const float frac = static_cast<float>(bits32 & ((1u << GaussianTable::kFracBits) - 1u)) * kFracScale;
+  // Signed indices and conversions: x86 gathers and int -> float conversions are signed.
+  const int bin = static_cast<int>(bits32 >> GaussianTable::kFracBits);
+  const float frac = static_cast<float>(static_cast<int>(bits32 & ((1u << GaussianTable::kFracBits) - 1u))) * kFracScale;
   return edges[bin] + (edges[bin + 1] - edges[bin]) * frac;
 }
 

@@ -50,20 +50,29 @@ cv::Mat vignetting_map(const VignettingStage& v, int width, int height) {
 
 namespace {
 
-// acc[i] += wa * a[i + ca] + wb * b[i + cb] over one row of 3-channel floats, with the
-// source column clamped to the image (replicated border).
-LFSIM_VECTOR_CLONES void accumulate_tap(float* acc, const float* a, const float* b, int width, int ca, int cb, float wa, float wb) {
+// acc[i] (+)= wa * a[i + ca] + wb * b[i + cb] over one row of 3-channel floats (`=` on
+// the first call for a row, so the row needs no clearing), with the source column
+// clamped to the image (replicated border). Two terms per call halve the traffic on acc.
+LFSIM_VECTOR_CLONES void accumulate_terms(float* __restrict acc, bool first, const float* __restrict a, int ca,
+                                          float wa, const float* __restrict b, int cb, float wb, int width) {
   // Columns x with both x + ca and x + cb inside [0, width) need no clamping.
   const int lo = std::clamp(std::max(-ca, -cb), 0, width);
   const int hi = std::clamp(std::min(width - ca, width - cb), lo, width);
   auto clamped = [&](int x) {
     const int xa = std::clamp(x + ca, 0, width - 1), xb = std::clamp(x + cb, 0, width - 1);
-    for (int c = 0; c < 3; ++c) acc[3 * x + c] += wa * a[3 * xa + c] + wb * b[3 * xb + c];
+    for (int c = 0; c < 3; ++c) {
+      const float v = wa * a[3 * xa + c] + wb * b[3 * xb + c];
+      acc[3 * x + c] = first ? v : acc[3 * x + c] + v;
+    }
   };
   for (int x = 0; x < lo; ++x) clamped(x);
   const float* pa = a + 3 * ca;
   const float* pb = b + 3 * cb;
-  for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] += wa * pa[i] + wb * pb[i];
+  if (first) {
+    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] = wa * pa[i] + wb * pb[i];
+  } else {
+    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] += wa * pa[i] + wb * pb[i];
+  }
   for (int x = hi; x < width; ++x) clamped(x);
 }
 
@@ -92,18 +101,29 @@ cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
     taps.push_back({k, static_cast<int>(m0), static_cast<float>(w * (1 - f)), static_cast<float>(w * f)});
   }
   const int w = src.cols, h = src.rows;
-  cv::Mat out(h, w, CV_32FC3, cv::Scalar::all(0));
+  // Each tap is two weighted source samples (the minor-axis interpolation); a term is
+  // one of them: a row offset, a column offset and a weight.
+  struct Term {
+    int row, col;
+    float weight;
+  };
+  std::vector<Term> terms;
+  for (const Tap& t : taps)
+    for (int j = 0; j < 2; ++j) {
+      const float wt = j == 0 ? t.w0 : t.w1;
+      if (wt == 0.0f) continue;
+      if (major_x) terms.push_back({t.minor0 + j, t.major, wt});
+      else terms.push_back({t.major, t.minor0 + j, wt});
+    }
+  if (terms.size() % 2) terms.push_back({0, 0, 0.0f});
+  cv::Mat out(h, w, CV_32FC3);
   for (int y = 0; y < h; ++y) {
     float* acc = out.ptr<float>(y);
-    for (const Tap& t : taps) {
-      if (major_x) {
-        const float* a = src.ptr<float>(std::clamp(y + t.minor0, 0, h - 1));
-        const float* b = src.ptr<float>(std::clamp(y + t.minor0 + 1, 0, h - 1));
-        accumulate_tap(acc, a, b, w, t.major, t.major, t.w0, t.w1);
-      } else {
-        const float* a = src.ptr<float>(std::clamp(y + t.major, 0, h - 1));
-        accumulate_tap(acc, a, a, w, t.minor0, t.minor0 + 1, t.w0, t.w1);
-      }
+    for (std::size_t i = 0; i < terms.size(); i += 2) {
+      const Term& a = terms[i];
+      const Term& b = terms[i + 1];
+      accumulate_terms(acc, i == 0, src.ptr<float>(std::clamp(y + a.row, 0, h - 1)), a.col, a.weight,
+                       src.ptr<float>(std::clamp(y + b.row, 0, h - 1)), b.col, b.weight, w);
     }
   }
   return out;
@@ -318,7 +338,7 @@ LFSIM_VECTOR_CLONES void demosaic_row(const float* __restrict c, std::ptrdiff_t 
 // B, G, R order. `stride` is the distance between consecutive pixels in r/g/b.
 template <int stride>
 LFSIM_VECTOR_CLONES void colour_row(const float* __restrict r, const float* __restrict g, const float* __restrict b,
-                                    int w, const std::array<float, 9>& a, std::int32_t* __restrict idx) {
+                                    int w, const std::array<float, 9>& a, std::uint16_t* __restrict idx) {
   const float n = static_cast<float>(kToneSize);
   const float a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5], a6 = a[6], a7 = a[7], a8 = a[8];
   for (int x = 0; x < w; ++x) {
@@ -326,13 +346,13 @@ LFSIM_VECTOR_CLONES void colour_row(const float* __restrict r, const float* __re
     const float ro = a0 * rv + a1 * gv + a2 * bv;
     const float go = a3 * rv + a4 * gv + a5 * bv;
     const float bo = a6 * rv + a7 * gv + a8 * bv;
-    idx[3 * x + 0] = static_cast<std::int32_t>(unit(bo) * n + 0.5f);
-    idx[3 * x + 1] = static_cast<std::int32_t>(unit(go) * n + 0.5f);
-    idx[3 * x + 2] = static_cast<std::int32_t>(unit(ro) * n + 0.5f);
+    idx[3 * x + 0] = static_cast<std::uint16_t>(static_cast<int>(unit(bo) * n + 0.5f));
+    idx[3 * x + 1] = static_cast<std::uint16_t>(static_cast<int>(unit(go) * n + 0.5f));
+    idx[3 * x + 2] = static_cast<std::uint16_t>(static_cast<int>(unit(ro) * n + 0.5f));
   }
 }
 
-void tone_row(const std::int32_t* idx, int n, const std::uint8_t* lut, std::uint8_t* out) {
+void tone_row(const std::uint16_t* __restrict idx, int n, const std::uint8_t* lut, std::uint8_t* out) {
   for (int i = 0; i < n; ++i) out[i] = lut[idx[i]];
 }
 
@@ -345,7 +365,7 @@ cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const st
   float* r = planes.data();
   float* g = r + width;
   float* b = g + width;
-  std::vector<std::int32_t> idx(3 * static_cast<std::size_t>(width));
+  std::vector<std::uint16_t> idx(3 * static_cast<std::size_t>(width));
   for (int y = 0; y < height; ++y) {
     if (bayer) {
       demosaic_row(raw.ptr<float>(y + 1) + 1, raw.cols, (y & 1) != 0, width, r, g, b);
