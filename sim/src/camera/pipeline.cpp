@@ -50,28 +50,43 @@ cv::Mat vignetting_map(const VignettingStage& v, int width, int height) {
 
 namespace {
 
-// acc[i] (+)= wa * a[i + ca] + wb * b[i + cb] over one row of 3-channel floats (`=` on
-// the first call for a row, so the row needs no clearing), with the source column
-// clamped to the image (replicated border). Two terms per call halve the traffic on acc.
-LFSIM_VECTOR_CLONES void accumulate_terms(float* __restrict acc, bool first, const float* __restrict a, int ca,
-                                          float wa, const float* __restrict b, int cb, float wb, int width) {
-  // Columns x with both x + ca and x + cb inside [0, width) need no clamping.
-  const int lo = std::clamp(std::max(-ca, -cb), 0, width);
-  const int hi = std::clamp(std::min(width - ca, width - cb), lo, width);
+// One weighted source sample of the blur: a row pointer, a column offset and a weight.
+struct Term {
+  const float* row;
+  int col;
+  float weight;
+};
+
+// acc[i] (+)= sum over the 4 terms of weight * row[i + 3 col] over one row of 3-channel
+// floats (`=` on the first call for a row, so the row needs no clearing), with the
+// source column clamped to the image (replicated border). Four terms per call cut the
+// traffic on acc.
+LFSIM_VECTOR_CLONES void accumulate_terms(float* __restrict acc, bool first, const Term* t, int width) {
+  // Columns x with every x + col inside [0, width) need no clamping.
+  int lo = 0, hi = width;
+  for (int k = 0; k < 4; ++k) {
+    lo = std::max(lo, -t[k].col);
+    hi = std::min(hi, width - t[k].col);
+  }
+  lo = std::clamp(lo, 0, width);
+  hi = std::clamp(hi, lo, width);
   auto clamped = [&](int x) {
-    const int xa = std::clamp(x + ca, 0, width - 1), xb = std::clamp(x + cb, 0, width - 1);
     for (int c = 0; c < 3; ++c) {
-      const float v = wa * a[3 * xa + c] + wb * b[3 * xb + c];
+      float v = 0.0f;
+      for (int k = 0; k < 4; ++k) v += t[k].weight * t[k].row[3 * std::clamp(x + t[k].col, 0, width - 1) + c];
       acc[3 * x + c] = first ? v : acc[3 * x + c] + v;
     }
   };
   for (int x = 0; x < lo; ++x) clamped(x);
-  const float* pa = a + 3 * ca;
-  const float* pb = b + 3 * cb;
+  const float* __restrict p0 = t[0].row + 3 * t[0].col;
+  const float* __restrict p1 = t[1].row + 3 * t[1].col;
+  const float* __restrict p2 = t[2].row + 3 * t[2].col;
+  const float* __restrict p3 = t[3].row + 3 * t[3].col;
+  const float w0 = t[0].weight, w1 = t[1].weight, w2 = t[2].weight, w3 = t[3].weight;
   if (first) {
-    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] = wa * pa[i] + wb * pb[i];
+    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] = ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
   } else {
-    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] += wa * pa[i] + wb * pb[i];
+    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] += ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
   }
   for (int x = hi; x < width; ++x) clamped(x);
 }
@@ -101,30 +116,28 @@ cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
     taps.push_back({k, static_cast<int>(m0), static_cast<float>(w * (1 - f)), static_cast<float>(w * f)});
   }
   const int w = src.cols, h = src.rows;
-  // Each tap is two weighted source samples (the minor-axis interpolation); a term is
-  // one of them: a row offset, a column offset and a weight.
-  struct Term {
+  // Each tap is two weighted source samples (the minor-axis interpolation): as terms,
+  // a row offset, a column offset and a weight.
+  struct Offset {
     int row, col;
     float weight;
   };
-  std::vector<Term> terms;
+  std::vector<Offset> offsets;
   for (const Tap& t : taps)
     for (int j = 0; j < 2; ++j) {
       const float wt = j == 0 ? t.w0 : t.w1;
       if (wt == 0.0f) continue;
-      if (major_x) terms.push_back({t.minor0 + j, t.major, wt});
-      else terms.push_back({t.major, t.minor0 + j, wt});
+      if (major_x) offsets.push_back({t.minor0 + j, t.major, wt});
+      else offsets.push_back({t.major, t.minor0 + j, wt});
     }
-  if (terms.size() % 2) terms.push_back({0, 0, 0.0f});
+  while (offsets.size() % 4) offsets.push_back({0, 0, 0.0f});
   cv::Mat out(h, w, CV_32FC3);
+  std::vector<Term> terms(offsets.size());
   for (int y = 0; y < h; ++y) {
+    for (std::size_t i = 0; i < offsets.size(); ++i)
+      terms[i] = {src.ptr<float>(std::clamp(y + offsets[i].row, 0, h - 1)), offsets[i].col, offsets[i].weight};
     float* acc = out.ptr<float>(y);
-    for (std::size_t i = 0; i < terms.size(); i += 2) {
-      const Term& a = terms[i];
-      const Term& b = terms[i + 1];
-      accumulate_terms(acc, i == 0, src.ptr<float>(std::clamp(y + a.row, 0, h - 1)), a.col, a.weight,
-                       src.ptr<float>(std::clamp(y + b.row, 0, h - 1)), b.col, b.weight, w);
-    }
+    for (std::size_t i = 0; i < terms.size(); i += 4) accumulate_terms(acc, i == 0, &terms[i], w);
   }
   return out;
 }
