@@ -2,14 +2,18 @@
 //   BM_Camera/640x480       every stage on except JPEG (the `normal` preset plus a
 //                           motion of (4, 1) px during the exposure)
 //   BM_Camera/640x480/jpeg  the same plus JPEG re-encode at quality 85
-//   BM_CameraStage/...      one pass at a time (what each stage costs)
+//   BM_Camera/640x480/no_blur, /ideal   the same frame without motion; the ideal preset
+//   BM_StdNormal/640x480    the baseline the noise design avoids: one
+//                           std::normal_distribution draw (mt19937_64) per pixel
 #include "lfsim/sim/camera/cmos.hpp"
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 
 #include <cmath>
+#include <vector>
 #include <cstdint>
+#include <random>
 
 namespace {
 
@@ -57,9 +61,21 @@ void BM_CameraNoBlur(benchmark::State& state) { run(state, lfsim::sim::cmos_pres
 
 void BM_CameraIdeal(benchmark::State& state) { run(state, lfsim::sim::cmos_preset("ideal"), {0.0, 0.0}); }
 
+void BM_StdNormal(benchmark::State& state) {
+  std::mt19937_64 rng(42);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::vector<float> out(640 * 480);
+  for (auto _ : state) {
+    for (float& v : out) v = normal(rng);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 640 * 480);
+}
+
 }  // namespace
 
 BENCHMARK(BM_Camera)->Name("BM_Camera/640x480")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CameraJpeg)->Name("BM_Camera/640x480/jpeg")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CameraNoBlur)->Name("BM_Camera/640x480/no_blur")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CameraIdeal)->Name("BM_Camera/640x480/ideal")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StdNormal)->Name("BM_StdNormal/640x480")->Unit(benchmark::kMillisecond);
