@@ -87,11 +87,12 @@ inline float gaussian(const float* edges, std::uint32_t bits32) {
   return edges[bin] + (edges[bin + 1] - edges[bin]) * frac;
 }
 
-// Poisson(lambda) sampler. Exact inversion of the CDF for lambda < kExactBelow (using
+// Poisson(lambda) sampler. Exact inversion of the CDF for lambda < kPoissonExactBelow (using
 // 32 uniform bits: resolution 2.3e-10 in probability); above it, the normal
 // approximation lambda + sqrt(lambda) z, which has the exact mean and variance and drops
-// the skewness 1/sqrt(lambda) (<= 0.25); its Kolmogorov distance to Poisson(lambda)
-// with continuity is about 0.1 / sqrt(lambda) (<= 0.025 at the switch).
+// the skewness 1/sqrt(lambda) (<= 0.25); its Kolmogorov distance to Poisson(lambda),
+// compared at the half-integers (continuity correction), is 0.066 / sqrt(lambda):
+// 0.0165 at the switch, 0.0066 at lambda = 100.
 // The caller draws z; the sensor pass folds read noise into the same z.
 constexpr double kPoissonExactBelow = 16.0;
 
