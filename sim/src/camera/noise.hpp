@@ -81,16 +81,18 @@ class GaussianTable {
 
 inline float gaussian(const float* edges, std::uint32_t bits32) {
   constexpr float kFracScale = 1.0f / static_cast<float>(1u << GaussianTable::kFracBits);
-  const std::uint32_t bin = bits32 >> GaussianTable::kFracBits;
-  const float frac = static_cast<float>(bits32 & ((1u << GaussianTable::kFracBits) - 1u)) * kFracScale;
+  // Signed indices and conversions: x86 gathers and int -> float conversions are signed.
+  const int bin = static_cast<int>(bits32 >> GaussianTable::kFracBits);
+  const float frac = static_cast<float>(static_cast<int>(bits32 & ((1u << GaussianTable::kFracBits) - 1u))) * kFracScale;
   return edges[bin] + (edges[bin + 1] - edges[bin]) * frac;
 }
 
-// Poisson(lambda) sampler. Exact inversion of the CDF for lambda < kExactBelow (using
+// Poisson(lambda) sampler. Exact inversion of the CDF for lambda < kPoissonExactBelow (using
 // 32 uniform bits: resolution 2.3e-10 in probability); above it, the normal
 // approximation lambda + sqrt(lambda) z, which has the exact mean and variance and drops
-// the skewness 1/sqrt(lambda) (<= 0.25); its Kolmogorov distance to Poisson(lambda)
-// with continuity is about 0.1 / sqrt(lambda) (<= 0.025 at the switch).
+// the skewness 1/sqrt(lambda) (<= 0.25); its Kolmogorov distance to Poisson(lambda),
+// compared at the half-integers (continuity correction), is 0.066 / sqrt(lambda):
+// 0.0165 at the switch, 0.0066 at lambda = 100.
 // The caller draws z; the sensor pass folds read noise into the same z.
 constexpr double kPoissonExactBelow = 16.0;
 
