@@ -1,9 +1,9 @@
 # The built-in default scene (compiled into lfsim; `lfsim sim` and `lfsim run` with no
 # scene use it). One figure-eight of the leader (0.8 m lobes at 0.3 m/s, period
-# 33.5 s), the follower under the `follow` controller, a lighting change part-way.
-# Schema: docs/scenes.md.
-# TODO(cmos): a green cast from t = 20 s once the cmos section has a schedule key;
-# until then the CMOS preset is fixed for the whole run.
+# 33.5 s), the follower under the `follow` controller, a lighting change part-way
+# (the light drops to 40% from 10 s and comes back from 16 s) and a green cast from 20 s
+# (white balance locks to gains that under-correct the green-heavy sensor, as the
+# `green-cast` preset does). Schema: docs/scenes.md.
 name: default
 duration: 35
 seed: 1
@@ -40,6 +40,8 @@ camera:
 
 cmos:
   preset: normal
+  schedule:
+    - {t: 20, ramp_s: 1.5, white_balance_gains: [1.15, 1.0, 1.35]}
 
 lighting:
   schedule:
