@@ -260,7 +260,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   for (int j = 0; j < bgr8.rows; j += step) {
     const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
     for (int i = 0; i < bgr8.cols; i += step) {
-      if (cls(row + 3 * i) != PixelClass::red) continue;
+      if (!cls.is_red(row + 3 * i)) continue;
       for (const Probe& p : probes) {
         const int k = p.k;
         if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||

@@ -84,6 +84,15 @@ class ChromaClassifier {
     if (3 * (g - mrb) > thr3) return PixelClass::green;
     return PixelClass::none;
   }
+  // Same as operator()(bgr) == PixelClass::red, with an early exit: red needs
+  // r' - g' > floor, which rejects most neutral pixels after two table look-ups.
+  bool is_red(const std::uint8_t* bgr) const {
+    const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
+    if (3 * (r - g) <= floor3_q_) return false;
+    const int b = lut_[0][bgr[0]];
+    const int mgb = g > b ? g : b;
+    return 3 * (r - mgb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
+  }
   // Signed chroma in [-1, 1]: (r' - g') / (r' + g' + b' + eps). Positive on red.
   float red_minus_green(const std::uint8_t* bgr) const {
     const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
