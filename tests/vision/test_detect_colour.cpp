@@ -208,3 +208,24 @@ TEST(DetectorApi, Deterministic) {
 
 }  // namespace
 }  // namespace lfsim::vision
+
+namespace lfsim::vision {
+namespace {
+
+// The early-exit tests used by the refined scan agree with the full classifier everywhere.
+TEST(ColourRefined, FastTestsMatchClassifier) {
+  WhiteBalance wb;
+  wb.gain_bgr = {1.3, 0.8, 1.1};
+  const ChromaClassifier cls(wb, ChromaConfig{});
+  for (int r = 0; r < 256; r += 3)
+    for (int g = 0; g < 256; g += 3)
+      for (int b = 0; b < 256; b += 3) {
+        const std::uint8_t p[3] = {static_cast<std::uint8_t>(b), static_cast<std::uint8_t>(g),
+                                   static_cast<std::uint8_t>(r)};
+        ASSERT_EQ(cls.is_red(p), cls(p) == PixelClass::red) << r << ' ' << g << ' ' << b;
+        ASSERT_EQ(cls.is_green(p), cls(p) == PixelClass::green) << r << ' ' << g << ' ' << b;
+      }
+}
+
+}  // namespace
+}  // namespace lfsim::vision

@@ -266,9 +266,9 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
         if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||
             j + p.reach_y_hi >= bgr8.rows)
           continue;
-        if (cls(px(bgr8, i + p.dx1, j + p.dy1)) != PixelClass::green ||
-            cls(px(bgr8, i + p.dx2, j + p.dy2)) != PixelClass::red ||
-            cls(px(bgr8, i + p.dx3, j + p.dy3)) != PixelClass::green)
+        if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
+            !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
+            !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
           continue;
         const double mu = i + p.mx, mv = j + p.my;
         // ROI merging: a mark joins the first candidate near enough, else opens one.

@@ -93,6 +93,14 @@ class ChromaClassifier {
     const int mgb = g > b ? g : b;
     return 3 * (r - mgb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
   }
+  // Same as operator()(bgr) == PixelClass::green, with the same kind of early exit.
+  bool is_green(const std::uint8_t* bgr) const {
+    const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
+    if (3 * (g - r) <= floor3_q_) return false;
+    const int b = lut_[0][bgr[0]];
+    const int mrb = r > b ? r : b;
+    return 3 * (g - mrb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
+  }
   // Signed chroma in [-1, 1]: (r' - g') / (r' + g' + b' + eps). Positive on red.
   float red_minus_green(const std::uint8_t* bgr) const {
     const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
