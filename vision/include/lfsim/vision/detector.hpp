@@ -36,9 +36,11 @@ struct DetectorConfig {
   DetectMode mode = DetectMode::refined;
 
   // --- Algorithm 1 (both modes use the colour factor; `paper` uses all of these) ---
-  int coarse_interval_px = 8;  // px; grid step k_s of the coarse stage. Not given by the
+  int coarse_interval_px = 6;  // px; grid step k_s of the coarse stage. Not given by the
                                // paper; must not exceed the pass region of the k_i = 10
-                               // test (10 x 10 px for blocks >= 10 px), typ. 8
+                               // test: 10 x 10 px for axis-aligned blocks >= 10 px, a band
+                               // of 10 (cos r - sin r) px under a roll r, so 6 keeps rolls
+                               // up to 20 deg (typ. 6)
   int coarse_offset_px = 10;   // px; k_i of the coarse stage (paper: 10)
   int fine_interval_px = 1;    // px; grid step of the fine stage ("minor k_s"), typ. 1
   int fine_offset_px = 5;      // px; k_i of the fine stage (paper: 5)
