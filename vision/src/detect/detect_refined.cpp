@@ -257,8 +257,15 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
 
   // Multi-scale coarse search: every grid point that is red is tried with each probe.
   std::vector<Candidate> cands;
+  const std::size_t row_bytes = static_cast<std::size_t>(bgr8.cols) * 3;
   for (int j = 0; j < bgr8.rows; j += step) {
     const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
+    // The scan reads a few bytes per cache line of every sampled row and is bound by memory
+    // latency: fetch the next sampled row while this one is classified.
+    if (j + step < bgr8.rows) {
+      const std::uint8_t* next = bgr8.ptr<std::uint8_t>(j + step);
+      for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
+    }
     for (int i = 0; i < bgr8.cols; i += step) {
       if (!cls.is_red(row + 3 * i)) continue;
       for (const Probe& p : probes) {
