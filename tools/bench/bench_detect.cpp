@@ -3,7 +3,8 @@
 // 4 to 40 px per block, turned and under mild perspective, light noise).
 //   build/tools/lfsim_bench --benchmark_filter=BM_Detect
 // Each iteration detects in one frame; the frames are cycled. Counter `found` is the
-// fraction of iterations with a detection (all frames contain the identifier).
+// fraction of iterations with a detection (all BM_Detect frames contain the identifier;
+// BM_DetectNoIdentifier runs the same clutter without it).
 #include "../../tests/vision/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
@@ -18,7 +19,7 @@ namespace {
 
 using lfsim::test::Rgb;
 
-std::vector<cv::Mat> make_frames(int width, int height) {
+std::vector<cv::Mat> make_frames(int width, int height, bool with_identifier = true) {
   const double s = width / 640.0;  // scene scale
   const double blocks[] = {40, 32, 24, 16, 12, 8, 6, 4};
   std::vector<cv::Mat> frames;
@@ -33,7 +34,7 @@ std::vector<cv::Mat> make_frames(int width, int height) {
     const double block = std::max(4.0, blocks[n] * s);
     spec.H = lfsim::test::checker_homography(s * (200 + 35 * n) + 0.3, s * (150 + 20 * n) + 0.6,
                                              block, -14.0 + 4.0 * n, 0.05, -0.03, 0.92, 0.04);
-    lfsim::test::draw_checker(img, spec);
+    if (with_identifier) lfsim::test::draw_checker(img, spec);
     frames.push_back(lfsim::test::add_noise(img, 2.0, 200 + static_cast<std::uint64_t>(n)));
   }
   return frames;
@@ -42,7 +43,8 @@ std::vector<cv::Mat> make_frames(int width, int height) {
 const std::vector<cv::Mat>& frames(int width) {
   static const std::vector<cv::Mat> vga = make_frames(640, 480);
   static const std::vector<cv::Mat> qvga = make_frames(320, 240);
-  return width == 640 ? vga : qvga;
+  static const std::vector<cv::Mat> empty = make_frames(640, 480, false);
+  return width == 640 ? vga : width == 320 ? qvga : empty;
 }
 
 using DetectFn = std::function<lfsim::vision::Detection(const cv::Mat&)>;
@@ -78,6 +80,13 @@ const int registered = [] {
         run(st, fn, w, h);
       })->Unit(benchmark::kMicrosecond);
     }
+  // The same clutter without the identifier: refined's worst case (its dense second pass
+  // runs on every frame). Width 0 selects that set.
+  for (const auto& [name, fn] : modes) {
+    const std::string bm = "BM_DetectNoIdentifier/" + name + "/640x480";
+    benchmark::RegisterBenchmark(bm.c_str(), [fn = fn](benchmark::State& st) { run(st, fn, 0, 480); })
+        ->Unit(benchmark::kMicrosecond);
+  }
   return 0;
 }();
 

@@ -223,7 +223,6 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
   std::vector<int> ks = cfg.refined_offsets_px;
   std::sort(ks.begin(), ks.end());
-  const int step = cfg.refined_interval_px;
 
   // Probe patterns: P_mark's square of side k, rotated by each probe angle (positive =
   // clockwise on screen, v pointing down). "Right" (k, 0) becomes k (c, s) and "up"
@@ -257,96 +256,117 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
 
   // Multi-scale coarse search: every grid point that is red is tried with each probe.
   std::vector<Candidate> cands;
-  const std::size_t row_bytes = static_cast<std::size_t>(bgr8.cols) * 3;
-  for (int j = 0; j < bgr8.rows; j += step) {
-    const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
-    // The scan reads a few bytes per cache line of every sampled row and is bound by memory
-    // latency: fetch the next sampled row while this one is classified.
-    if (j + step < bgr8.rows) {
-      const std::uint8_t* next = bgr8.ptr<std::uint8_t>(j + step);
-      for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
-    }
-    for (int i = 0; i < bgr8.cols; i += step) {
-      if (!cls.is_red(row + 3 * i)) continue;
-      for (const Probe& p : probes) {
-        const int k = p.k;
-        if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||
-            j + p.reach_y_hi >= bgr8.rows)
-          continue;
-        if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
-            !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
-            !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
-          continue;
-        const double mu = i + p.mx, mv = j + p.my;
-        // ROI merging: a mark joins the first candidate near enough, else opens one.
-        Candidate* into = nullptr;
-        for (Candidate& c : cands) {
-          const double r = std::max(cfg.merge_radius_px, 0.5 * std::max(k, c.kmax));
-          const double du = c.u() - mu, dv = c.v() - mv;
-          if (du * du + dv * dv <= r * r) {
-            into = &c;
-            break;
+  // One pass of the coarse search on a grid of `step` px with the probes up to `max_k`.
+  auto scan = [&](int step, int max_k) {
+    const std::size_t row_bytes = static_cast<std::size_t>(bgr8.cols) * 3;
+    for (int j = 0; j < bgr8.rows; j += step) {
+      const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
+      // The scan reads a few bytes from every cache line of a sampled row: ask for the next
+      // sampled row while this one is classified.
+      if (j + step < bgr8.rows) {
+        const std::uint8_t* next = bgr8.ptr<std::uint8_t>(j + step);
+        for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
+      }
+      for (int i = 0; i < bgr8.cols; i += step) {
+        if (!cls.is_red(row + 3 * i)) continue;
+        for (const Probe& p : probes) {
+          const int k = p.k;
+          if (k > max_k) continue;
+          if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||
+              j + p.reach_y_hi >= bgr8.rows)
+            continue;
+          if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
+              !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
+              !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
+            continue;
+          const double mu = i + p.mx, mv = j + p.my;
+          // ROI merging: a mark joins the first candidate near enough, else opens one.
+          Candidate* into = nullptr;
+          for (Candidate& c : cands) {
+            const double r = std::max(cfg.merge_radius_px, 0.5 * std::max(k, c.kmax));
+            const double du = c.u() - mu, dv = c.v() - mv;
+            if (du * du + dv * dv <= r * r) {
+              into = &c;
+              break;
+            }
           }
+          if (!into) into = &cands.emplace_back();
+          into->su += mu;
+          into->sv += mv;
+          ++into->count;
+          into->kmax = std::max(into->kmax, k);
         }
-        if (!into) into = &cands.emplace_back();
-        into->su += mu;
-        into->sv += mv;
-        ++into->count;
-        into->kmax = std::max(into->kmax, k);
       }
     }
-  }
 
-  Detection best;
-  best.candidates = static_cast<int>(cands.size());
-  std::stable_sort(cands.begin(), cands.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
-  if (static_cast<int>(cands.size()) > cfg.max_candidates)
-    cands.resize(static_cast<std::size_t>(cfg.max_candidates));
+  };
 
-  const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
-  for (const Candidate& c : cands) {
-    // Window and ring scale with the largest offset that passed: a block is at least about
-    // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
-    // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
-    // subsampling), one retry with a wider window.
-    const int h0 = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
-    const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
-    const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
-    const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
-    const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r,
-                                   static_cast<int>(std::lround(c.v())) - r, 2 * r + 1, 2 * r + 1) &
-                          image;
-    if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) continue;
-    // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
-    // closer by the smoothing, outweighs the pixel-locking bias it removes.
-    const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
-    double u = 0, v = 0;
-    RingResult ring;
-    for (int h = h0; h <= h0 + 1 && !ring.ok; ++h) {
-      if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v)) {
-        DBG("saddle fail at %.2f %.2f k %d h %d\n", c.u(), c.v(), c.kmax, h);
+  // Refines and verifies the candidates found so far; returns the best verified one.
+  auto evaluate = [&]() {
+    Detection best;
+    best.candidates = static_cast<int>(cands.size());
+    std::stable_sort(cands.begin(), cands.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
+    if (static_cast<int>(cands.size()) > cfg.max_candidates)
+      cands.resize(static_cast<std::size_t>(cfg.max_candidates));
+
+    const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
+    for (const Candidate& c : cands) {
+      // Window and ring scale with the largest offset that passed: a block is at least about
+      // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
+      // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
+      // subsampling), one retry with a wider window.
+      const int h0 = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
+      const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
+      const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
+      const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
+      const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r,
+                                     static_cast<int>(std::lround(c.v())) - r, 2 * r + 1, 2 * r + 1) &
+                            image;
+      if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) continue;
+      // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
+      // closer by the smoothing, outweighs the pixel-locking bias it removes.
+      const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
+      double u = 0, v = 0;
+      RingResult ring;
+      for (int h = h0; h <= h0 + 1 && !ring.ok; ++h) {
+        if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v)) {
+          DBG("saddle fail at %.2f %.2f k %d h %d\n", c.u(), c.v(), c.kmax, h);
+          continue;
+        }
+        DBG("cand %.2f %.2f k %d count %d h %d -> %.2f %.2f\n", c.u(), c.v(), c.kmax, c.count, h, u, v);
+        const double du = u - c.u(), dv = v - c.v();
+        if (du * du + dv * dv > max_shift * max_shift) continue;
+        ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+      }
+      if (!ring.ok) continue;
+      if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
         continue;
-      }
-      DBG("cand %.2f %.2f k %d count %d h %d -> %.2f %.2f\n", c.u(), c.v(), c.kmax, c.count, h, u, v);
-      const double du = u - c.u(), dv = v - c.v();
-      if (du * du + dv * dv > max_shift * max_shift) continue;
-      ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+      best.found = true;
+      best.u = u;
+      best.v = v;
+      best.marks = c.count;
+      best.score = ring.contrast;
+      best.block_px = c.kmax;
+      const int half = 2 * c.kmax;
+      best.roi = cv::Rect(static_cast<int>(u) - half, static_cast<int>(v) - half, 2 * half + 1,
+                          2 * half + 1) &
+                 image;
     }
-    if (!ring.ok) continue;
-    if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
-      continue;
-    best.found = true;
-    best.u = u;
-    best.v = v;
-    best.marks = c.count;
-    best.score = ring.contrast;
-    best.block_px = c.kmax;
-    const int half = 2 * c.kmax;
-    best.roi = cv::Rect(static_cast<int>(u) - half, static_cast<int>(v) - half, 2 * half + 1,
-                        2 * half + 1) &
-               image;
-  }
+    return best;
+  };
+
+  // Coarse-to-fine over grids: the sparse grid finds identifiers with blocks of about 6 px
+  // and more at a fraction of the cost; only when it yields no verified checker is the
+  // dense grid searched, with the small probes that far identifiers need.
+  scan(cfg.refined_interval_px, ks.back());
+  Detection best = evaluate();
+  if (best.found || cfg.refined_dense_interval_px <= 0) return best;
+  const int sparse_candidates = best.candidates;
+  cands.clear();
+  scan(cfg.refined_dense_interval_px, cfg.refined_dense_max_offset_px);
+  best = evaluate();
+  best.candidates += sparse_candidates;
   return best;
 }
 

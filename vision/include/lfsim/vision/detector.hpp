@@ -48,7 +48,11 @@ struct DetectorConfig {
   double colour_factor = 1.15;  // 1; the paper's factor on G_T (paper: 1.15)
 
   // --- refined mode ---
-  int refined_interval_px = 3;  // px; coarse grid step; <= 3 so that 4-px blocks are hit
+  int refined_interval_px = 6;  // px; sparse coarse grid, searched first (blocks >= ~6 px)
+  int refined_dense_interval_px = 3;  // px; dense grid searched only when the sparse one finds
+                                      // no verified checker; <= 3 so that 4-px blocks are hit
+                                      // (0 disables the dense pass)
+  int refined_dense_max_offset_px = 9;  // px; largest probe offset used on the dense grid
   std::vector<int> refined_offsets_px{4, 6, 9, 13, 18};  // px; P_mark offsets k tried at
                                                         // each grid point (multi-scale)
   std::vector<double> refined_probe_angles_deg{0, -30, 30};  // deg; rotations of the P_mark
