@@ -8,13 +8,6 @@
 #include <numbers>
 #include <vector>
 
-#ifdef LFSIM_DETECT_DEBUG
-#include <cstdio>
-#define DBG(...) std::fprintf(stderr, __VA_ARGS__)
-#else
-#define DBG(...) (void)0
-#endif
-
 namespace lfsim::vision {
 
 namespace {
@@ -331,10 +324,8 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
       RingResult ring;
       for (int h = h0; h <= h0 + 1 && !ring.ok; ++h) {
         if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v)) {
-          DBG("saddle fail at %.2f %.2f k %d h %d\n", c.u(), c.v(), c.kmax, h);
           continue;
         }
-        DBG("cand %.2f %.2f k %d count %d h %d -> %.2f %.2f\n", c.u(), c.v(), c.kmax, c.count, h, u, v);
         const double du = u - c.u(), dv = v - c.v();
         if (du * du + dv * dv > max_shift * max_shift) continue;
         ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);

@@ -28,6 +28,8 @@ void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   if (cfg.refined_offsets_px.empty())
     throw std::invalid_argument("detector config: refined_offsets_px must not be empty");
   for (int k : cfg.refined_offsets_px) positive(k, "refined_offsets_px[]");
+  if (cfg.refined_probe_angles_deg.empty())
+    throw std::invalid_argument("detector config: refined_probe_angles_deg must not be empty");
 }
 
 }  // namespace detail
