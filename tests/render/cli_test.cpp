@@ -1,0 +1,74 @@
+// `lfsim render` end to end: files, labels, determinism, errors.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(LFSIM_CLI) + " render " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+class RenderCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("lfsim_render_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(RenderCli, WritesImageAndLabels) {
+  ASSERT_EQ(run("--frame 2 --camera ideal --out " + path("a.png") + " --labels " + path("a.json")), 0);
+  const std::string png = slurp(path("a.png"));
+  ASSERT_GT(png.size(), 8u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  const nlohmann::json j = nlohmann::json::parse(slurp(path("a.json")));
+  EXPECT_EQ(j["frame"].get<int>(), 2);
+  EXPECT_EQ(j["camera"]["width"].get<int>(), 640);
+  EXPECT_TRUE(j["identifier"]["visible"].get<bool>());
+  EXPECT_TRUE(j["camera"]["effects"].is_object());
+  EXPECT_FALSE(j["camera"]["effects"].empty());
+  // No temporary files left behind.
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
+  EXPECT_EQ(files, 2);
+}
+
+TEST_F(RenderCli, SameFrameSameBytes) {
+  ASSERT_EQ(run("--frame 5 --out " + path("a.png")), 0);
+  ASSERT_EQ(run("--frame 5 --out " + path("b.png")), 0);
+  ASSERT_EQ(run("--frame 6 --out " + path("c.png")), 0);
+  EXPECT_EQ(slurp(path("a.png")), slurp(path("b.png")));
+  // The default `normal` preset draws fresh noise per frame.
+  EXPECT_NE(slurp(path("a.png")), slurp(path("c.png")));
+}
+
+TEST_F(RenderCli, BadInputExitsTwoAndWritesNothing) {
+  EXPECT_EQ(run("--time 1 --frame 2 --out " + path("a.png")), 2);
+  EXPECT_EQ(run("--out " + path("a.jpg")), 2);
+  EXPECT_EQ(run("--camera nonsense --out " + path("a.png")), 2);
+  EXPECT_EQ(run("--time -1 --out " + path("a.png")), 2);
+  EXPECT_EQ(run(""), 2);
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+}  // namespace
