@@ -92,6 +92,7 @@ TEST(Image, IdentifierLayoutAsSeenFromBehind) {
 TEST(Image, MarkerCentroidsArePinholeProjections) {
   Scene s = test::small_scene(320, 240);
   s.camera.supersample = 4;
+  s.camera.msaa_samples = 4;
   s.camera.fx = 300.0;
   s.camera.fy = 290.0;
   s.camera.cx = 161.3;
@@ -213,7 +214,7 @@ TEST(Image, DeterministicAndGolden) {
   if (gl.find("llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6") == std::string::npos) {
     GTEST_SKIP() << "golden hash recorded on Mesa 22.3.6 llvmpipe; this is " << gl;
   }
-  constexpr std::uint64_t kGolden = 8553278159466436288ull;
+  constexpr std::uint64_t kGolden = 11928112660854924261ull;
   EXPECT_EQ(test::fnv1a(test::srgb8(ia)), kGolden);
 }
 

@@ -48,6 +48,7 @@ class Mesh {
   void ellipsoid(const Eigen::Vector3d& c, const Eigen::Vector3d& semi, int slices, int stacks,
                  const Surface& m);
 
+  void append(const Vertex* v, std::size_t n) { v_.insert(v_.end(), v, v + n); }
   const std::vector<Vertex>& vertices() const { return v_; }
   bool empty() const { return v_.empty(); }
 

@@ -239,6 +239,18 @@ struct GpuMesh {
 
 Eigen::Matrix4f to_gl(const Eigen::Matrix4d& m) { return m.cast<float>(); }
 
+constexpr int kPatterns = 4;  // plain, tiles, carpet, wood
+
+std::array<Mesh, kPatterns> split_by_pattern(const Mesh& all) {
+  std::array<Mesh, kPatterns> parts;
+  const auto& v = all.vertices();
+  for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+    const int p = std::clamp(static_cast<int>(v[i].pattern + 0.5f), 0, kPatterns - 1);
+    parts[static_cast<std::size_t>(p)].append(&v[i], 3);
+  }
+  return parts;
+}
+
 Eigen::Matrix4d leader_model(const Pose2& p) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
   const double c = std::cos(p.theta), s = std::sin(p.theta);
@@ -263,8 +275,12 @@ struct Renderer::Impl {
   double ou = 0.0, ov = 0.0;
   std::unique_ptr<render::GlContext> ctx;
   std::unique_ptr<render::RenderTarget> target;
-  Program colour, id;
-  GpuMesh world_mesh, leader_mesh;
+  // One program and one world mesh per floor/wall pattern (plain, tiles, carpet, wood);
+  // the leader is all plain.
+  std::array<Program, kPatterns> colour;
+  std::array<GpuMesh, kPatterns> world_mesh;
+  Program id;
+  GpuMesh leader_mesh;
   cv::Mat fine;          // CV_32FC3, rw*ss x rh*ss (readback target)
   cv::Mat undistorted;   // CV_32FC3, rw x rh (box-filtered) when ss > 1
   cv::Mat map_x, map_y;  // CV_32FC1, output size: output pixel -> render pixel
@@ -325,9 +341,14 @@ struct Renderer::Impl {
   void setup_gl() {
     ctx = render::make_default_context();
     target = std::make_unique<render::RenderTarget>(rw * ss, rh * ss, scene.camera.msaa_samples);
-    colour.build(render::kColourVertexShader, render::kColourFragmentShader);
+    for (int p = 0; p < kPatterns; ++p) {
+      const std::string fs = "#version 330 core\n#define PATTERN " + std::to_string(p) + "\n" +
+                             render::kColourFragmentShader;
+      colour[static_cast<std::size_t>(p)].build(render::kColourVertexShader, fs.c_str());
+    }
     id.build(render::kIdVertexShader, render::kIdFragmentShader);
-    world_mesh.upload(build_static(scene));
+    const std::array<Mesh, kPatterns> parts = split_by_pattern(build_static(scene));
+    for (std::size_t p = 0; p < parts.size(); ++p) world_mesh[p].upload(parts[p]);
     leader_mesh.upload(build_leader(scene.leader));
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
@@ -335,7 +356,7 @@ struct Renderer::Impl {
     fine.create(rh * ss, rw * ss, CV_32FC3);
   }
 
-  void set_lights(double t) {
+  void set_lights(const Program& prog, double t) {
     const std::vector<LightState> lights = lights_at(scene.lighting, t);
     Eigen::Vector3f ambient = Eigen::Vector3f::Zero();
     std::vector<float> dir, dir_rgb, pos, pos_rgb;
@@ -351,17 +372,17 @@ struct Renderer::Impl {
         pos_rgb.insert(pos_rgb.end(), {c.x(), c.y(), c.z()});
       }
     }
-    glUniform3fv(colour.ambient, 1, ambient.data());
+    glUniform3fv(prog.ambient, 1, ambient.data());
     const auto nd = static_cast<GLsizei>(dir.size() / 3), np = static_cast<GLsizei>(pos.size() / 3);
-    glUniform1i(colour.n_dir, nd);
-    glUniform1i(colour.n_point, np);
+    glUniform1i(prog.n_dir, nd);
+    glUniform1i(prog.n_point, np);
     if (nd > 0) {
-      glUniform3fv(colour.dir, nd, dir.data());
-      glUniform3fv(colour.dir_rgb, nd, dir_rgb.data());
+      glUniform3fv(prog.dir, nd, dir.data());
+      glUniform3fv(prog.dir_rgb, nd, dir_rgb.data());
     }
     if (np > 0) {
-      glUniform3fv(colour.point_pos, np, pos.data());
-      glUniform3fv(colour.point_rgb, np, pos_rgb.data());
+      glUniform3fv(prog.point_pos, np, pos.data());
+      glUniform3fv(prog.point_rgb, np, pos_rgb.data());
     }
   }
 
@@ -457,9 +478,11 @@ Renderer::Renderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
 Renderer::~Renderer() {
   if (impl_ && impl_->ctx) {
     impl_->ctx->make_current();
-    impl_->world_mesh.release();
+    for (GpuMesh& g : impl_->world_mesh) g.release();
     impl_->leader_mesh.release();
-    if (impl_->colour.id != 0) glDeleteProgram(impl_->colour.id);
+    for (const Program& p : impl_->colour) {
+      if (p.id != 0) glDeleteProgram(p.id);
+    }
     if (impl_->id.id != 0) glDeleteProgram(impl_->id.id);
     impl_->target.reset();
   }
@@ -495,24 +518,29 @@ const RenderOutput& Renderer::render(const RenderState& st) {
   const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
   const Eigen::Matrix4f model = to_gl(leader_model(st.leader));
   // The leader first: it is nearest, so the floor behind it fails the early depth test.
-  auto draw = [&](const Program& prog) {
-    glUseProgram(prog.id);
+  auto draw = [&](const Program& prog, const GpuMesh& mesh, const Eigen::Matrix4f& M) {
+    if (mesh.count == 0) return;
     glUniformMatrix4fv(prog.clip, 1, GL_FALSE, clip.data());
-    glUniformMatrix4fv(prog.model, 1, GL_FALSE, model.data());
-    glBindVertexArray(m.leader_mesh.vao);
-    glDrawArrays(GL_TRIANGLES, 0, m.leader_mesh.count);
-    glUniformMatrix4fv(prog.model, 1, GL_FALSE, identity.data());
-    glBindVertexArray(m.world_mesh.vao);
-    glDrawArrays(GL_TRIANGLES, 0, m.world_mesh.count);
+    glUniformMatrix4fv(prog.model, 1, GL_FALSE, M.data());
+    glBindVertexArray(mesh.vao);
+    glDrawArrays(GL_TRIANGLES, 0, mesh.count);
+  };
+  auto use_colour = [&](const Program& prog) {
+    glUseProgram(prog.id);
+    m.set_lights(prog, st.t);
+    glUniform3fv(prog.camera_pos, 1, cam.data());
   };
 
   m.target->bind_colour();
   glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glUseProgram(m.colour.id);
-  m.set_lights(st.t);
-  glUniform3fv(m.colour.camera_pos, 1, cam.data());
-  draw(m.colour);
+  use_colour(m.colour[0]);
+  draw(m.colour[0], m.leader_mesh, model);
+  for (std::size_t p = 0; p < m.world_mesh.size(); ++p) {
+    if (m.world_mesh[p].count == 0) continue;
+    if (p != 0) use_colour(m.colour[p]);
+    draw(m.colour[p], m.world_mesh[p], identity);
+  }
 
   // Id pass, only over the rectangle that holds the checker's sample points (GL window
   // rows are image rows here, see gl_projection).
@@ -533,7 +561,9 @@ const RenderOutput& Renderer::render(const RenderState& st) {
     if (x1 > x0 && y1 > y0) {
       m.target->bind_id(x0, y0, x1, y1);
       glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-      draw(m.id);
+      glUseProgram(m.id.id);
+      draw(m.id, m.leader_mesh, model);
+      for (const GpuMesh& g : m.world_mesh) draw(m.id, g, identity);
       const int w = x1 - x0, h = y1 - y0;
       m.id_buf.resize(static_cast<std::size_t>(w) * h);
       m.target->read_id(x0, y0, w, h, m.id_buf.data());

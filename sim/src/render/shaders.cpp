@@ -49,33 +49,46 @@ void main() {
 }
 )";
 
-// Patterns are procedural in surface metres (no textures, no samplers).
-const char* const kColourFragmentShader = R"(#version 330 core
+// Patterns are procedural in surface metres (no textures, no samplers). The program
+// is compiled once per pattern (the source is prefixed with "#define PATTERN n"):
+// llvmpipe runs both sides of a divergent branch, so one program with every pattern
+// behind ifs would pay for all of them on every fragment.
+const char* const kColourFragmentShader = R"(
 in vec3 v_colour;
 in vec2 v_uv;
 flat in vec2 v_mat;
 layout(location = 0) out vec3 o_radiance;
 
-float hash(vec2 c) { return fract(sin(dot(c, vec2(12.9898, 78.233))) * 43758.5453); }
+// An integer hash of a cell index (Wang-style mixing) in [0, 1): cheaper than the
+// usual fract(sin(...)) on a CPU rasteriser and exact across platforms.
+float hash(vec2 cell) {
+  uvec2 c = uvec2(ivec2(cell) + ivec2(65536));
+  uint h = c.x * 0x27d4eb2du ^ (c.y + 0x9e3779b9u);
+  h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
+  h ^= h >> 12u;
+  return float(h >> 8u) * (1.0 / 16777216.0);
+}
 
 void main() {
-  int pattern = int(v_mat.x + 0.5);
-  float period = v_mat.y;
   float g = 1.0;
-  if (pattern == 1) {  // tiles: 4 % grout lines, +-8 % per-tile variation
-    vec2 q = v_uv / period;
-    vec2 f = fract(q);
-    g = min(f.x, f.y) < 0.04 ? 0.45 : 0.92 + 0.16 * hash(floor(q));
-  } else if (pattern == 2) {  // carpet: 4 mm fibre noise on a coarse mottle
-    g = (0.8 + 0.4 * hash(floor(v_uv / 0.004))) * (0.9 + 0.2 * hash(floor(v_uv / period)));
-  } else if (pattern == 3) {  // wood: staggered planks (period long, period/4 wide), grain
-    float w = 0.25 * period;
-    float row = floor(v_uv.y / w);
-    float x = v_uv.x + period * hash(vec2(row, 7.0));
-    float grain = 0.9 + 0.1 * sin(v_uv.y * 300.0 + 4.0 * sin(x * 9.0 + row));
-    g = (fract(x / period) < 0.01 || fract(v_uv.y / w) < 0.04)
-            ? 0.55 : (0.8 + 0.35 * hash(vec2(row, floor(x / period)))) * grain;
-  }
+#if PATTERN == 1
+  // tiles: 4 % grout lines, +-8 % per-tile variation
+  vec2 q = v_uv / v_mat.y;
+  vec2 f = fract(q);
+  g = min(f.x, f.y) < 0.04 ? 0.45 : 0.92 + 0.16 * hash(floor(q));
+#elif PATTERN == 2
+  // carpet: 4 mm fibre noise on a coarse mottle
+  g = (0.8 + 0.4 * hash(floor(v_uv * 250.0))) * (0.9 + 0.2 * hash(floor(v_uv / v_mat.y)));
+#elif PATTERN == 3
+  // wood: staggered planks (period long, period/4 wide) with a wavy grain
+  float period = v_mat.y;
+  float w = 0.25 * period;
+  float row = floor(v_uv.y / w);
+  float x = v_uv.x + period * hash(vec2(row, 7.0));
+  float grain = 0.9 + 0.1 * sin(v_uv.y * 300.0 + 4.0 * fract(x * 1.3 + 0.37 * row));
+  g = (fract(x / period) < 0.01 || fract(v_uv.y / w) < 0.04)
+          ? 0.55 : (0.8 + 0.35 * hash(vec2(row, floor(x / period)))) * grain;
+#endif
   o_radiance = v_colour * g;
 }
 )";

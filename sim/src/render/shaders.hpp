@@ -5,7 +5,8 @@ namespace lfsim::sim::render {
 
 inline constexpr int kMaxLights = 8;  // per type (directional, point)
 
-// Colour pass: linear radiance.
+// Colour pass: linear radiance. The fragment source has no #version line: prefix
+// "#version 330 core\n#define PATTERN n\n" (render/mesh.hpp's Pattern).
 extern const char* const kColourVertexShader;
 extern const char* const kColourFragmentShader;
 // Id pass: 1 on identifier-checker fragments, 0 elsewhere.

@@ -21,7 +21,9 @@ struct CameraOptics {
   double exposure_s = 1.0 / 60.0;  // s, nominal exposure time (motion blur, CMOS model)
   // Pixel-area integration: each pixel is the mean of msaa_samples x supersample^2
   // point samples (GL multisampling, then a supersample x supersample box filter).
-  int msaa_samples = 4;  // 1 | 2 | 4; 4 = llvmpipe's maximum
+  // 1 x 1 = one sample at the pixel centre: aliased edges, quantised to whole pixels;
+  // 4 x 2 puts edges within 1/16 px but costs about 5x (docs/performance.md).
+  int msaa_samples = 1;  // 1 | 2 | 4; 4 = llvmpipe's maximum
   int supersample = 1;   // 1..4, render at this multiple of the resolution and box-filter
 };
 
