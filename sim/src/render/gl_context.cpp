@@ -7,6 +7,13 @@
 #include <array>
 #include <stdexcept>
 
+#if defined(__SANITIZE_ADDRESS__)
+// OSMesa keeps the buffer objects that OSMesaMakeCurrent creates in a global list and
+// never frees them (Mesa 22.3); they are not ours to free. Every executable that draws
+// links this file, so LeakSanitizer picks the suppression up without extra options.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+#endif
+
 namespace lfsim::sim::render {
 namespace {
 

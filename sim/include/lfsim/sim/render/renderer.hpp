@@ -90,6 +90,8 @@ struct RenderOutput {
   FrameLabels labels;
 };
 
+// Owns its GL context and makes it current on each call: use a Renderer from one
+// thread at a time (several Renderers may coexist).
 class Renderer {
  public:
   // Builds the static geometry and the GL state for `scene`; throws
