@@ -108,6 +108,10 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
   }
   scene.cmos.schedule.clear();
   scene.lighting.schedule.clear();
+  // Each render is reused by every camera cell, so pixel-area integration (4x MSAA) is
+  // cheap here, and without it edges snap to whole pixels and the 1 px criterion would
+  // measure the renderer rather than the detectors.
+  scene.camera.msaa_samples = std::max(scene.camera.msaa_samples, 4);
 
   sim::Renderer renderer(scene);
   const sim::Intrinsics& in = renderer.intrinsics();

@@ -13,8 +13,12 @@ TEST(Example, OpenCvBaselineFollowsAStraightLine) {
 
   const lfsim::control::RunResult result = sim.run();
 
+  // The baseline reports the midpoint of a red/green pair of blocks, half a block
+  // (about 8 px here) from the identifier's centre: its position error is centimetres,
+  // not millimetres, and the follower keeps station that much off.
   lfsim::testing::FollowCriteria criteria;
-  criteria.max_follow_range_rmse_m = 0.15;  // m
-  criteria.max_position_rmse_m = 0.06;      // m: the baseline's centre is coarser
+  criteria.max_follow_range_rmse_m = 0.2;  // m
+  criteria.max_position_rmse_m = 0.1;      // m
   EXPECT_TRUE(lfsim::testing::follows(result, criteria));
+  EXPECT_GT(result.metrics.centre_error_px_median, 2.0);  // visibly worse than `refined`
 }
