@@ -111,13 +111,25 @@ void check_side(const std::vector<Eigen::Vector2d>& p, double dup_tol, const cha
   }
 }
 
-// Residuals and (optionally) the Jacobian of eqs. (9)-(11). Returns the index of the
-// first point without a position (w = 0, not finite, or behind the camera), or -1.
+using Vec8 = Eigen::Matrix<double, 8, 1>;
+using Mat8 = Eigen::Matrix<double, 8, 8>;
+
+// The Gauss-Newton system of F: H = J^T J and g = J^T r (eq. (11)), accumulated point
+// by point so that LM never stores the 2n x 8 Jacobian.
+struct NormalEquations {
+  Mat8 H = Mat8::Zero();
+  Vec8 g = Vec8::Zero();
+};
+
+// Residuals and, optionally, the Jacobian of eqs. (9)-(11) and/or the normal equations.
+// Returns the index of the first point without a position (w = 0, not finite, or
+// behind the camera), or -1.
 long evaluate(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& pts,
-              Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+              Eigen::VectorXd& r, Eigen::MatrixXd* J, NormalEquations* ne = nullptr) {
   const long n = static_cast<long>(pts.size());
   r.resize(2 * n);
   if (J) J->resize(2 * n, 8);
+  if (ne) *ne = NormalEquations{};
   for (long i = 0; i < n; ++i) {
     const Correspondence& c = pts[static_cast<std::size_t>(i)];
     const Eq10Partials p = eq10_partials(m, c.u, c.v);
@@ -125,20 +137,19 @@ long evaluate(const std::array<double, 8>& m, int depth_sign, const std::vector<
     if (p.w == 0.0 || !std::isfinite(p.X) || !std::isfinite(p.Y) || !(d * depth_sign > 0.0)) return i;
     r(2 * i) = p.X - c.x;
     r(2 * i + 1) = p.Y - c.y;
-    if (!J) continue;
+    if (!J && !ne) continue;
     // Eq. (11) applied per residual: da1/dm1 = 1, db1/dm2 = 1, dc1/dm3 = -1, da2/dm4 = 1,
     // db2/dm5 = 1, dc2/dm6 = -1, d(a1, a2)/dm7 = (-u, -v), d(b1, b2)/dm8 = (-u, -v).
     for (int k = 0; k < 2; ++k) {
       const auto d10 = p.d.row(k);  // a1 b1 c1 a2 b2 c2
-      auto row = J->row(2 * i + k);
-      row(0) = d10(0);
-      row(1) = d10(1);
-      row(2) = -d10(2);
-      row(3) = d10(3);
-      row(4) = d10(4);
-      row(5) = -d10(5);
-      row(6) = -(c.u * d10(0) + c.v * d10(3));
-      row(7) = -(c.u * d10(1) + c.v * d10(4));
+      Vec8 row;
+      row << d10(0), d10(1), -d10(2), d10(3), d10(4), -d10(5), -(c.u * d10(0) + c.v * d10(3)),
+          -(c.u * d10(1) + c.v * d10(4));
+      if (J) J->row(2 * i + k) = row.transpose();
+      if (ne) {
+        ne->H.noalias() += row * row.transpose();
+        ne->g += r(2 * i + k) * row;
+      }
     }
   }
   return -1;
@@ -209,9 +220,13 @@ PlaneHomography fit_linear(const std::vector<Correspondence>& points, const Cali
   }
   // The homogeneous solution is the right singular vector of the smallest singular
   // value; sigma_8 (the next one) measures how far the set is from a second, spurious
-  // null direction (all points on a line, all but one on a line, ...).
-  Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::ColPivHouseholderQRPreconditioner> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd s = svd.singularValues();
+  // null direction (all points on a line, all but one on a line, ...). A = Q R with R
+  // 9x9 upper triangular has the singular values and right singular vectors of A, so
+  // the SVD runs on R: one Householder pass over the 2n rows, never A^T A.
+  const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(A);  // in place: A is not used again
+  const Eigen::Matrix<double, 9, 9> R = qr.matrixQR().topRows(9).triangularView<Eigen::Upper>();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(R, Eigen::ComputeFullV);
+  const Eigen::Matrix<double, 9, 1> s = svd.singularValues();
   const double cond = s(7) > 0.0 ? s(0) / s(7) : std::numeric_limits<double>::infinity();
   if (condition_number) *condition_number = cond;
   if (!(cond <= opts.max_condition_number)) {
@@ -225,7 +240,7 @@ PlaneHomography fit_linear(const std::vector<Correspondence>& points, const Cali
 
   Eigen::Matrix3d H;
   if (opts.linear_method == LinearMethod::kNormalizedSvd) {
-    const Eigen::VectorXd h = svd.matrixV().col(8);
+    const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
     Eigen::Matrix3d Hn;
     Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
     H = Ti.inverse() * Hn * Tp;
@@ -308,8 +323,8 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
   const double n = static_cast<double>(points.size());
 
   Eigen::VectorXd r;
-  Eigen::MatrixXd J;
-  if (const long bad = evaluate(res.ls.m, ds, points, r, &J); bad >= 0) {
+  NormalEquations ne;
+  if (const long bad = evaluate(res.ls.m, ds, points, r, nullptr, &ne); bad >= 0) {
     refuse("inconsistent correspondences: under the least-squares fit " + point_text(points, bad) +
            " has no position on the plane (its pixel is at or beyond the horizon)");
   }
@@ -324,6 +339,8 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
   // range from about 1e-1 to 1e3 in their own units) the step solves
   //   (H + lambda diag(H)) delta = -grad F,  grad F = J^T r  (eq. (11)).
   // A step is kept only if F falls, so the result is never worse than the LS solution.
+  Eigen::VectorXd r_new(r.size());
+  NormalEquations ne_new;
   double lambda = opts.initial_lambda;
   res.stop_reason = opts.refine ? "iteration limit" : "refinement off";
   while (opts.refine && res.iterations < opts.max_iterations) {
@@ -331,8 +348,8 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
       res.stop_reason = "zero error";
       break;
     }
-    const Eigen::Matrix<double, 8, 8> H = J.transpose() * J;
-    const Eigen::Matrix<double, 8, 1> g = J.transpose() * r;
+    const Mat8& H = ne.H;
+    const Vec8& g = ne.g;
     Eigen::Matrix<double, 8, 1> scale;
     for (int k = 0; k < 8; ++k) {
       const double dk = H(k, k) > 0.0 ? H(k, k) : 1.0;
@@ -355,15 +372,13 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
 
     std::array<double, 8> m_new = m;
     for (int k = 0; k < 8; ++k) m_new[static_cast<std::size_t>(k)] += step(k);
-    Eigen::VectorXd r_new;
-    Eigen::MatrixXd J_new;
-    const bool valid = step.allFinite() && evaluate(m_new, ds, points, r_new, &J_new) < 0;
+    const bool valid = step.allFinite() && evaluate(m_new, ds, points, r_new, nullptr, &ne_new) < 0;
     const double F_new = valid ? 0.5 * r_new.squaredNorm() : std::numeric_limits<double>::infinity();
     if (F_new < F) {
       const double decrease = F - F_new;
       m = m_new;
-      r = std::move(r_new);
-      J = std::move(J_new);
+      r.swap(r_new);
+      ne = ne_new;
       F = F_new;
       ++res.accepted_steps;
       res.f_history.push_back(F);

@@ -85,13 +85,14 @@ Eq10Partials eq10_partials(const std::array<double, 8>& m, double u, double v) {
   const double a2 = m[3] - v * m[6], b2 = m[4] - v * m[7], c2 = v - m[5];
   Eq10Partials p;
   p.w = a1 * b2 - a2 * b1;
+  const double iw = 1.0 / p.w;
   // Eq. (8).
-  p.X = (b2 * c1 - b1 * c2) / p.w;
-  p.Y = (a1 * c2 - a2 * c1) / p.w;
-  const double X = p.X, Y = p.Y, w = p.w;
+  p.X = (b2 * c1 - b1 * c2) * iw;
+  p.Y = (a1 * c2 - a2 * c1) * iw;
+  const double X = p.X, Y = p.Y;
   // Eq. (10), columns a1, b1, c1, a2, b2, c2.
-  p.d << -b2 * X / w, (a2 * X - c2) / w, b2 / w, b1 * X / w, (c1 - a1 * X) / w, -b1 / w,  //
-      (c2 - b2 * Y) / w, a2 * Y / w, -a2 / w, (b1 * Y - c1) / w, -a1 * Y / w, a1 / w;
+  p.d << -b2 * X * iw, (a2 * X - c2) * iw, b2 * iw, b1 * X * iw, (c1 - a1 * X) * iw, -b1 * iw,  //
+      (c2 - b2 * Y) * iw, a2 * Y * iw, -a2 * iw, (b1 * Y - c1) * iw, -a1 * Y * iw, a1 * iw;
   return p;
 }
 
