@@ -369,6 +369,10 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
     for (int k = 0; k < 8; ++k) m_s(k) = m[static_cast<std::size_t>(k)] / scale(k);
     const bool small_step =
         !step.allFinite() || step_s.norm() <= opts.step_tolerance * (m_s.norm() + opts.step_tolerance);
+    // The decrease the Gauss-Newton model predicts for this step; when even that is
+    // below the F tolerance, no damping will find a worthwhile step: stop after it.
+    const double predicted = -(g.dot(step) + 0.5 * step.dot(H * step));
+    const bool small_prediction = predicted <= opts.f_tolerance * F;
 
     std::array<double, 8> m_new = m;
     for (int k = 0; k < 8; ++k) m_new[static_cast<std::size_t>(k)] += step(k);
@@ -383,7 +387,7 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
       ++res.accepted_steps;
       res.f_history.push_back(F);
       lambda = std::max(lambda * opts.lambda_down, 1e-300);
-      if (decrease <= opts.f_tolerance * (F + decrease)) {
+      if (decrease <= opts.f_tolerance * (F + decrease) || small_prediction) {
         res.stop_reason = "small change in F";
         break;
       }
@@ -394,6 +398,10 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
     } else {
       if (small_step) {
         res.stop_reason = "small step";
+        break;
+      }
+      if (small_prediction) {
+        res.stop_reason = "small change in F";
         break;
       }
       lambda *= opts.lambda_up;
