@@ -90,6 +90,12 @@ TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
   EXPECT_LT(j.at("rms_px").get<double>(), 1e-6);
   const PlaneHomography truth = testing::true_homography();
   EXPECT_NEAR(j.at("m")[0].get<double>(), truth.m[0], 1e-6 * truth.m[0]);
+  EXPECT_EQ(j.at("lm").at("objective").get<std::string>(), "plane");
+
+  const CliRun img = run("calibrate " + q("pts.csv") + " --json --objective image");
+  ASSERT_EQ(img.code, 0) << img.err;
+  EXPECT_EQ(nlohmann::json::parse(img.out).at("lm").at("objective").get<std::string>(), "image");
+  EXPECT_EQ(run("calibrate " + q("pts.csv") + " --objective sky").code, 2);
 }
 
 TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {

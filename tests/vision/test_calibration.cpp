@@ -137,7 +137,8 @@ TEST(CalibrationExact, PaperNormalEquationsAgreeOnExactDataButLoseDigits) {
 struct NoisyRun {
   double ls_m = 0, lm_m = 0;
 };
-NoisyRun noisy_run(int n, double sigma_px, double sigma_m, int trials, unsigned seed0) {
+NoisyRun noisy_run(int n, double sigma_px, double sigma_m, int trials, unsigned seed0,
+                   const CalibrationOptions& opts = {}) {
   const PlaneHomography truth = true_homography();
   NoisyRun out;
   for (int t = 0; t < trials; ++t) {
@@ -149,8 +150,11 @@ NoisyRun noisy_run(int n, double sigma_px, double sigma_m, int trials, unsigned 
       c.x += sigma_m * noise(rng);
       c.y += sigma_m * noise(rng);
     }
-    const CalibrationResult r = calibrate(pts);
-    EXPECT_LE(r.f_lm, r.f_ls);
+    const CalibrationResult r = calibrate(pts, opts);
+    EXPECT_LE(r.objective_lm, r.objective_ls);
+    if (opts.objective == RefineObjective::kPlaneError) {
+      EXPECT_LE(r.f_lm, r.f_ls);
+    }
     out.ls_m += grid_error_m(r.ls, truth) / trials;
     out.lm_m += grid_error_m(r.lm, truth) / trials;
   }
@@ -179,18 +183,30 @@ TEST(CalibrationNoisy, PlaneNoiseErrorFallsWithPointsAndLmBeatsLs) {
   EXPECT_LT(r1000.lm_m, 0.001);  // sub-millimetre over the working area
 }
 
-TEST(CalibrationNoisy, PixelNoiseLsErrorFallsWithPoints) {
-  // 0.5 px noise on (u, v), exact positions. The normalised linear fit keeps improving
-  // with n. (LM on the plane error F does not: F of noisy pixels is biased by the
-  // curvature of eq. (8), so under pure pixel noise its error levels off near 2 mm
-  // here; docs/vision-calibration.md.)
+TEST(CalibrationNoisy, PixelNoiseErrorFallsWithPointsForLsAndReprojectionLm) {
+  // 0.5 px noise on (u, v), exact positions (the simulator's case). The normalised
+  // linear fit and LM on the reprojection error keep improving with n, the latter
+  // beating LS. LM on the plane error F does not: F of noisy pixels is biased by the
+  // curvature of eq. (8), and its error levels off near 2 mm here (measured 2.4 mm at
+  // n = 1000 against 1.2 mm for LS; docs/vision-calibration.md).
   constexpr double kSigmaPx = 0.5;
-  const NoisyRun r10 = noisy_run(10, kSigmaPx, 0.0, kNoiseTrials, 400);
-  const NoisyRun r100 = noisy_run(100, kSigmaPx, 0.0, kNoiseTrials, 500);
-  const NoisyRun r1000 = noisy_run(1000, kSigmaPx, 0.0, kNoiseTrials, 600);
+  CalibrationOptions image;
+  image.objective = RefineObjective::kReprojectionError;
+  const NoisyRun r10 = noisy_run(10, kSigmaPx, 0.0, kNoiseTrials, 400, image);
+  const NoisyRun r100 = noisy_run(100, kSigmaPx, 0.0, kNoiseTrials, 500, image);
+  const NoisyRun r1000 = noisy_run(1000, kSigmaPx, 0.0, kNoiseTrials, 600, image);
   EXPECT_LT(r100.ls_m, kMaxRatioPerDecade * r10.ls_m) << r10.ls_m << " " << r100.ls_m;
   EXPECT_LT(r1000.ls_m, kMaxRatioPerDecade * r100.ls_m) << r100.ls_m << " " << r1000.ls_m;
-  EXPECT_LT(r1000.ls_m, 0.003);
+  EXPECT_LT(r100.lm_m, kMaxRatioPerDecade * r10.lm_m) << r10.lm_m << " " << r100.lm_m;
+  EXPECT_LT(r1000.lm_m, kMaxRatioPerDecade * r100.lm_m) << r100.lm_m << " " << r1000.lm_m;
+  // Measured with other seeds: LM 7 % below LS at n = 100, 20 % at n = 1000 (paired:
+  // the same data, so the difference is far steadier than either mean).
+  EXPECT_LT(r100.lm_m, r100.ls_m);
+  EXPECT_LT(r1000.lm_m, 0.9 * r1000.ls_m);
+  EXPECT_LT(r1000.lm_m, 0.0015);  // measured 0.93 mm
+  // The plane objective on the same data: worse than LS at n = 1000 (the bias above).
+  const NoisyRun plane1000 = noisy_run(1000, kSigmaPx, 0.0, kNoiseTrials, 600);
+  EXPECT_GT(plane1000.lm_m, r1000.lm_m);
 }
 
 TEST(CalibrationLm, ReducesFMonotonicallyToAStationaryPoint) {
@@ -272,6 +288,40 @@ TEST(CalibrationLm, AnalyticJacobianMatchesCentralDifferences) {
     const double g_an = plane_error_gradient(h.m, h.depth_sign, pts)(k);
     EXPECT_NEAR(g_fd, g_an, 1e-5 * (std::abs(g_an) + an.norm() * pr.r.norm()));
   }
+}
+
+TEST(CalibrationLm, ReprojectionJacobianMatchesCentralDifferences) {
+  // Same step and tolerance rule as for eqs. (10)-(11) above.
+  const auto pts = make_points(generic_homography(), 25, 0.5, 10);
+  const PlaneHomography h = fit_linear(pts);
+  const PlaneResiduals pr = image_residuals(h.m, h.depth_sign, pts);
+  ASSERT_TRUE(pr.ok);
+  for (int k = 0; k < 8; ++k) {
+    SCOPED_TRACE("m" + std::to_string(k + 1));
+    const double mk = h.m[static_cast<std::size_t>(k)];
+    const double step = 1e-5 * (mk != 0.0 ? std::abs(mk) : 1.0);
+    auto plus = h.m, minus = h.m;
+    plus[static_cast<std::size_t>(k)] += step;
+    minus[static_cast<std::size_t>(k)] -= step;
+    const Eigen::VectorXd fd =
+        (image_residuals(plus, h.depth_sign, pts).r - image_residuals(minus, h.depth_sign, pts).r) / (2.0 * step);
+    const Eigen::VectorXd an = pr.J.col(k);
+    const double tol = 1e-6 * (an.cwiseAbs().maxCoeff() + pr.r.cwiseAbs().maxCoeff() / std::max(std::abs(mk), 1.0));
+    EXPECT_LT((fd - an).cwiseAbs().maxCoeff(), tol);
+  }
+}
+
+TEST(CalibrationLm, ReprojectionObjectiveLowersTheReprojectionError) {
+  const auto pts = make_points(true_homography(), 60, 0.7, 12);
+  CalibrationOptions image;
+  image.objective = RefineObjective::kReprojectionError;
+  const CalibrationResult ri = calibrate(pts, image);
+  const CalibrationResult rp = calibrate(pts);
+  EXPECT_LT(ri.objective_lm, ri.objective_ls);
+  EXPECT_NEAR(ri.objective_lm, 0.5 * ri.rms_px * ri.rms_px * 60, 1e-9 * ri.objective_lm);
+  for (std::size_t i = 1; i < ri.f_history.size(); ++i) EXPECT_LT(ri.f_history[i], ri.f_history[i - 1]);
+  EXPECT_LT(ri.rms_px, rp.rms_px);                  // each wins on its own objective
+  EXPECT_LT(rp.rms_world_lm_m, ri.rms_world_lm_m);
 }
 
 // --- Degenerate input ---

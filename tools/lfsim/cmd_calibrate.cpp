@@ -41,15 +41,18 @@ struct CalibrateArgs {
   bool json = false;
   std::optional<int> width, height;
   std::optional<double> plane_height_m;
+  std::string objective = "plane";
 };
 
 int run_calibrate(const CalibrateArgs& a) {
   if (a.width.has_value() != a.height.has_value()) throw UsageError("--width and --height go together");
   if (a.plane_height_m && !std::isfinite(*a.plane_height_m)) throw UsageError("--plane-height must be finite");
   const std::vector<lv::Correspondence> pts = lv::read_correspondences_csv(a.points);
+  lv::CalibrationOptions opts;
+  opts.objective = a.objective == "image" ? lv::RefineObjective::kReprojectionError : lv::RefineObjective::kPlaneError;
   lv::CalibrationResult r;
   try {
-    r = lv::calibrate(pts);
+    r = lv::calibrate(pts, opts);
   } catch (const std::invalid_argument& e) {
     // Points are numbered as the data rows of the file.
     throw std::invalid_argument(a.points + ": " + e.what());
@@ -67,7 +70,10 @@ int run_calibrate(const CalibrateArgs& a) {
     j["depth_sign"] = r.lm.depth_sign;
     j["points"] = pts.size();
     j["ls"] = {{"m", r.ls.m}, {"rms_world_m", r.rms_world_ls_m}};
-    j["lm"] = {{"rms_world_m", r.rms_world_lm_m}, {"iterations", r.iterations}, {"stop", r.stop_reason}};
+    j["lm"] = {{"rms_world_m", r.rms_world_lm_m},
+               {"iterations", r.iterations},
+               {"stop", r.stop_reason},
+               {"objective", a.objective}};
     j["rms_px"] = r.rms_px;
     j["condition_number"] = r.condition_number;
     if (!a.out.empty()) j["out"] = a.out;
@@ -80,8 +86,8 @@ int run_calibrate(const CalibrateArgs& a) {
   std::cout << "\ndepth sign: " << (r.lm.depth_sign > 0 ? "+1" : "-1")
             << "   condition number (normalised): " << general(r.condition_number) << '\n';
   std::cout << "RMS plane error: least squares " << fixed(1000.0 * r.rms_world_ls_m, 3) << " mm, after LM "
-            << fixed(1000.0 * r.rms_world_lm_m, 3) << " mm (" << r.iterations << " iterations, "
-            << r.stop_reason << ")\n";
+            << fixed(1000.0 * r.rms_world_lm_m, 3) << " mm (" << a.objective << " objective, "
+            << r.iterations << " iterations, " << r.stop_reason << ")\n";
   std::cout << "RMS reprojection error: " << fixed(r.rms_px, 3) << " px\n";
   std::cout << "  #        x m        y m     err mm     err px\n";
   for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -140,6 +146,10 @@ const Register calibrate_command(30, [](CLI::App& root) {
   app->add_option("POINTS.csv", args->points, "correspondences, header x,y,u,v")->required();
   app->add_option("--out", args->out, "write the calibration file (JSON) here");
   app->add_flag("--json", args->json, "print the result as one JSON object");
+  app->add_option("--objective", args->objective,
+                  "what LM minimises: plane (eq. 9, the paper's; noise in the measured positions) or image "
+                  "(reprojection error; noise in the pixels)")
+      ->check(CLI::IsMember({"plane", "image"}));
   app->add_option("--width", args->width, "image width in pixels, stored in the file")
       ->check(CLI::Range(1, 1000000));
   app->add_option("--height", args->height, "image height in pixels, stored in the file")

@@ -155,6 +155,40 @@ long evaluate(const std::array<double, 8>& m, int depth_sign, const std::vector<
   return -1;
 }
 
+// Reprojection residuals (u_hat - u, v_hat - v) of eq. (3) and their derivatives,
+// for RefineObjective::kReprojectionError: du_hat/dm = (x, y, 1, 0, 0, 0, -u_hat x,
+// -u_hat y) / D and dv_hat/dm = (0, 0, 0, x, y, 1, -v_hat x, -v_hat y) / D with
+// D = m7 x + m8 y + 1. Fails for a plane point behind the camera.
+long evaluate_image(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& pts,
+                    Eigen::VectorXd& r, Eigen::MatrixXd* J, NormalEquations* ne = nullptr) {
+  const long n = static_cast<long>(pts.size());
+  r.resize(2 * n);
+  if (J) J->resize(2 * n, 8);
+  if (ne) *ne = NormalEquations{};
+  for (long i = 0; i < n; ++i) {
+    const Correspondence& c = pts[static_cast<std::size_t>(i)];
+    const double D = m[6] * c.x + m[7] * c.y + 1.0;
+    if (!(D * depth_sign > 0.0)) return i;
+    const double iD = 1.0 / D;
+    const double uh = (m[0] * c.x + m[1] * c.y + m[2]) * iD, vh = (m[3] * c.x + m[4] * c.y + m[5]) * iD;
+    r(2 * i) = uh - c.u;
+    r(2 * i + 1) = vh - c.v;
+    if (!J && !ne) continue;
+    Vec8 ru, rv;
+    ru << c.x * iD, c.y * iD, iD, 0.0, 0.0, 0.0, -uh * c.x * iD, -uh * c.y * iD;
+    rv << 0.0, 0.0, 0.0, c.x * iD, c.y * iD, iD, -vh * c.x * iD, -vh * c.y * iD;
+    if (J) {
+      J->row(2 * i) = ru.transpose();
+      J->row(2 * i + 1) = rv.transpose();
+    }
+    if (ne) {
+      ne->H.noalias() += ru * ru.transpose() + rv * rv.transpose();
+      ne->g += r(2 * i) * ru + r(2 * i + 1) * rv;
+    }
+  }
+  return -1;
+}
+
 std::string point_text(const std::vector<Correspondence>& pts, long i) {
   const Correspondence& c = pts[static_cast<std::size_t>(i)];
   std::ostringstream os;
@@ -298,6 +332,13 @@ PlaneResiduals plane_residuals(const std::array<double, 8>& m, int depth_sign,
   return out;
 }
 
+PlaneResiduals image_residuals(const std::array<double, 8>& m, int depth_sign,
+                               const std::vector<Correspondence>& points) {
+  PlaneResiduals out;
+  out.ok = evaluate_image(m, depth_sign, points, out.r, &out.J) < 0;
+  return out;
+}
+
 double plane_error(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& points) {
   Eigen::VectorXd r;
   if (evaluate(m, depth_sign, points, r, nullptr) >= 0) return std::numeric_limits<double>::infinity();
@@ -328,8 +369,12 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
     refuse("inconsistent correspondences: under the least-squares fit " + point_text(points, bad) +
            " has no position on the plane (its pixel is at or beyond the horizon)");
   }
-  double F = 0.5 * r.squaredNorm();
-  res.f_ls = F;
+  res.f_ls = 0.5 * r.squaredNorm();
+  const bool image_objective = opts.objective == RefineObjective::kReprojectionError;
+  const auto eval = image_objective ? &evaluate_image : &evaluate;
+  if (image_objective) eval(res.ls.m, ds, points, r, nullptr, &ne);  // cannot fail: LS kept depth signs
+  double F = 0.5 * r.squaredNorm();  // the objective being minimised
+  res.objective_ls = F;
   res.f_history.push_back(F);
   std::array<double, 8> m = res.ls.m;
 
@@ -339,6 +384,8 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
   // range from about 1e-1 to 1e3 in their own units) the step solves
   //   (H + lambda diag(H)) delta = -grad F,  grad F = J^T r  (eq. (11)).
   // A step is kept only if F falls, so the result is never worse than the LS solution.
+  // With RefineObjective::kReprojectionError the same loop minimises the image error
+  // instead (evaluate_image).
   Eigen::VectorXd r_new(r.size());
   NormalEquations ne_new;
   double lambda = opts.initial_lambda;
@@ -376,7 +423,7 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
 
     std::array<double, 8> m_new = m;
     for (int k = 0; k < 8; ++k) m_new[static_cast<std::size_t>(k)] += step(k);
-    const bool valid = step.allFinite() && evaluate(m_new, ds, points, r_new, nullptr, &ne_new) < 0;
+    const bool valid = step.allFinite() && eval(m_new, ds, points, r_new, nullptr, &ne_new) < 0;
     const double F_new = valid ? 0.5 * r_new.squaredNorm() : std::numeric_limits<double>::infinity();
     if (F_new < F) {
       const double decrease = F - F_new;
@@ -414,7 +461,11 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
 
   res.lm.m = m;
   res.lm.depth_sign = ds;
-  res.f_lm = F;
+  res.objective_lm = F;
+  if (image_objective && evaluate(m, ds, points, r, nullptr) >= 0) {
+    refuse("inconsistent correspondences: after refinement some pixel has no position on the plane");
+  }
+  res.f_lm = 0.5 * r.squaredNorm();
   res.rms_world_ls_m = std::sqrt(2.0 * res.f_ls / n);
   res.rms_world_lm_m = std::sqrt(2.0 * res.f_lm / n);
   double sum_px2 = 0.0;

@@ -23,8 +23,21 @@ enum class LinearMethod {
   kPaperNormalEquations,
 };
 
+// What Levenberg-Marquardt minimises.
+enum class RefineObjective {
+  // F of eq. (9): the error in the plane, metres. The paper's choice, and the maximum-
+  // likelihood fit when the noise is in the measured positions (x, y). The default.
+  kPlaneError,
+  // The reprojection error in the image, pixels: the maximum-likelihood fit when the
+  // noise is in the pixels (u, v) and the positions are exact, as in the simulator.
+  // F of noisy pixels is biased by the curvature of eq. (8), so under pixel noise
+  // kPlaneError stops improving with more points; this does not.
+  kReprojectionError,
+};
+
 struct CalibrationOptions {
   LinearMethod linear_method = LinearMethod::kNormalizedSvd;
+  RefineObjective objective = RefineObjective::kPlaneError;
 
   // --- Levenberg-Marquardt on F (eq. (9)) ---
   // Iteration cap (each iteration solves one damped system). Count; typical 100.
@@ -80,7 +93,10 @@ struct PointResidual {
 struct CalibrationResult {
   PlaneHomography ls;  // the linear least-squares solution
   PlaneHomography lm;  // after Levenberg-Marquardt (equals ls when refinement is off)
-  double f_ls = 0, f_lm = 0;  // m^2, F of eq. (9) for ls and lm; f_lm <= f_ls always
+  double f_ls = 0, f_lm = 0;  // m^2, F of eq. (9) for ls and lm; f_lm <= f_ls for kPlaneError
+  // The refined objective for ls and lm (F in m^2, or half the sum of squared
+  // reprojection errors in px^2); objective_lm <= objective_ls always.
+  double objective_ls = 0, objective_lm = 0;
   double rms_world_ls_m = 0;  // m, sqrt(2 F / n) for ls
   double rms_world_lm_m = 0;  // m, sqrt(2 F / n) for lm
   double rms_px = 0;          // px, RMS reprojection error of lm
@@ -88,7 +104,7 @@ struct CalibrationResult {
   int accepted_steps = 0;     // of which lowered F
   std::string stop_reason;    // why LM stopped, e.g. "small step"
   double condition_number = 0;  // sigma_1 / sigma_8 of the normalised design matrix
-  std::vector<double> f_history;  // m^2, F after the LS stage and after each accepted step
+  std::vector<double> f_history;  // the objective after the LS stage and after each accepted step
   std::vector<PointResidual> residuals;  // per input point, after LM
 };
 
@@ -121,6 +137,11 @@ struct PlaneResiduals {
   Eigen::MatrixXd J;
 };
 PlaneResiduals plane_residuals(const std::array<double, 8>& m, int depth_sign,
+                               const std::vector<Correspondence>& points);
+
+// The same for the reprojection residuals (2n: u_hat - u, v_hat - v, px) of
+// RefineObjective::kReprojectionError; ok = false if some plane point is behind the camera.
+PlaneResiduals image_residuals(const std::array<double, 8>& m, int depth_sign,
                                const std::vector<Correspondence>& points);
 
 // F of eq. (9), m^2; +infinity where plane_residuals() is not ok.
