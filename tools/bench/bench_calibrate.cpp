@@ -46,7 +46,22 @@ void BM_Calibrate(benchmark::State& state) {
   }
   state.counters["lm_iterations"] = iterations;
 }
-BENCHMARK(BM_Calibrate)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond);
+// Process CPU time, so that any worker threads (OpenCV's) are counted.
+BENCHMARK(BM_Calibrate)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
+
+void BM_CalibrateReprojection(benchmark::State& state) {
+  const auto pts = bench_points(static_cast<int>(state.range(0)));
+  lv::CalibrationOptions opts;
+  opts.objective = lv::RefineObjective::kReprojectionError;
+  int iterations = 0;
+  for (auto _ : state) {
+    const lv::CalibrationResult r = lv::calibrate(pts, opts);
+    iterations = r.iterations;
+    benchmark::DoNotOptimize(r.lm.m);
+  }
+  state.counters["lm_iterations"] = iterations;
+}
+BENCHMARK(BM_CalibrateReprojection)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
 
 void BM_FindHomography(benchmark::State& state) {
   const auto pts = bench_points(static_cast<int>(state.range(0)));
@@ -60,6 +75,6 @@ void BM_FindHomography(benchmark::State& state) {
     benchmark::DoNotOptimize(H.data);
   }
 }
-BENCHMARK(BM_FindHomography)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FindHomography)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
 
 }  // namespace

@@ -74,7 +74,7 @@ struct CalibrationOptions {
   double collinearity_tolerance = 1e-6;
   // Refuse when the normalised 2n x 9 design matrix has sigma_1 / sigma_8 above this:
   // the null space is then not one-dimensional to working precision. Well-spread sets
-  // give 2-50. Dimensionless; typical 1e8.
+  // give 3-20 (4 points: up to a few hundred). Dimensionless; typical 1e8.
   double max_condition_number = 1e8;
   // Refuse when the plane origin's depth is below this fraction of the largest
   // calibration point's depth: the m9 = 1 form then has huge m and little precision.
