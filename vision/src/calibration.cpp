@@ -258,7 +258,10 @@ PlaneHomography fit_linear(const std::vector<Correspondence>& points, const Cali
   // 9x9 upper triangular has the singular values and right singular vectors of A, so
   // the SVD runs on R: one Householder pass over the 2n rows, never A^T A.
   const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(A);  // in place: A is not used again
-  const Eigen::Matrix<double, 9, 9> R = qr.matrixQR().topRows(9).triangularView<Eigen::Upper>();
+  // With 4 points A has only 8 rows; the missing row of R is zero.
+  const long k = std::min<long>(2 * n, 9);
+  Eigen::Matrix<double, 9, 9> R = Eigen::Matrix<double, 9, 9>::Zero();
+  R.topRows(k) = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
   const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(R, Eigen::ComputeFullV);
   const Eigen::Matrix<double, 9, 1> s = svd.singularValues();
   const double cond = s(7) > 0.0 ? s(0) / s(7) : std::numeric_limits<double>::infinity();
