@@ -418,7 +418,7 @@ TEST(CalibrationDegenerate, NearRankDeficientSystem) {
 
 TEST(CalibrationDegenerate, PlaneOriginOnTheFocalPlane) {
   // A level camera straight above the plane origin: the origin projects to infinity
-  // and no homography with m9 = 1 exists. Built directly, since the pinhole helper
+  // and no homography with m9 = 1 exists. Built directly, since plane_homography_from_pinhole()
   // refuses this camera too.
   PinholeCamera cam = follower_camera(0.0);
   EXPECT_THROW(plane_homography_from_pinhole(cam, kPlaneHeightM), std::invalid_argument);
