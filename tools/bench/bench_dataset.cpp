@@ -1,0 +1,76 @@
+// Dataset output path: image encoders, and the whole encode + write pipeline into
+// webdataset shards with a synthetic source (rendering excluded). Figures: docs/performance.md.
+#include "lfsim/sim/dataset/encode.hpp"
+#include "lfsim/sim/dataset/synthetic.hpp"
+
+#include <benchmark/benchmark.h>
+
+namespace {
+
+using namespace lfsim::sim::dataset;
+
+// A noisy 640x480 frame: gradient + uniform noise of +-6 DN, like a camera image at
+// moderate gain (noise is what makes PNG slow: it defeats the deflate matcher).
+const cv::Mat& noisy_frame() {
+  static const cv::Mat image = SyntheticSampleSource({}, 7).make(0).image;
+  return image;
+}
+
+void encode_png_bench(benchmark::State& state, PngOptions options) {
+  const cv::Mat& image = noisy_frame();
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    auto png = encode_png(image, options);
+    bytes = png.size();
+    benchmark::DoNotOptimize(png.data());
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+  state.counters["ratio"] = static_cast<double>(bytes) / static_cast<double>(image.total() * 3);
+}
+
+void BM_EncodePng_opencv(benchmark::State& s) { encode_png_bench(s, {PngBackend::opencv, 1, PngFilter::up}); }
+void BM_EncodePng_spng(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up}); }
+void BM_EncodePng_spng_none(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::none}); }
+void BM_EncodePng_spng_huff(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up, PngStrategy::huffman_only}); }
+void BM_EncodePng_spng_huff_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::sub, PngStrategy::huffman_only}); }
+void BM_EncodePng_spng_rle(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up, PngStrategy::rle}); }
+void BM_EncodePng_huffman(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::up}); }
+void BM_EncodePng_huffman_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::sub}); }
+void BM_EncodePng_libdeflate(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::up}); }
+void BM_EncodePng_libdeflate_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::sub}); }
+void BM_EncodePng_libdeflate_none(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::none}); }
+void BM_EncodePng_libdeflate_stored(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 0, PngFilter::none}); }
+
+BENCHMARK(BM_EncodePng_opencv)->Name("BM_EncodePng/opencv")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_spng)->Name("BM_EncodePng/spng")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_spng_none)->Name("BM_EncodePng/spng_none")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_spng_huff)->Name("BM_EncodePng/spng_huffman")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_spng_huff_sub)->Name("BM_EncodePng/spng_huffman_sub")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_spng_rle)->Name("BM_EncodePng/spng_rle")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_huffman)->Name("BM_EncodePng/huffman")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_huffman_sub)->Name("BM_EncodePng/huffman_sub")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_libdeflate)->Name("BM_EncodePng/libdeflate")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_libdeflate_sub)->Name("BM_EncodePng/libdeflate_sub")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_libdeflate_none)->Name("BM_EncodePng/libdeflate_none")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePng_libdeflate_stored)->Name("BM_EncodePng/libdeflate_stored")->Unit(benchmark::kMillisecond);
+
+void BM_EncodeJpeg(benchmark::State& state) {
+  const cv::Mat& image = noisy_frame();
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    auto jpg = encode_jpeg(image, static_cast<int>(state.range(0)));
+    bytes = jpg.size();
+    benchmark::DoNotOptimize(jpg.data());
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_EncodeJpeg)->Arg(95)->Unit(benchmark::kMillisecond);
+
+void BM_SyntheticSource(benchmark::State& state) {
+  SyntheticSampleSource source({}, 7);
+  std::uint64_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(source.make(i++).image.data);
+}
+BENCHMARK(BM_SyntheticSource)->Unit(benchmark::kMillisecond);
+
+}  // namespace
