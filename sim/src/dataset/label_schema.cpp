@@ -1,0 +1,154 @@
+#include "lfsim/sim/dataset/label_schema.hpp"
+
+#include <cmath>
+
+namespace lfsim::sim::dataset {
+namespace {
+
+using nlohmann::json;
+
+class Validator {
+ public:
+  explicit Validator(std::vector<std::string>& problems) : problems_(problems) {}
+
+  // Returns the member if present (and reports it missing otherwise).
+  const json* member(const json& obj, const std::string& path, const std::string& key) {
+    const std::string full = path.empty() ? key : path + "." + key;
+    if (!obj.is_object()) return nullptr;
+    auto it = obj.find(key);
+    if (it == obj.end()) {
+      fail(full, "missing");
+      return nullptr;
+    }
+    return &*it;
+  }
+  const json* object(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (m && !m->is_object()) {
+      fail(join(path, key), "must be an object, got " + type(*m));
+      return nullptr;
+    }
+    return m;
+  }
+  void unsigned_integer(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (m && !m->is_number_unsigned() && !(m->is_number_integer() && m->get<long long>() >= 0))
+      fail(join(path, key), "must be a non-negative integer, got " + m->dump());
+  }
+  void positive_integer(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (m && !(m->is_number_integer() && m->get<long long>() > 0))
+      fail(join(path, key), "must be a positive integer, got " + m->dump());
+  }
+  void boolean(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (m && !m->is_boolean()) fail(join(path, key), "must be true or false, got " + m->dump());
+  }
+  void number(const json& obj, const std::string& path, const std::string& key, double lo = -INFINITY,
+              double hi = INFINITY) {
+    const json* m = member(obj, path, key);
+    if (!m) return;
+    if (!m->is_number()) {
+      fail(join(path, key), "must be a number, got " + m->dump());
+      return;
+    }
+    const double v = m->get<double>();
+    if (!(v >= lo && v <= hi))
+      fail(join(path, key), "value " + m->dump() + " out of range [" + num(lo) + ", " + num(hi) + "]");
+  }
+  void vector(const json& obj, const std::string& path, const std::string& key, std::size_t n) {
+    const json* m = member(obj, path, key);
+    if (m && !is_vector(*m, n)) fail(join(path, key), "must be an array of " + std::to_string(n) + " numbers");
+  }
+  void matrix(const json& obj, const std::string& path, const std::string& key, std::size_t r, std::size_t c) {
+    const json* m = member(obj, path, key);
+    std::vector<double> v;
+    if (m && !read_matrix(*m, r, c, v))
+      fail(join(path, key), "must be a " + std::to_string(r) + "x" + std::to_string(c) +
+                                " matrix (" + std::to_string(r) + " rows of " + std::to_string(c) +
+                                " numbers, or " + std::to_string(r * c) + " numbers row-major)");
+  }
+  void points(const json& obj, const std::string& path, const std::string& key, std::size_t n) {
+    const json* m = member(obj, path, key);
+    if (!m) return;
+    bool ok = m->is_array() && m->size() == n;
+    if (ok)
+      for (const auto& p : *m) ok = ok && is_vector(p, 2);
+    if (!ok) fail(join(path, key), "must be an array of " + std::to_string(n) + " [u, v] points");
+  }
+  void fail(const std::string& path, const std::string& what) { problems_.push_back(path + ": " + what); }
+
+  static bool is_vector(const json& j, std::size_t n) {
+    if (!j.is_array() || j.size() != n) return false;
+    for (const auto& e : j)
+      if (!e.is_number()) return false;
+    return true;
+  }
+
+ private:
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+  static std::string type(const json& j) { return j.type_name(); }
+  static std::string num(double v) {
+    return std::isinf(v) ? (v < 0 ? "-inf" : "inf") : json(v).dump();
+  }
+  std::vector<std::string>& problems_;
+};
+
+}  // namespace
+
+bool read_matrix(const nlohmann::json& j, std::size_t rows, std::size_t cols, std::vector<double>& out) {
+  out.clear();
+  if (!j.is_array()) return false;
+  if (j.size() == rows * cols && Validator::is_vector(j, rows * cols)) {
+    for (const auto& e : j) out.push_back(e.get<double>());
+    return true;
+  }
+  if (j.size() != rows) return false;
+  for (const auto& row : j) {
+    if (!Validator::is_vector(row, cols)) return false;
+    for (const auto& e : row) out.push_back(e.get<double>());
+  }
+  return true;
+}
+
+std::vector<std::string> validate_labels(const nlohmann::json& labels) {
+  std::vector<std::string> problems;
+  Validator v(problems);
+  if (!labels.is_object()) {
+    v.fail("(labels)", "must be a JSON object, got " + std::string(labels.type_name()));
+    return problems;
+  }
+  v.unsigned_integer(labels, "", "index");
+  v.unsigned_integer(labels, "", "seed");
+  if (const json* cam = v.object(labels, "", "camera")) {
+    v.matrix(*cam, "camera", "K", 3, 3);
+    v.vector(*cam, "camera", "dist", 5);
+    v.matrix(*cam, "camera", "T_camera_world", 4, 4);
+    v.positive_integer(*cam, "camera", "width");
+    v.positive_integer(*cam, "camera", "height");
+  }
+  if (const json* id = v.object(labels, "", "identifier")) {
+    v.vector(*id, "identifier", "centre_world", 3);
+    v.vector(*id, "identifier", "centre_px", 2);
+    v.points(*id, "identifier", "grid_px", 9);
+    v.boolean(*id, "identifier", "visible");
+    v.number(*id, "identifier", "occluded_fraction", 0.0, 1.0);
+    v.number(*id, "identifier", "block_px", 0.0);
+    if (id->contains("grid_occluded")) {
+      const json& g = (*id)["grid_occluded"];
+      bool ok = g.is_array() && g.size() == 9;
+      if (ok)
+        for (const auto& e : g) ok = ok && e.is_boolean();
+      if (!ok) v.fail("identifier.grid_occluded", "must be an array of 9 booleans");
+    }
+  }
+  if (const json* rel = v.object(labels, "", "relative")) {
+    v.number(*rel, "relative", "x");
+    v.number(*rel, "relative", "y");
+  }
+  return problems;
+}
+
+}  // namespace lfsim::sim::dataset

@@ -1,0 +1,463 @@
+#include "lfsim/sim/dataset/writer.hpp"
+
+#include "fs_util.hpp"
+#include "lfsim/sim/dataset/coco.hpp"
+#include "lfsim/sim/dataset/label_schema.hpp"
+#include "lfsim/sim/dataset/tar.hpp"
+#include "progress.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+
+namespace lfsim::sim::dataset {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr std::uint64_t kMaxCount = 1'000'000'000;  // keys are 9 digits
+
+std::string png_encoder_name(const PngOptions& o) {
+  const char* backend = o.backend == PngBackend::huffman      ? "huffman"
+                        : o.backend == PngBackend::libdeflate ? "libdeflate"
+                        : o.backend == PngBackend::spng       ? "spng"
+                                                              : "opencv";
+  const char* filter = o.filter == PngFilter::none ? "none" : o.filter == PngFilter::sub ? "sub" : "up";
+  std::string s = std::string(backend) + "/" + filter;
+  if (o.backend != PngBackend::huffman) s += "/level" + std::to_string(o.level);
+  return s;
+}
+
+// Everything that determines the bytes of the samples and the layout: a run into a
+// directory that holds a dataset with another manifest would mix two datasets.
+json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
+  json m = {{"lfsim_dataset", 1},
+            {"format", to_string(c.format)},
+            {"count", c.count},
+            {"seed", c.seed},
+            {"image_format", image_extension(c.encoding.codec)},
+            {"provenance", c.provenance}};
+  if (c.encoding.codec == ImageCodec::jpeg)
+    m["jpeg_quality"] = c.encoding.jpeg_quality;
+  else
+    m["png_encoder"] = png_encoder_name(c.encoding.png);
+  if (c.format == DatasetFormat::webdataset) {
+    m["shard_name"] = c.shard_name;
+    m["samples_per_shard"] = samples_per_shard;
+    m["max_shard_bytes"] = c.max_shard_bytes;
+  }
+  return m;
+}
+
+std::optional<json> read_manifest(const fs::path& dir) {
+  const fs::path p = dir / "dataset.json";
+  if (!fs::exists(p)) return std::nullopt;
+  const auto bytes = detail::read_file(p);
+  try {
+    return json::parse(bytes.begin(), bytes.end());
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(p.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+void write_json_atomic(const fs::path& path, const json& j, const std::string& tmp_tag, bool fsync_file) {
+  const std::string text = j.dump(1) + "\n";
+  detail::write_file_atomic(path, path.string() + "." + tmp_tag + ".tmp", text.data(), text.size(), fsync_file);
+}
+
+bool mine(std::uint64_t unit, const RunShard& shard) { return unit % shard.count == shard.index; }
+
+void remove_if_exists(const fs::path& p) {
+  std::error_code ec;
+  fs::remove(p, ec);
+}
+
+// ---- folder and coco ---------------------------------------------------------------
+
+class FolderWriter final : public DatasetWriter {
+ public:
+  FolderWriter(const DatasetConfig& c, const RunHooks& hooks)
+      : c_(c), hooks_(hooks), ext_(image_extension(c.encoding.codec)) {
+    fs::create_directories(c_.out_dir / "images");
+    fs::create_directories(c_.out_dir / "labels");
+  }
+
+  std::vector<std::uint64_t> pending() override {
+    std::set<std::uint64_t> images, labels;
+    scan(c_.out_dir / "images", ext_, images);
+    scan(c_.out_dir / "labels", "json", labels);
+    std::vector<std::uint64_t> todo;
+    for (std::uint64_t i = c_.shard.index; i < c_.count; i += c_.shard.count)
+      if (!images.count(i) || !labels.count(i)) todo.push_back(i);
+    return todo;
+  }
+
+  void write(const EncodedSample& s) override {
+    const std::string key = sample_key(s.index);
+    const fs::path image = c_.out_dir / "images" / (key + "." + ext_);
+    const fs::path label = c_.out_dir / "labels" / (key + ".json");
+    detail::write_file_atomic(image, image.string() + ".tmp", s.image.data(), s.image.size(), c_.fsync);
+    // The label file is written last: a sample is complete when both files exist.
+    if (written_++ == hooks_.abandon_after) {
+      detail::write_file(label.string() + ".tmp", s.labels.data(), s.labels.size() / 2, false);
+      throw RunAbandoned("run abandoned at sample " + std::to_string(s.index) + " (test hook)");
+    }
+    detail::write_file_atomic(label, label.string() + ".tmp", s.labels.data(), s.labels.size(), c_.fsync);
+  }
+
+  void finish() override {
+    // Rebuilt from the per-sample files, so that it is whole after a resume and after
+    // several run shards wrote into one directory.
+    std::set<std::uint64_t> images, labels;
+    scan(c_.out_dir / "images", ext_, images, false);
+    scan(c_.out_dir / "labels", "json", labels, false);
+    std::vector<std::pair<std::string, json>> samples;
+    std::string index_text;
+    for (std::uint64_t i : labels) {
+      if (!images.count(i)) continue;
+      const std::string key = sample_key(i);
+      const auto bytes = detail::read_file(c_.out_dir / "labels" / (key + ".json"));
+      json l = json::parse(bytes.begin(), bytes.end());
+      if (c_.format == DatasetFormat::folder) {
+        json line = {{"index", i}, {"image", "images/" + key + "." + ext_}, {"labels", "labels/" + key + ".json"}};
+        index_text += line.dump() + "\n";
+      } else {
+        samples.emplace_back(key + "." + ext_, std::move(l));
+      }
+    }
+    const std::string tag = std::to_string(c_.shard.index);
+    if (c_.format == DatasetFormat::folder) {
+      const fs::path p = c_.out_dir / "index.jsonl";
+      detail::write_file_atomic(p, p.string() + "." + tag + ".tmp", index_text.data(), index_text.size(), c_.fsync);
+    } else {
+      write_json_atomic(c_.out_dir / "annotations.json", build_coco(samples), tag, c_.fsync);
+    }
+  }
+
+ private:
+  // Collects the indices of complete files "%09d.EXT"; with `clean`, deletes this run's
+  // leftover "%09d.EXT.tmp" files (a crash between write and rename).
+  void scan(const fs::path& dir, const std::string& ext, std::set<std::uint64_t>& found, bool clean = true) {
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      const std::string name = entry.path().filename().string();
+      if (auto i = detail::parse_sample_name(name, ext)) {
+        found.insert(*i);
+      } else if (clean && name.size() > 4 && name.ends_with(".tmp")) {
+        if (auto j = detail::parse_sample_name(name.substr(0, name.size() - 4), ext); j && mine(*j, c_.shard))
+          remove_if_exists(entry.path());
+      }
+    }
+  }
+
+  DatasetConfig c_;
+  RunHooks hooks_;
+  std::string ext_;
+  std::uint64_t written_ = 0;
+};
+
+// ---- webdataset --------------------------------------------------------------------
+
+class WebDatasetWriter final : public DatasetWriter {
+ public:
+  WebDatasetWriter(const DatasetConfig& c, std::uint64_t samples_per_shard, const RunHooks& hooks)
+      : c_(c), per_shard_(samples_per_shard), hooks_(hooks), ext_(image_extension(c.encoding.codec)) {
+    fs::create_directories(c_.out_dir);
+  }
+
+  std::vector<std::uint64_t> pending() override {
+    std::vector<std::uint64_t> todo;
+    const std::uint64_t shards = (c_.count + per_shard_ - 1) / per_shard_;
+    for (std::uint64_t j = c_.shard.index; j < shards; j += c_.shard.count) {
+      remove_if_exists(part_path(j));  // an interrupted shard is made again from its first sample
+      if (fs::exists(final_path(j))) continue;
+      for (std::uint64_t i = j * per_shard_; i < std::min(c_.count, (j + 1) * per_shard_); ++i) todo.push_back(i);
+    }
+    return todo;
+  }
+
+  void write(const EncodedSample& s) override {
+    const std::uint64_t j = s.index / per_shard_;
+    if (!tar_ || j != open_shard_) {
+      tar_ = std::make_unique<TarWriter>(part_path(j));
+      open_shard_ = j;
+    }
+    const std::string key = sample_key(s.index);
+    // Members of one sample are adjacent and share the key (webdataset's grouping rule).
+    tar_->add(key + "." + ext_, s.image);
+    if (written_++ == hooks_.abandon_after) {
+      tar_.reset();  // the partial .part stays behind, as after a kill
+      throw RunAbandoned("run abandoned at sample " + std::to_string(s.index) + " (test hook)");
+    }
+    tar_->add(key + ".json", reinterpret_cast<const std::uint8_t*>(s.labels.data()), s.labels.size());
+    if (tar_->bytes() + 2 * kTarBlock > c_.max_shard_bytes)
+      throw std::runtime_error(final_path(j).string() + ": shard exceeds --shard-size of " +
+                               std::to_string(c_.max_shard_bytes) + " bytes at sample " +
+                               std::to_string(s.index) + "; set fewer samples per shard");
+    const std::uint64_t last = std::min(c_.count, (j + 1) * per_shard_) - 1;
+    if (s.index == last) {
+      tar_->finish(c_.fsync);
+      tar_.reset();
+      fs::rename(part_path(j), final_path(j));
+    }
+  }
+
+  void finish() override {}
+
+ private:
+  fs::path final_path(std::uint64_t j) const {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "-%06llu.tar", static_cast<unsigned long long>(j));
+    return c_.out_dir / (c_.shard_name + buf);
+  }
+  fs::path part_path(std::uint64_t j) const { return final_path(j).string() + ".part"; }
+
+  DatasetConfig c_;
+  std::uint64_t per_shard_;
+  RunHooks hooks_;
+  std::string ext_;
+  std::unique_ptr<TarWriter> tar_;
+  std::uint64_t open_shard_ = 0;
+  std::uint64_t written_ = 0;
+};
+
+std::unique_ptr<DatasetWriter> make_writer(const DatasetConfig& c, std::uint64_t per_shard, const RunHooks& hooks) {
+  if (c.format == DatasetFormat::webdataset) {
+    if (per_shard == 0) throw std::invalid_argument("webdataset writer: samples_per_shard must be > 0");
+    return std::make_unique<WebDatasetWriter>(c, per_shard, hooks);
+  }
+  return std::make_unique<FolderWriter>(c, hooks);
+}
+
+}  // namespace
+
+void validate_config(const DatasetConfig& c) {
+  if (c.out_dir.empty()) throw std::invalid_argument("--out: output directory not given");
+  if (c.count == 0 || c.count > kMaxCount)
+    throw std::invalid_argument("--count " + std::to_string(c.count) + " out of range (allowed 1..1000000000)");
+  if (c.shard.count == 0 || c.shard.index >= c.shard.count)
+    throw std::invalid_argument("--shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count) +
+                                ": need 0 <= K < N");
+  if (c.shard_name.empty() || c.shard_name.size() > 80 ||
+      c.shard_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
+          std::string::npos)
+    throw std::invalid_argument("shard name '" + c.shard_name + "' must be 1..80 characters of [A-Za-z0-9_-]");
+  if (c.max_shard_bytes < 1'000'000)
+    throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) + " too small (at least 1000000 bytes)");
+  if (c.encoding.codec == ImageCodec::jpeg && (c.encoding.jpeg_quality < 1 || c.encoding.jpeg_quality > 100))
+    throw std::invalid_argument("--jpeg-quality " + std::to_string(c.encoding.jpeg_quality) + " out of range (allowed 1..100)");
+}
+
+namespace {
+
+EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c) {
+  Sample s = source.make(index);
+  const std::string where = "sample " + std::to_string(index) + ": ";
+  if (s.index != index)
+    throw std::runtime_error(where + "source returned sample " + std::to_string(s.index));
+  if (s.image.empty() || s.image.type() != CV_8UC3)
+    throw std::runtime_error(where + "source image must be a non-empty CV_8UC3 image");
+  s.labels["index"] = index;
+  s.labels["seed"] = c.seed;
+  const auto problems = validate_labels(s.labels);
+  if (!problems.empty()) throw std::runtime_error(where + "labels: " + problems.front());
+  const auto& cam = s.labels["camera"];
+  if (cam["width"].get<int>() != s.image.cols || cam["height"].get<int>() != s.image.rows)
+    throw std::runtime_error(where + "labels camera.width/height " + cam["width"].dump() + "x" +
+                             cam["height"].dump() + " differ from the image's " + std::to_string(s.image.cols) +
+                             "x" + std::to_string(s.image.rows));
+  EncodedSample e;
+  e.index = index;
+  e.image = encode_image(s.image, c.encoding);
+  e.labels = s.labels.dump() + "\n";
+  return e;
+}
+
+// The largest sample count per tar that surely stays within max_shard_bytes: literal-only
+// PNG costs at most ~8 bits per filtered byte plus block headers (an optimal prefix code
+// never loses to the 8/9-bit one), so 1% over the raw size bounds it; labels are allowed
+// twice sample 0's size.
+std::uint64_t derive_samples_per_shard(const DatasetConfig& c, const SourceFactory& factory) {
+  auto source = factory();
+  const EncodedSample probe = encode_sample(*source, 0, c);
+  const json camera = json::parse(probe.labels).at("camera");  // validated to match the image
+  const auto raw = camera.at("height").get<std::uint64_t>() * (3 * camera.at("width").get<std::uint64_t>() + 1);
+  const std::uint64_t image_bound = std::max<std::uint64_t>(raw + raw / 100 + 4096, probe.image.size());
+  const std::uint64_t per_sample =
+      tar_member_bytes(image_bound) + tar_member_bytes(2 * probe.labels.size() + 1024);
+  const std::uint64_t usable = c.max_shard_bytes - 2 * kTarRecord;
+  return std::max<std::uint64_t>(1, usable / per_sample);
+}
+
+}  // namespace
+
+std::string sample_key(std::uint64_t index) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%09llu", static_cast<unsigned long long>(index));
+  return buf;
+}
+
+DatasetFormat parse_dataset_format(const std::string& text) {
+  if (text == "folder") return DatasetFormat::folder;
+  if (text == "coco") return DatasetFormat::coco;
+  if (text == "webdataset") return DatasetFormat::webdataset;
+  throw std::invalid_argument("--format '" + text + "' unknown (allowed folder, coco, webdataset)");
+}
+
+std::string to_string(DatasetFormat format) {
+  switch (format) {
+    case DatasetFormat::folder: return "folder";
+    case DatasetFormat::coco: return "coco";
+    case DatasetFormat::webdataset: return "webdataset";
+  }
+  return "?";
+}
+
+RunShard parse_run_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  auto parse = [&](const std::string& part) -> std::uint64_t {
+    if (part.empty() || part.size() > 12 || part.find_first_not_of("0123456789") != std::string::npos)
+      throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
+    return std::stoull(part);
+  };
+  if (slash == std::string::npos) throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
+  RunShard s{parse(text.substr(0, slash)), parse(text.substr(slash + 1))};
+  if (s.count == 0 || s.index >= s.count)
+    throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
+  return s;
+}
+
+std::unique_ptr<DatasetWriter> make_dataset_writer(const DatasetConfig& config, std::uint64_t samples_per_shard) {
+  return make_writer(config, samples_per_shard, {});
+}
+
+DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& factory, const RunHooks& hooks) {
+  validate_config(config);
+  const auto start = std::chrono::steady_clock::now();
+  fs::create_directories(config.out_dir);
+
+  const std::optional<json> existing = read_manifest(config.out_dir);
+  std::uint64_t per_shard = config.samples_per_shard;
+  if (config.format == DatasetFormat::webdataset && per_shard == 0) {
+    if (existing && existing->contains("samples_per_shard") && (*existing)["samples_per_shard"].is_number_unsigned())
+      per_shard = (*existing)["samples_per_shard"].get<std::uint64_t>();
+    else
+      per_shard = derive_samples_per_shard(config, factory);
+  }
+  const json wanted = manifest(config, per_shard);
+  if (existing) {
+    if (*existing != wanted) {
+      std::string diff;
+      for (const auto& [key, value] : wanted.items())
+        if (!existing->contains(key) || (*existing)[key] != value) {
+          diff = key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " + value.dump();
+          break;
+        }
+      throw std::invalid_argument((config.out_dir / "dataset.json").string() +
+                                  ": directory holds a dataset made with other arguments (" + diff +
+                                  "); use the same arguments to resume, or another --out");
+    }
+  } else {
+    write_json_atomic(config.out_dir / "dataset.json", wanted, std::to_string(config.shard.index), config.fsync);
+  }
+
+  auto writer = make_writer(config, per_shard, hooks);
+  const std::vector<std::uint64_t> todo = writer->pending();
+  DatasetRunStats stats;
+  {
+    std::uint64_t mine_total = 0;
+    if (config.format == DatasetFormat::webdataset) {
+      for (std::uint64_t i = 0; i < config.count; ++i) mine_total += mine(i / per_shard, config.shard);
+    } else {
+      mine_total = (config.count - config.shard.index + config.shard.count - 1) / config.shard.count;
+    }
+    stats.skipped = mine_total - todo.size();
+  }
+
+  const unsigned jobs = config.jobs ? config.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t window = 4 * static_cast<std::size_t>(jobs) + 4;  // samples in flight, bounds memory
+  std::vector<std::optional<EncodedSample>> ring(window);
+  std::mutex mutex;
+  std::condition_variable ready_cv, space_cv;
+  std::size_t next = 0, written = 0;
+  bool stop = false;
+  std::exception_ptr error;
+
+  auto worker = [&] {
+    try {
+      auto source = factory();
+      for (;;) {
+        std::size_t p;
+        {
+          std::unique_lock lock(mutex);
+          space_cv.wait(lock, [&] { return stop || next >= todo.size() || next < written + window; });
+          if (stop || next >= todo.size()) return;
+          p = next++;
+        }
+        EncodedSample e = encode_sample(*source, todo[p], config);
+        std::lock_guard lock(mutex);
+        ring[p % window] = std::move(e);
+        ready_cv.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      if (!error) error = std::current_exception();
+      stop = true;
+      ready_cv.notify_all();
+      space_cv.notify_all();
+    }
+  };
+
+  detail::ProgressBar bar(config.progress, todo.size());
+  std::vector<std::thread> threads;
+  if (!todo.empty())
+    for (unsigned t = 0; t < std::min<std::size_t>(jobs, todo.size()); ++t) threads.emplace_back(worker);
+  auto stop_all = [&] {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+    }
+    space_cv.notify_all();
+    for (auto& t : threads) t.join();
+  };
+  try {
+    for (std::size_t p = 0; p < todo.size(); ++p) {
+      EncodedSample e;
+      {
+        std::unique_lock lock(mutex);
+        ready_cv.wait(lock, [&] { return error || ring[p % window].has_value(); });
+        if (error) break;
+        e = std::move(*ring[p % window]);
+        ring[p % window].reset();
+      }
+      writer->write(e);
+      {
+        std::lock_guard lock(mutex);
+        ++written;
+      }
+      space_cv.notify_all();
+      bar.update(p + 1);
+    }
+  } catch (...) {
+    stop_all();
+    throw;
+  }
+  stop_all();
+  if (error) std::rethrow_exception(error);
+  writer->finish();
+  bar.finish();
+  stats.written = todo.size();
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+}  // namespace lfsim::sim::dataset

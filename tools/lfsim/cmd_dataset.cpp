@@ -1,0 +1,128 @@
+// `lfsim dataset`: labelled images from a scene, in folder, COCO or webdataset layout;
+// `lfsim dataset-check`: validates such a dataset. Formats and rules: docs/datasets.md.
+#include "command.hpp"
+
+#include "lfsim/sim/dataset/check.hpp"
+#include "lfsim/sim/dataset/writer.hpp"
+#if LFSIM_HAVE_SCENE_SOURCE
+#include "lfsim/sim/dataset/source.hpp"
+#include "lfsim/sim/scene.hpp"
+#endif
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace lfsim::cli {
+namespace {
+
+namespace ds = lfsim::sim::dataset;
+
+struct DatasetArgs {
+  std::string scene;  // scene file; empty = the built-in default
+  std::uint64_t count = 0;
+  std::string out;
+  std::string format = "folder";
+  std::string shard = "0/1";
+  std::optional<std::uint64_t> seed;  // default: the scene's seed
+  unsigned jobs = 0;
+  std::string image = "png";
+  int jpeg_quality = 95;
+  std::uint64_t shard_size = 1'000'000'000;
+  std::uint64_t shard_samples = 0;
+  std::string shard_name = "shard";
+  bool fsync = false;
+  bool quiet = false;
+  std::vector<std::string> sets;
+};
+
+int run_dataset(const DatasetArgs& a) {
+  ds::DatasetConfig config;
+  config.out_dir = a.out;
+  config.format = ds::parse_dataset_format(a.format);
+  config.count = a.count;
+  config.shard = ds::parse_run_shard(a.shard);
+  config.jobs = a.jobs ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
+  config.encoding.codec = ds::parse_image_codec(a.image);
+  config.encoding.jpeg_quality = a.jpeg_quality;
+  config.max_shard_bytes = a.shard_size;
+  config.samples_per_shard = a.shard_samples;
+  config.shard_name = a.shard_name;
+  config.fsync = a.fsync;
+  config.progress = !a.quiet && ::isatty(STDERR_FILENO);
+  ds::validate_config(config);
+
+#if LFSIM_HAVE_SCENE_SOURCE
+  std::vector<sim::Override> overrides;
+  for (const auto& s : a.sets) overrides.push_back(sim::parse_override(s));
+  const sim::Scene scene = sim::load_scene_or_default(a.scene, overrides);
+  config.seed = a.seed.value_or(scene.seed);
+  config.provenance = {{"scene", scene.source}, {"scene_name", scene.name}, {"set", a.sets}};
+  const ds::SourceFactory factory = [&scene, seed = config.seed] {
+    return ds::make_scene_sample_source(scene, seed);
+  };
+  const ds::DatasetRunStats stats = ds::write_dataset(config, factory);
+  if (!a.quiet)
+    std::fprintf(stderr, "lfsim dataset: %s: %llu samples written, %llu already complete, %.1f s (%.1f samples/s)\n",
+                 a.out.c_str(), static_cast<unsigned long long>(stats.written),
+                 static_cast<unsigned long long>(stats.skipped), stats.seconds,
+                 stats.seconds > 0 ? static_cast<double>(stats.written) / stats.seconds : 0.0);
+  return kExitOk;
+#else
+  (void)config;
+  throw WorkFailed("this build has no scene sample source (sim/src/dataset/scene_source.cpp, which needs "
+                   "the renderer and the CMOS camera, is not compiled in)");
+#endif
+}
+
+int run_check(const std::string& dir) {
+  const ds::CheckReport report = ds::check_dataset(dir);
+  for (const auto& p : report.problems) std::cout << p << '\n';
+  std::cout << dir << ": " << ds::to_string(report.format) << ", " << report.samples << " samples, "
+            << (report.problems.empty() ? "sound" : std::to_string(report.problems.size()) + " problems") << '\n';
+  return report.problems.empty() ? kExitOk : kExitFailed;
+}
+
+const Register kDataset(60, [](CLI::App& root) {
+  auto args = std::make_shared<DatasetArgs>();
+  auto seed = std::make_shared<std::uint64_t>(0);
+  CLI::App* app = root.add_subcommand("dataset", "Render a labelled dataset (folder, COCO keypoints or webdataset shards)");
+  app->add_option("scene", args->scene, "Scene file (YAML); default: the built-in scene");
+  app->add_option("--count", args->count, "Samples in the whole dataset (1..1e9)")->required();
+  app->add_option("--out", args->out, "Output directory (created; a rerun with the same arguments resumes)")->required();
+  app->add_option("--format", args->format, "folder | coco | webdataset (default folder)");
+  app->add_option("--shard", args->shard,
+                  "K/N: make only part K of N (sample i, or webdataset tar shard j, with i % N == K)");
+  CLI::Option* seed_opt = app->add_option("--seed", *seed, "Dataset seed (default: the scene's seed)");
+  app->add_option("--jobs", args->jobs, "Worker threads (default: all cores)");
+  app->add_option("--image", args->image, "png (lossless, default) | jpg");
+  app->add_option("--jpeg-quality", args->jpeg_quality, "JPEG quality 1..100 (default 95)");
+  app->add_option("--shard-size", args->shard_size, "webdataset: max bytes per tar file (default 1e9)");
+  app->add_option("--shard-samples", args->shard_samples,
+                  "webdataset: samples per tar file (default: the most that surely fit --shard-size)");
+  app->add_option("--shard-name", args->shard_name, "webdataset: NAME in NAME-%06d.tar (default shard)");
+  app->add_flag("--fsync", args->fsync, "fsync every file before its rename (survives power loss)");
+  app->add_flag("--quiet", args->quiet, "No progress bar or summary");
+  app->add_option("--set", args->sets, "Scene override key.path=value (repeatable)");
+  return Command{app, [args, seed, seed_opt] {
+                   if (seed_opt->count()) args->seed = *seed;
+                   return run_dataset(*args);
+                 }};
+});
+
+const Register kDatasetCheck(61, [](CLI::App& root) {
+  auto dir = std::make_shared<std::string>();
+  CLI::App* app = root.add_subcommand("dataset-check",
+                                      "Validate a dataset written by `lfsim dataset` (exit 0 sound, 1 problems)");
+  app->add_option("dir", *dir, "Dataset directory")->required();
+  return Command{app, [dir] { return run_check(*dir); }};
+});
+
+}  // namespace
+}  // namespace lfsim::cli
