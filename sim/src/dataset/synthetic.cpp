@@ -65,7 +65,9 @@ Sample SyntheticSampleSource::make(std::uint64_t index) {
   // camera sees it) of block size b px, centred at (cu, cv) in OpenCV pixel coordinates.
   const bool visible = config_.negative_every == 0 ||
                        index % config_.negative_every != config_.negative_every - 1;
-  const double b = 12.0 + 28.0 * unit(mix(key + 1));
+  // Block size from 1/40 to 1/12 of the short side (12..40 px at 640x480).
+  const double side = std::min(w, h);
+  const double b = side / 40.0 + (side / 12.0 - side / 40.0) * unit(mix(key + 1));
   double cu = b + (w - 1 - 2 * b) * unit(mix(key + 2));
   double cv = b + (h - 1 - 2 * b) * unit(mix(key + 3));
   if (!visible) cu = -4.0 * b;  // out of view to the left: a negative sample
