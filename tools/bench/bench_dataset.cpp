@@ -3,7 +3,13 @@
 #include "lfsim/sim/dataset/encode.hpp"
 #include "lfsim/sim/dataset/synthetic.hpp"
 
+#include "lfsim/sim/dataset/writer.hpp"
+
 #include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <vector>
 
 namespace {
 
@@ -72,5 +78,55 @@ void BM_SyntheticSource(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(source.make(i++).image.data);
 }
 BENCHMARK(BM_SyntheticSource)->Unit(benchmark::kMillisecond);
+
+// Replays a few pre-made noisy 640x480 frames, so that the write benchmark measures the
+// output path (label validation, PNG encoding, JSON, tar or files) and not the source.
+class ReplaySource final : public SampleSource {
+ public:
+  ReplaySource() {
+    static const std::vector<Sample> frames = [] {
+      std::vector<Sample> f;
+      SyntheticSampleSource s({}, 7);
+      for (std::uint64_t i = 0; i < 8; ++i) f.push_back(s.make(i));
+      return f;
+    }();
+    frames_ = &frames;
+  }
+  Sample make(std::uint64_t index) override {
+    const Sample& f = (*frames_)[index % frames_->size()];
+    return Sample{index, f.image.clone(), f.labels};
+  }
+
+ private:
+  const std::vector<Sample>* frames_;
+};
+
+// Samples into a dataset on the local disk (temp directory) with `jobs` workers.
+// items_per_second is per second of process CPU time (all threads), which stays
+// meaningful on a shared, loaded machine: the cost per sample is its inverse, and with
+// J idle cores the wall-clock rate is up to J times higher.
+void BM_WriteDataset(benchmark::State& state, DatasetFormat format) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("lfsim-bench-dataset-" + std::to_string(::getpid()));
+  constexpr std::uint64_t kSamples = 96;
+  for (auto _ : state) {
+    state.PauseTiming();
+    fs::remove_all(dir);
+    DatasetConfig c;
+    c.out_dir = dir;
+    c.format = format;
+    c.count = kSamples;
+    c.jobs = static_cast<unsigned>(state.range(0));
+    c.samples_per_shard = 1000;
+    state.ResumeTiming();
+    write_dataset(c, [] { return std::make_unique<ReplaySource>(); });
+  }
+  fs::remove_all(dir);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kSamples));
+}
+BENCHMARK_CAPTURE(BM_WriteDataset, webdataset, DatasetFormat::webdataset)
+    ->ArgName("jobs")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK_CAPTURE(BM_WriteDataset, folder, DatasetFormat::folder)
+    ->ArgName("jobs")->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
