@@ -130,7 +130,7 @@ std::vector<std::uint8_t> encode_png_own(const cv::Mat& image, const PngOptions&
                                     : libdeflate_zlib_compress_bound(compressor, filtered.size());
 
   std::vector<std::uint8_t> out;
-  out.reserve(8 + 25 + 12 + (huffman ? filtered.size() + 4096 : bound) + 12);
+  out.reserve(8 + 25 + 12 + bound + 12);
   static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   for (const std::uint8_t b : kSignature) out.push_back(b);
 

@@ -17,31 +17,47 @@ constexpr int kMaxBits = 15;  // RFC 1951 3.2.7: literal/length codes are at mos
 constexpr int kEndOfBlock = 256;
 constexpr int kNumLitLen = 257;  // literals 0..255 and end-of-block; no length codes
 
+// Writes into a buffer sized in advance (the caller's bound), 32 bits at a time.
 class BitWriter {
  public:
-  explicit BitWriter(std::vector<std::uint8_t>& out) : out_(out) {}
-  // DEFLATE packs bits from the least significant end (RFC 1951 3.1.1).
+  explicit BitWriter(std::uint8_t* out) : out_(out) {}
+  // DEFLATE packs bits from the least significant end (RFC 1951 3.1.1). `count` <= 32.
   void put(std::uint32_t bits, int count) {
     acc_ |= static_cast<std::uint64_t>(bits) << fill_;
     fill_ += count;
-    if (fill_ >= 32) {
-      for (int i = 0; i < 4; ++i) out_.push_back(static_cast<std::uint8_t>(acc_ >> (8 * i)));
-      acc_ >>= 32;
-      fill_ -= 32;
-    }
+    if (fill_ >= 32) spill();
   }
-  void flush() {
+  // Up to two codes of <= 15 bits each without a spill check (fill_ < 32 on entry).
+  void put2(std::uint32_t bits_a, int count_a, std::uint32_t bits_b, int count_b) {
+    acc_ |= static_cast<std::uint64_t>(bits_a) << fill_;
+    fill_ += count_a;
+    acc_ |= static_cast<std::uint64_t>(bits_b) << fill_;
+    fill_ += count_b;
+    if (fill_ >= 32) spill();
+  }
+  // Pads to a byte boundary; returns the bytes written.
+  std::size_t finish() {
     while (fill_ > 0) {
-      out_.push_back(static_cast<std::uint8_t>(acc_));
+      *out_++ = static_cast<std::uint8_t>(acc_);
       acc_ >>= 8;
       fill_ -= 8;
     }
     fill_ = 0;
     acc_ = 0;
+    return static_cast<std::size_t>(out_ - start_);
   }
+  void set_start() { start_ = out_; }
 
  private:
-  std::vector<std::uint8_t>& out_;
+  void spill() {
+    const auto low = static_cast<std::uint32_t>(acc_);
+    for (int i = 0; i < 4; ++i) out_[i] = static_cast<std::uint8_t>(low >> (8 * i));
+    out_ += 4;
+    acc_ >>= 32;
+    fill_ -= 32;
+  }
+  std::uint8_t* out_;
+  std::uint8_t* start_ = nullptr;
   std::uint64_t acc_ = 0;
   int fill_ = 0;
 };
@@ -73,8 +89,18 @@ std::vector<std::uint32_t> canonical_codes(const std::vector<std::uint8_t>& lens
 }
 
 void write_block(const std::uint8_t* data, std::size_t size, bool last, BitWriter& bw) {
+  // Four histograms break the store-to-load dependency on runs of equal bytes.
+  std::array<std::array<std::uint32_t, 256>, 4> h{};
+  std::size_t k = 0;
+  for (; k + 4 <= size; k += 4) {
+    ++h[0][data[k]];
+    ++h[1][data[k + 1]];
+    ++h[2][data[k + 2]];
+    ++h[3][data[k + 3]];
+  }
+  for (; k < size; ++k) ++h[0][data[k]];
   std::vector<std::uint64_t> freq(kNumLitLen, 0);
-  for (std::size_t i = 0; i < size; ++i) ++freq[data[i]];
+  for (std::size_t sym = 0; sym < 256; ++sym) freq[sym] = std::uint64_t{h[0][sym]} + h[1][sym] + h[2][sym] + h[3][sym];
   freq[kEndOfBlock] = 1;
   const std::vector<std::uint8_t> lens = huffman_code_lengths(freq, kMaxBits);
   const std::vector<std::uint32_t> codes = canonical_codes(lens);
@@ -94,7 +120,15 @@ void write_block(const std::uint8_t* data, std::size_t size, bool last, BitWrite
   bw.put(reverse_bits(1, 4), 4);  // distance code 0: length 1
   bw.put(reverse_bits(1, 4), 4);  // distance code 1: length 1
 
-  for (std::size_t i = 0; i < size; ++i) bw.put(codes[data[i]], lens[data[i]]);
+  // code | length << 16 in one table: one load per input byte.
+  std::array<std::uint32_t, 256> table;
+  for (std::size_t sym = 0; sym < 256; ++sym) table[sym] = codes[sym] | (std::uint32_t{lens[sym]} << 16);
+  std::size_t i = 0;
+  for (; i + 2 <= size; i += 2) {
+    const std::uint32_t a = table[data[i]], b = table[data[i + 1]];
+    bw.put2(a & 0xffffu, static_cast<int>(a >> 16), b & 0xffffu, static_cast<int>(b >> 16));
+  }
+  for (; i < size; ++i) bw.put(table[data[i]] & 0xffffu, static_cast<int>(table[data[i]] >> 16));
   bw.put(codes[kEndOfBlock], lens[kEndOfBlock]);
 }
 
@@ -155,14 +189,22 @@ std::vector<std::uint8_t> huffman_code_lengths(const std::vector<std::uint64_t>&
 void zlib_huffman_only(const std::uint8_t* data, std::size_t size, std::vector<std::uint8_t>& out) {
   out.push_back(0x78);  // CMF: deflate, 32 KiB window
   out.push_back(0x01);  // FLG: fastest, no dictionary; 0x7801 % 31 == 0 (RFC 1950 2.2)
-  BitWriter bw(out);
+  // At most 15 bits per byte, plus < 200 bytes of code description per block.
+  const std::size_t blocks = size / kBlockBytes + 1;
+  const std::size_t bound = size * 15 / 8 + 256 * blocks + 16;
+  // A per-thread scratch buffer: growing `out` by the bound would zero-fill ~2x the image.
+  thread_local std::vector<std::uint8_t> scratch;
+  if (scratch.size() < bound) scratch.resize(bound);
+  BitWriter bw(scratch.data());
+  bw.set_start();
   std::size_t pos = 0;
   do {
     const std::size_t n = std::min(kBlockBytes, size - pos);
     write_block(data + pos, n, pos + n == size, bw);
     pos += n;
   } while (pos < size);
-  bw.flush();
+  const std::size_t n = bw.finish();
+  out.insert(out.end(), scratch.data(), scratch.data() + n);
   const std::uint32_t adler = libdeflate_adler32(1, data, size);
   for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<std::uint8_t>(adler >> shift));
 }
