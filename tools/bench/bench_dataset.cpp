@@ -36,28 +36,18 @@ void encode_png_bench(benchmark::State& state, PngOptions options) {
 
 void BM_EncodePng_opencv(benchmark::State& s) { encode_png_bench(s, {PngBackend::opencv, 1, PngFilter::up}); }
 void BM_EncodePng_spng(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up}); }
-void BM_EncodePng_spng_none(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::none}); }
 void BM_EncodePng_spng_huff(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up, PngStrategy::huffman_only}); }
-void BM_EncodePng_spng_huff_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::sub, PngStrategy::huffman_only}); }
-void BM_EncodePng_spng_rle(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up, PngStrategy::rle}); }
 void BM_EncodePng_huffman(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::up}); }
 void BM_EncodePng_huffman_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::sub}); }
 void BM_EncodePng_libdeflate(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::up}); }
-void BM_EncodePng_libdeflate_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::sub}); }
-void BM_EncodePng_libdeflate_none(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::none}); }
 void BM_EncodePng_libdeflate_stored(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 0, PngFilter::none}); }
 
 BENCHMARK(BM_EncodePng_opencv)->Name("BM_EncodePng/opencv")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_spng)->Name("BM_EncodePng/spng")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EncodePng_spng_none)->Name("BM_EncodePng/spng_none")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_spng_huff)->Name("BM_EncodePng/spng_huffman")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EncodePng_spng_huff_sub)->Name("BM_EncodePng/spng_huffman_sub")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EncodePng_spng_rle)->Name("BM_EncodePng/spng_rle")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_huffman)->Name("BM_EncodePng/huffman")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_huffman_sub)->Name("BM_EncodePng/huffman_sub")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_libdeflate)->Name("BM_EncodePng/libdeflate")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EncodePng_libdeflate_sub)->Name("BM_EncodePng/libdeflate_sub")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EncodePng_libdeflate_none)->Name("BM_EncodePng/libdeflate_none")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_libdeflate_stored)->Name("BM_EncodePng/libdeflate_stored")->Unit(benchmark::kMillisecond);
 
 void BM_EncodeJpeg(benchmark::State& state) {
