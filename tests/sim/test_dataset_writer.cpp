@@ -10,8 +10,14 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <sstream>
+#include <thread>
 
 namespace {
 
@@ -371,6 +377,55 @@ TEST(DatasetWriter, RejectsBadConfiguration) {
   EXPECT_EQ(ds::parse_run_shard("1/3").index, 1u);
   EXPECT_EQ(ds::parse_run_shard("1/3").count, 3u);
   EXPECT_THROW(ds::parse_dataset_format("zip"), std::invalid_argument);
+}
+
+}  // namespace
+
+namespace {
+
+// A source slow enough that a kill lands in the middle of the run.
+class SlowSource final : public ds::SampleSource {
+ public:
+  explicit SlowSource(std::uint64_t seed) : inner_(small_frames(), seed) {}
+  ds::Sample make(std::uint64_t index) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    return inner_.make(index);
+  }
+
+ private:
+  ds::SyntheticSampleSource inner_;
+};
+
+TEST(DatasetWriter, RunKilledWithSigkillResumesToTheUninterruptedBytes) {
+  for (auto format : {DatasetFormat::folder, DatasetFormat::webdataset}) {
+    SCOPED_TRACE(ds::to_string(format));
+    constexpr std::uint64_t kSlowCount = 24;
+    ScratchDir whole, killed;
+    auto c = config_for(whole / "d", format, kSlowCount);
+    ds::write_dataset(c, synthetic_factory(c.seed));
+
+    auto ck = config_for(killed / "d", format, kSlowCount);
+    const fs::path first_done = format == DatasetFormat::folder ? killed / "d/labels/000000004.json"
+                                                                : killed / "d/shard-000000.tar";
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      ds::write_dataset(ck, [seed = ck.seed] { return std::make_unique<SlowSource>(seed); });
+      ::_exit(0);
+    }
+    // Kill as soon as some samples are complete: the run is then part-way through.
+    for (int i = 0; i < 2000 && !fs::exists(first_done); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ::kill(child, SIGKILL);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before the kill; make SlowSource slower";
+
+    const auto stats = ds::write_dataset(ck, synthetic_factory(ck.seed));
+    EXPECT_GT(stats.skipped, 0u);
+    EXPECT_GT(stats.written, 0u);
+    EXPECT_EQ(tree(killed / "d"), tree(whole / "d"));
+    EXPECT_TRUE(ds::check_dataset(killed / "d").problems.empty());
+  }
 }
 
 }  // namespace
