@@ -5,13 +5,6 @@ add_executable(lfsim ${LFSIM_CLI_SOURCES})
 target_link_libraries(lfsim PRIVATE lfsim::vision lfsim::sim lfsim::control lfsim_options
                       CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(lfsim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
-# `lfsim dataset` renders through sim/src/dataset/scene_source.cpp; until that file is
-# part of the sim library the command is built without a sample source.
-if(EXISTS ${PROJECT_SOURCE_DIR}/sim/src/dataset/scene_source.cpp)
-  target_compile_definitions(lfsim PRIVATE LFSIM_HAVE_SCENE_SOURCE=1)
-else()
-  target_compile_definitions(lfsim PRIVATE LFSIM_HAVE_SCENE_SOURCE=0)
-endif()
 
 if(LFSIM_BUILD_BENCH)
   find_package(benchmark REQUIRED)

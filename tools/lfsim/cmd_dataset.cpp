@@ -4,10 +4,8 @@
 
 #include "lfsim/sim/dataset/check.hpp"
 #include "lfsim/sim/dataset/writer.hpp"
-#if LFSIM_HAVE_SCENE_SOURCE
 #include "lfsim/sim/dataset/source.hpp"
 #include "lfsim/sim/scene.hpp"
-#endif
 
 #include <unistd.h>
 
@@ -58,7 +56,6 @@ int run_dataset(const DatasetArgs& a) {
   config.progress = !a.quiet && ::isatty(STDERR_FILENO);
   ds::validate_config(config);
 
-#if LFSIM_HAVE_SCENE_SOURCE
   std::vector<sim::Override> overrides;
   for (const auto& s : a.sets) overrides.push_back(sim::parse_override(s));
   const sim::Scene scene = sim::load_scene_or_default(a.scene, overrides);
@@ -74,11 +71,6 @@ int run_dataset(const DatasetArgs& a) {
                  static_cast<unsigned long long>(stats.skipped), stats.seconds,
                  stats.seconds > 0 ? static_cast<double>(stats.written) / stats.seconds : 0.0);
   return kExitOk;
-#else
-  (void)config;
-  throw WorkFailed("this build has no scene sample source (sim/src/dataset/scene_source.cpp, which needs "
-                   "the renderer and the CMOS camera, is not compiled in)");
-#endif
 }
 
 int run_check(const std::string& dir) {

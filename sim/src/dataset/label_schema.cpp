@@ -131,8 +131,9 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels) {
   }
   if (const json* id = v.object(labels, "", "identifier")) {
     v.vector(*id, "identifier", "centre_world", 3);
-    v.vector(*id, "identifier", "centre_px", 2);
-    v.points(*id, "identifier", "grid_px", 9);
+    // Image points are null when they lie behind the camera (negatives).
+    if (!(id->contains("centre_px") && (*id)["centre_px"].is_null())) v.vector(*id, "identifier", "centre_px", 2);
+    if (!(id->contains("grid_px") && (*id)["grid_px"].is_null())) v.points(*id, "identifier", "grid_px", 9);
     v.boolean(*id, "identifier", "visible");
     v.number(*id, "identifier", "occluded_fraction", 0.0, 1.0);
     v.number(*id, "identifier", "block_px", 0.0);

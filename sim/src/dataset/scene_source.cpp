@@ -3,16 +3,10 @@
 // is drawn from a counter-based generator keyed by (seed, i), never from shared state, so
 // that samples can be made in any order, on any thread, in any run shard.
 //
-// Renderer API this file is written against (issue 4; adjust the marked calls if the
-// merged headers differ):
-//   sim::Renderer renderer(const Scene&);                       // owns the GL context
-//   sim::RenderOutput out = renderer.render(const RenderRequest&); // radiance CV_32FC3 + labels
-//   out.labels.to_json()                                         // the frame's label JSON
-//   sim::CmosCamera camera(CmosConfig, seed); camera.capture(radiance, t, frame_index) -> CV_8UC3 BGR
-//   camera.last_parameters()                                     // effect parameters for the labels
 #include "lfsim/sim/dataset/source.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
+#include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 
 #include <cmath>
@@ -51,73 +45,81 @@ struct Ranges {
   double negative_share = 0.1;                     // share of samples with the leader out of view
   double light_scale_min = 0.3, light_scale_max = 3.0;  // multiplier on every light's intensity
   double temperature_min_k = 3000.0, temperature_max_k = 8000.0;  // K, light colour
-  double distractor_jitter_m = 0.5;                // m, shift of each distractor in x and y
 };
 
 class SceneSampleSource final : public SampleSource {
  public:
   SceneSampleSource(const Scene& scene, std::uint64_t seed)
-      : scene_(scene), seed_(seed), renderer_(scene) {}
+      : scene_(without_schedules(scene)), seed_(seed), renderer_(scene_) {
+    // The identifier centre's offset from the leader's body centre, in the leader frame.
+    const Eigen::Vector3d c0 = identifier_centre_world(Pose2{}, scene_.leader);
+    id_offset_ = {c0.x(), c0.y()};
+    ref_rgb_ = colour_temperature_rgb(scene_.lighting.lights.empty()
+                                          ? 5500.0
+                                          : scene_.lighting.lights.front().colour_temperature_k);
+  }
 
   Sample make(std::uint64_t index) override {
     Draw d(seed_, index);
-    Scene s = scene_;
+    const double deg = std::numbers::pi / 180.0;
 
-    // The leader's pose relative to the follower (follower frame: X right, Y forward;
-    // docs/frames.md), placed in the world from the follower's start pose.
+    // The identifier centre relative to the follower, in the follower frame F (X right,
+    // Y forward; docs/frames.md), and the leader's heading relative to the follower's.
     const bool negative = d.chance(ranges_.negative_share);
     const double range = d.uniform(ranges_.range_min_m, ranges_.range_max_m);
     const double bearing = negative ? d.uniform(60.0, 180.0) * (d.chance(0.5) ? 1 : -1)
                                     : d.uniform(-ranges_.bearing_max_deg, ranges_.bearing_max_deg);
     const double yaw = d.uniform(-ranges_.yaw_max_deg, ranges_.yaw_max_deg);
-    const Pose2 f = s.follower.start;
-    const double deg = std::numbers::pi / 180.0;
-    const double heading = f.theta + bearing * deg;  // direction of the leader from the follower
+    const Pose2 f = scene_.follower.start;
+    const Eigen::Vector2d p_follower(-range * std::sin(bearing * deg), range * std::cos(bearing * deg));
+    const Eigen::Vector2d id_world = follower_to_world(f, half_length(scene_.follower), p_follower);
     Pose2 leader;
-    leader.x = f.x + range * std::cos(heading);
-    leader.y = f.y + range * std::sin(heading);
     leader.theta = f.theta + yaw * deg;
+    const double c = std::cos(leader.theta), sn = std::sin(leader.theta);
+    leader.x = id_world.x() - (c * id_offset_.x() - sn * id_offset_.y());
+    leader.y = id_world.y() - (sn * id_offset_.x() + c * id_offset_.y());
 
-    // Lighting, colour, camera preset, distractors.
+    // Lighting: the renderer is linear in the lights, so scaling every light by `scale`
+    // and giving all of them one colour temperature is exactly a per-channel factor on
+    // the rendered radiance (the scene's lights share one temperature).
     const double scale = d.uniform(ranges_.light_scale_min, ranges_.light_scale_max);
     const double temperature = d.uniform(ranges_.temperature_min_k, ranges_.temperature_max_k);
-    for (auto& light : s.lighting.lights) {
-      light.intensity *= scale;
-      light.colour_temperature_k = temperature;
-    }
-    s.lighting.schedule.clear();
+    const Eigen::Vector3d k = scale * colour_temperature_rgb(temperature).cwiseQuotient(ref_rgb_);
     const auto& presets = cmos_preset_names();
-    s.cmos = cmos_preset(presets[d.pick(presets.size())]);
-    for (auto& distractor : s.distractors) {
-      distractor.position[0] += d.uniform(-ranges_.distractor_jitter_m, ranges_.distractor_jitter_m);
-      distractor.position[1] += d.uniform(-ranges_.distractor_jitter_m, ranges_.distractor_jitter_m);
-    }
+    CmosConfig cmos = cmos_preset(presets[d.pick(presets.size())]);
 
-    // --- renderer API (see the header comment) ---
-    RenderRequest request;
-    request.scene = &s;
-    request.follower = f;
-    request.leader = leader;
-    request.t = 0.0;
-    const RenderOutput out = renderer_.render(request);
-    CmosCamera camera(s.cmos, mix(seed_ ^ 0xca3e7aULL));
+    const RenderOutput& out = renderer_.render(RenderState{0.0, leader, f});
+    cv::multiply(out.radiance, cv::Scalar(k.x(), k.y(), k.z()), radiance_);
+    CmosCamera camera(cmos, mix(seed_ ^ 0xca3e7aULL));
     Sample sample;
     sample.index = index;
-    sample.image = camera.capture(out.radiance, 0.0, index);
-    sample.labels = out.labels.to_json();
-    sample.labels["effects"] = camera.last_parameters();
+    sample.image = camera.capture(radiance_, 0.0, index);
+    FrameLabels labels = out.labels;
+    labels.frame = static_cast<std::int64_t>(index);
+    labels.camera_effects = camera.last_parameters();
+    sample.labels = labels.to_json();
     sample.labels["randomisation"] = {{"negative", negative},       {"range_m", range},
                                       {"bearing_deg", bearing},     {"yaw_deg", yaw},
                                       {"light_scale", scale},       {"colour_temperature_k", temperature},
-                                      {"camera_preset", s.cmos.preset}};
+                                      {"camera_preset", cmos.preset}};
     return sample;
   }
 
  private:
+  static Scene without_schedules(Scene s) {
+    s.lighting.schedule.clear();
+    s.cmos.schedule.clear();
+    for (auto& light : s.lighting.lights) light.colour_temperature_k = s.lighting.lights.front().colour_temperature_k;
+    return s;
+  }
+
   Scene scene_;
   std::uint64_t seed_;
   Ranges ranges_;
   Renderer renderer_;
+  Eigen::Vector2d id_offset_;
+  Eigen::Vector3d ref_rgb_;
+  cv::Mat radiance_;
 };
 
 }  // namespace
