@@ -84,7 +84,12 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
   if (!(options.min_range_m > 0.0 && options.max_range_m > options.min_range_m))
     throw std::invalid_argument("calibrate-sim: need 0 < min_range_m < max_range_m");
 
-  sim::Renderer renderer(scene);
+  // Ten shots cost nothing beside a run, so they are rendered with pixel-area
+  // integration (4x MSAA), as a real sensor integrates: without it edges snap to whole
+  // pixels and the fit inherits that quantisation.
+  sim::Scene shots = scene;
+  shots.camera.msaa_samples = std::max(shots.camera.msaa_samples, options.msaa_samples);
+  sim::Renderer renderer(shots);
   const sim::Intrinsics& in = renderer.intrinsics();
   sim::CmosCamera camera(scene.cmos, scene.seed);
   auto detector = vision::make_detector(options.detector);

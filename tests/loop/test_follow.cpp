@@ -58,3 +58,21 @@ TEST(Follow, OracleSourceFollowsTighterThanVision) {
 
 }  // namespace
 }  // namespace lfsim
+
+namespace lfsim {
+namespace {
+
+// The paper's procedure, in the sim: ten shots, least squares then LM, against the
+// homography that the scene's camera and identifier height define. At 640x480 with the
+// `normal` camera the detected centres carry ~0.3 px of noise and pixel-quantised edges,
+// so the fit agrees with the truth to about a pixel over the calibrated area.
+TEST(CalibrateSim, TenPositionsReproduceTheTrueHomography) {
+  const control::CalibrateSimResult r = control::calibrate_in_sim(sim::default_scene());
+  EXPECT_EQ(r.calibration.residuals.size(), 10u);
+  EXPECT_LT(r.true_max_px, 2.0);            // px, worst point of the area
+  EXPECT_LT(r.true_rms_world_m, 0.01);      // m, RMS plane error over the area
+  EXPECT_LE(r.calibration.rms_world_lm_m, r.calibration.rms_world_ls_m + 1e-12);
+}
+
+}  // namespace
+}  // namespace lfsim

@@ -112,6 +112,7 @@ struct CalibrateSimOptions {
   double max_range_m = 1.6;   // m, farthest
   double fov_margin = 0.8;    // fraction of the half field of view the positions span
   std::string detector = "refined";  // detector used for the calibration shots
+  int msaa_samples = 4;       // at least this many samples per pixel for the shots (1, 2, 4)
 };
 
 struct CalibrationPoint {

@@ -1,0 +1,136 @@
+// The CLI's closed-loop, calibration, dataset and stress commands end to end, at 160x120
+// or 320x240 so that each case takes seconds.
+#include "lfsim/control/simulation.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+Result lfsim(const std::string& args) {
+  const std::string cmd = std::string(LFSIM_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+constexpr const char* kSmall = " --set camera.width=320 --set camera.height=240 ";
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("lfsim_loop_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(Cli, RunWritesEveryOutputAndPrintsMetrics) {
+  const Result r = lfsim("run --duration 4 --json --video --out " + path("out") + kSmall);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json m = nlohmann::json::parse(r.out);
+  for (const char* key : {"frames", "sim_seconds", "wall_seconds", "realtime_factor", "detection_rate",
+                          "centre_error_px_median", "position_error_m_rmse", "range_error_m_rmse",
+                          "bearing_error_deg_rmse", "follow_range_error_m_rmse", "max_lost_seconds",
+                          "reacquisitions", "collisions", "leader_lost"}) {
+    SCOPED_TRACE(key);
+    EXPECT_TRUE(m.contains(key));
+  }
+  EXPECT_EQ(m["frames"], 120);
+  for (const char* f : {"metrics.json", "frames.csv", "trajectory.png", "errors.png", "video.avi"}) {
+    SCOPED_TRACE(f);
+    EXPECT_GT(fs::file_size(dir_ / "out" / f), 0u);
+  }
+  std::ifstream csv(dir_ / "out" / "frames.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t,true_x,true_y,meas_x,meas_y,det_u,det_v,true_u,true_v,found,cmd_v,cmd_omega", 0), 0u);
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 120);
+  for (const auto& e : fs::directory_iterator(dir_ / "out"))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST_F(Cli, RunIsDeterministic) {
+  ASSERT_EQ(lfsim("run --duration 2 --out " + path("a") + kSmall).code, 0);
+  ASSERT_EQ(lfsim("run --duration 2 --out " + path("b") + kSmall).code, 0);
+  auto slurp = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+  };
+  EXPECT_EQ(slurp(dir_ / "a" / "frames.csv"), slurp(dir_ / "b" / "frames.csv"));
+}
+
+TEST_F(Cli, BadInputIsOneLineAndExitTwo) {
+  for (const std::string& args : {std::string("run ") + path("missing.yaml"), std::string("run --set world.nope=1"),
+                                  std::string("run --set camera.width=-5"), std::string("run --camera sepia"),
+                                  std::string("calibrate-sim --out ") + path("c.json") + " --points 3",
+                                  std::string("stress --out ") + path("s") + " --set leader.identifier=3"}) {
+    SCOPED_TRACE(args);
+    const Result r = lfsim(args);
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "c.json"));
+}
+
+TEST_F(Cli, CalibrateSimWritesALoadableCalibration) {
+  const Result r = lfsim("calibrate-sim --json --out " + path("cal.json") + " --plot " + path("fig.png") + kSmall);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["points"].size(), 10u);
+  EXPECT_LT(j["rms_world_lm_m"].get<double>(), 0.02);
+  EXPECT_GT(fs::file_size(dir_ / "fig.png"), 0u);
+  const Result m = lfsim("measure --calibration " + path("cal.json") + " 160 150");
+  EXPECT_EQ(m.code, 0) << m.out;
+}
+
+TEST_F(Cli, DatasetThenCheck) {
+  for (const char* format : {"folder", "coco", "webdataset"}) {
+    SCOPED_TRACE(format);
+    const std::string out = path(format);
+    const Result d = lfsim(std::string("dataset --count 12 --jobs 2 --quiet --format ") + format + " --out " + out +
+                           " --set camera.width=160 --set camera.height=120");
+    ASSERT_EQ(d.code, 0) << d.out;
+    const Result c = lfsim("dataset-check " + out);
+    EXPECT_EQ(c.code, 0) << c.out;
+  }
+}
+
+TEST_F(Cli, StressQuickWritesItsReport) {
+  const Result r = lfsim("stress --quick --samples 2 --out " + path("s") + " --set camera.width=160 --set camera.height=120");
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"results.csv", "summary.json", "report.md", "heatmap-paper.png", "heatmap-refined.png",
+                        "heatmap-opencv.png"}) {
+    SCOPED_TRACE(f);
+    EXPECT_GT(fs::file_size(dir_ / "s" / f), 0u);
+  }
+}
+
+}  // namespace
