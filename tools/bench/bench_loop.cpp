@@ -1,0 +1,65 @@
+// BM_EndToEnd: the whole closed loop (physics + render + camera + vision + control) on
+// the built-in default scene, frames per second of simulated camera frames.
+//   BM_EndToEnd/640x480, BM_EndToEnd/320x240
+// Each iteration runs 5 simulated seconds (150 frames at 30 Hz) from the scene's start,
+// on a calibration made once beforehand (calibration is not part of the loop's cost).
+// Counters: fps (frames per wall second), realtime (simulated / wall seconds), and the
+// wall milliseconds per frame of each stage. `process_cpu_ms` is the CPU time of the
+// whole process per frame (llvmpipe's rasteriser threads included); with LP_NUM_THREADS=0
+// the renderer draws on the calling thread and the loop runs on one core.
+#include "lfsim/control/simulation.hpp"
+#include "lfsim/sim/scene.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <sys/resource.h>
+
+#include <string>
+
+namespace {
+
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+void BM_EndToEnd(benchmark::State& state, int w, int h) {
+  const lfsim::sim::Scene scene = lfsim::sim::default_scene(
+      {{"camera.width", std::to_string(w)}, {"camera.height", std::to_string(h)}});
+  const lfsim::vision::PlaneHomography h_fit = lfsim::control::calibrate_in_sim(scene).calibration.lm;
+  constexpr double kSeconds = 5.0;
+  lfsim::control::StageTimes total;
+  double frames = 0.0, cpu = 0.0;
+  for (auto _ : state) {
+    lfsim::control::Simulation sim(scene);
+    sim.set_calibration(h_fit);
+    lfsim::control::RunOptions opts;
+    opts.duration_s = kSeconds;
+    const double cpu0 = process_cpu_s();
+    const lfsim::control::RunResult r = sim.run(opts);
+    cpu += process_cpu_s() - cpu0;
+    frames += r.metrics.frames;
+    total.physics += r.times.physics;
+    total.render += r.times.render;
+    total.camera += r.times.camera;
+    total.vision += r.times.vision;
+    total.control += r.times.control;
+    benchmark::DoNotOptimize(r.metrics.detection_rate);
+  }
+  using benchmark::Counter;
+  state.counters["fps"] = Counter(frames, Counter::kIsRate);
+  state.counters["realtime"] = Counter(frames / scene.camera.rate_hz, Counter::kIsRate);
+  state.counters["physics_ms"] = 1e3 * total.physics / frames;
+  state.counters["render_ms"] = 1e3 * total.render / frames;
+  state.counters["camera_ms"] = 1e3 * total.camera / frames;
+  state.counters["vision_ms"] = 1e3 * total.vision / frames;
+  state.counters["control_ms"] = 1e3 * total.control / frames;
+  state.counters["process_cpu_ms"] = 1e3 * cpu / frames;
+}
+
+BENCHMARK_CAPTURE(BM_EndToEnd, 640x480, 640, 480)->Name("BM_EndToEnd/640x480")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_EndToEnd, 320x240, 320, 240)->Name("BM_EndToEnd/320x240")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
