@@ -2,6 +2,7 @@
 // and the follower parked (or scripted when controller.type == script), and writes
 // the ground-truth trajectory at the camera rate.
 #include "command.hpp"
+#include "common.hpp"
 
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/sim/world.hpp"
@@ -32,17 +33,14 @@ void put(std::string& line, double x) {
 }
 
 struct SimOptions {
-  std::string scene;
+  SceneArgs scene;
   double duration = -1.0;
   std::string out;
   bool json = false;
-  std::vector<std::string> sets;
 };
 
 int run_sim(const SimOptions& o) {
-  std::vector<sim::Override> overrides;
-  for (const std::string& s : o.sets) overrides.push_back(sim::parse_override(s));
-  const sim::Scene scene = sim::load_scene_or_default(o.scene, overrides);
+  const sim::Scene scene = load_scene(o.scene);
   const double duration = o.duration >= 0.0 ? o.duration : scene.duration_s;
   if (!std::isfinite(duration) || duration > 1e6)
     throw UsageError("--duration " + std::to_string(duration) + ": allowed 0 .. 1e6 s");
@@ -65,28 +63,7 @@ int run_sim(const SimOptions& o) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  if (!o.out.empty()) {
-    // Written next to the target and renamed over it: a reader never sees half a file.
-    const std::filesystem::path target(o.out);
-    const std::filesystem::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
-    {
-      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-      if (!f) throw WorkFailed(o.out + ": cannot write (" + tmp.string() + ")");
-      f << csv;
-      f.close();
-      if (!f) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw WorkFailed(o.out + ": write failed");
-      }
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, target, ec);
-    if (ec) {
-      std::filesystem::remove(tmp, ec);
-      throw WorkFailed(o.out + ": cannot rename the temporary file into place");
-    }
-  }
+  if (!o.out.empty()) write_file_atomic(o.out, csv);
 
   const sim::CollisionCounts c = world.collision_counts();
   if (o.json) {
@@ -111,14 +88,13 @@ int run_sim(const SimOptions& o) {
 const Register reg(20, [](CLI::App& root) {
   auto opts = std::make_shared<SimOptions>();
   CLI::App* app = root.add_subcommand("sim", "Run the physics of a scene (no rendering) and write its trajectory");
-  app->add_option("scene", opts->scene, "Scene YAML file (default: the built-in scene)");
+  add_scene_options(app, opts->scene, false);
   app->add_option("--duration", opts->duration, "Simulated seconds (default: the scene's duration)")
       ->check(CLI::Range(0.0, 1e6));
   app->add_option("--out", opts->out,
                   "Trajectory CSV at the camera rate: t, leader and follower poses in W, "
                   "identifier centre in F");
   app->add_flag("--json", opts->json, "Print a JSON summary (steps, sim_seconds, wall_seconds, collisions)");
-  app->add_option("--set", opts->sets, "Override a scene key: key.path=value (repeatable)");
   return Command{app, [opts] { return run_sim(*opts); }};
 });
 
