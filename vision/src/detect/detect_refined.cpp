@@ -18,13 +18,26 @@ class ChromaPatch {
   ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r,
               bool smoothed)
       : rect_(r) {
-    data_.resize(static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height));
+    const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
+    data_.resize(n);
+    luma_.resize(n);
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
-      float* out = &data_[static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width)];
-      for (int x = 0; x < r.width; ++x) out[x] = chroma.red_minus_green(row + 3 * x);
+      const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
+      float* out = &data_[o];
+      float* lum = &luma_[o];
+      for (int x = 0; x < r.width; ++x) {
+        const std::uint8_t* p = row + 3 * x;
+        out[x] = chroma.red_minus_green(p);
+        // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
+        // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
+        lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
+      }
     }
-    if (smoothed) smooth(data_);
+    if (smoothed) {
+      smooth(data_);
+      smooth(luma_);
+    }
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
   bool inside(double u, double v) const {
@@ -32,6 +45,7 @@ class ChromaPatch {
     return x >= 0 && y >= 0 && x <= rect_.width - 1.001 && y <= rect_.height - 1.001;
   }
   float at(double u, double v) const { return sample(data_, u, v); }
+  float luma_at(double u, double v) const { return sample(luma_, u, v); }
 
  private:
   float sample(const std::vector<float>& img, double u, double v) const {
@@ -67,16 +81,54 @@ class ChromaPatch {
 
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
+  std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
 };
 
-// Gradient-orthogonality saddle refinement on a chroma patch (see detector.hpp). The
-// window is resampled around the current estimate each iteration, so that it is
-// symmetric about it: a point-symmetric pattern (two straight edges crossing, which a
-// homography keeps) then has its crossing as the exact fixed point.
+// Normal equations of the gradient-orthogonality model, sum w (g . (p - q))^2, for one
+// channel, with p taken relative to the current estimate.
+struct SaddleSystem {
+  double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0, c = 0;
+  void add(double gx, double gy, double dx, double dy, double wt) {
+    const double l = gx * dx + gy * dy;
+    a11 += wt * gx * gx;
+    a12 += wt * gx * gy;
+    a22 += wt * gy * gy;
+    b1 += wt * gx * l;
+    b2 += wt * gy * l;
+    c += wt * l * l;
+  }
+  double trace() const { return a11 + a22; }
+  // Both edge directions must be present: a single edge gives a rank-1 system.
+  bool regular() const {
+    const double det = a11 * a22 - a12 * a12;
+    return det > 1e-6 * trace() * trace() && trace() > 1e-9;
+  }
+  // The weighted sum of squares left at this channel's own optimum, c - b^T A^-1 b: how far
+  // the channel is from two straight edges crossing in the window.
+  double residual() const {
+    const double det = a11 * a22 - a12 * a12;
+    return std::max(0.0, c - (a22 * b1 * b1 - 2 * a12 * b1 * b2 + a11 * b2 * b2) / det);
+  }
+};
+
+// Gradient-orthogonality saddle refinement (see detector.hpp). The window is resampled
+// around the current estimate each iteration, so that it is symmetric about it: a
+// point-symmetric pattern (two straight edges crossing, which a homography keeps) then has
+// its crossing as the exact fixed point.
+//
+// Two channels: red-minus-green chroma D and luma Y. Green blocks are brighter than red
+// ones in luma, so the identifier is a checker there too, and a 4:2:0 codec (JPEG) keeps
+// luma at full resolution while it halves and coarsely quantises chroma. Each channel's
+// normal equations are weighted by the inverse of its own residual per unit of gradient
+// energy (an estimate of the variance of its line-distance errors, as in Foerstner's
+// precision), which is the inverse-covariance combination of the two estimates. On a clean
+// checker chroma fits almost exactly and dominates; luma, whose outer block edges against
+// a bright board are stronger than the checker's own, then carries little weight. Under
+// JPEG, chroma's residual grows with its block artefacts and luma takes over.
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
                      double eps, double& u, double& v) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
-  std::vector<float> s(static_cast<std::size_t>(n * n));
+  std::vector<float> s(static_cast<std::size_t>(n * n)), t(s.size());
   // Gaussian weight, sigma = h / 1.5 + 0.5: falls off before the window edge.
   const double sigma = h / 1.5 + 0.5;
   std::vector<double> w(static_cast<std::size_t>(2 * h + 1));
@@ -87,26 +139,50 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
   for (int it = 0; it < max_iter; ++it) {
     if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
     for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-        s[static_cast<std::size_t>(y * n + x)] = patch.at(u + x - h - 1, v + y - h - 1);
-    double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
+      for (int x = 0; x < n; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y * n + x);
+        s[i] = patch.at(u + x - h - 1, v + y - h - 1);
+        t[i] = patch.luma_at(u + x - h - 1, v + y - h - 1);
+      }
+    SaddleSystem chroma, luma;
+    double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
+    const std::size_t nn = static_cast<std::size_t>(n);
     for (int dy = -h; dy <= h; ++dy) {
       for (int dx = -h; dx <= h; ++dx) {
         const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
-        const std::size_t nn = static_cast<std::size_t>(n);
-        const double gx = 0.5 * (s[c + 1] - s[c - 1]), gy = 0.5 * (s[c + nn] - s[c - nn]);
         const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
-        const double gxx = wt * gx * gx, gxy = wt * gx * gy, gyy = wt * gy * gy;
-        a11 += gxx;
-        a12 += gxy;
-        a22 += gyy;
-        b1 += gxx * dx + gxy * dy;
-        b2 += gxy * dx + gyy * dy;
+        const double cx = 0.5 * (s[c + 1] - s[c - 1]), cy = 0.5 * (s[c + nn] - s[c - nn]);
+        const double lx = 0.5 * (t[c + 1] - t[c - 1]), ly = 0.5 * (t[c + nn] - t[c - nn]);
+        chroma.add(cx, cy, dx, dy, wt);
+        luma.add(lx, ly, dx, dy, wt);
+        s2c += wt * (cx * cx + cy * cy);
+        s2l += wt * (lx * lx + ly * ly);
+        scl += wt * (cx * lx + cy * ly);
       }
     }
+    if (!chroma.regular()) return false;
+    // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2);
+    // the floor (0.05 px rms) keeps an exactly fitting channel from an infinite weight.
+    auto weight = [](const SaddleSystem& sys) {
+      return 1.0 / (sys.residual() + 0.0025 * sys.trace());
+    };
+    const double wc = weight(chroma);
+    // Luma joins only where it is the identifier's checker (its gradients oppose chroma's:
+    // green is the brighter block; a board edge or texture is not) and only in proportion
+    // to how much worse chroma fits than luma: fully once chroma's mean squared line
+    // distance is twice luma's, not at all while chroma fits at least as well. On a clean
+    // chroma checker the fit is then chroma's alone.
+    double wl = 0;
+    const double rho = scl / std::sqrt(std::max(1e-30, s2c * s2l));
+    if (luma.regular() && rho < -0.5) {
+      const double rc = chroma.residual() / chroma.trace(), rl = luma.residual() / luma.trace();
+      wl = weight(luma) * std::clamp(rc / std::max(rl, 1e-12) - 1.0, 0.0, 1.0);
+    }
+    const double a11 = wc * chroma.a11 + wl * luma.a11, a12 = wc * chroma.a12 + wl * luma.a12,
+                 a22 = wc * chroma.a22 + wl * luma.a22, b1 = wc * chroma.b1 + wl * luma.b1,
+                 b2 = wc * chroma.b2 + wl * luma.b2;
     const double det = a11 * a22 - a12 * a12;
-    // Both edge directions must be present: a single edge gives a rank-1 system.
-    if (!(det > 1e-6 * (a11 + a22) * (a11 + a22)) || a11 + a22 < 1e-9) return false;
+    if (!(det > 1e-12 * (a11 + a22) * (a11 + a22))) return false;
     const double du = (a22 * b1 - a12 * b2) / det, dv = (a11 * b2 - a12 * b1) / det;
     u += du;
     v += dv;
@@ -269,7 +345,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
               j + p.reach_y_hi >= bgr8.rows)
             continue;
           if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
-              !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
+              !cls.is_red(detail::px(bgr8, i + p.dx2, j + p.dy2)) ||
               !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
             continue;
           const double mu = i + p.mx, mv = j + p.my;
@@ -309,7 +385,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
       // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
       // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
       // subsampling), one retry with a wider window.
-      const int h0 = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
+      const int h0 = std::clamp(static_cast<int>(std::lround(0.35 * c.kmax)), 2, 7);
       const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
       const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
       const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
