@@ -21,14 +21,17 @@ class ChromaPatch {
     const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
     data_.resize(n);
     luma_.resize(n);
+    diff_.resize(n);
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
       const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
       float* out = &data_[o];
       float* lum = &luma_[o];
+      float* dif = &diff_[o];
       for (int x = 0; x < r.width; ++x) {
         const std::uint8_t* p = row + 3 * x;
         out[x] = chroma.red_minus_green(p);
+        dif[x] = chroma.red_minus_green_levels(p);
         // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
         // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
         lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
@@ -37,6 +40,7 @@ class ChromaPatch {
     if (smoothed) {
       smooth(data_);
       smooth(luma_);
+      smooth(diff_);
     }
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
@@ -46,6 +50,7 @@ class ChromaPatch {
   }
   float at(double u, double v) const { return sample(data_, u, v); }
   float luma_at(double u, double v) const { return sample(luma_, u, v); }
+  float levels_at(double u, double v) const { return sample(diff_, u, v); }
 
  private:
   float sample(const std::vector<float>& img, double u, double v) const {
@@ -82,6 +87,7 @@ class ChromaPatch {
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
   std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
+  std::vector<float> diff_;  // r' - g', balanced 8-bit levels
 };
 
 // Normal equations of the gradient-orthogonality model, sum w (g . (p - q))^2, for one
@@ -200,16 +206,18 @@ struct RingResult {
 // alternating chroma sectors, the ring point-symmetric (opposite sectors alike: the two
 // diagonals agree), each sector at least 36 degrees wide, and the red sectors on the
 // top-right / bottom-left diagonal (the layout; rotations within +-45 degrees).
-RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, double min_contrast) {
+RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, double min_contrast,
+                     double min_level) {
   constexpr int kN = 40;
   RingResult res;
-  std::array<float, kN> d{};
+  std::array<float, kN> d{}, lv{};
   double cx = 0, cy = 0;  // sum of D e^{2i alpha}: points to the red diagonal's doubled angle
   for (int n = 0; n < kN; ++n) {
     const double a = 2.0 * std::numbers::pi * n / kN;
     const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
     if (!patch.inside(x, y)) return res;
     d[static_cast<std::size_t>(n)] = patch.at(x, y);
+    lv[static_cast<std::size_t>(n)] = patch.levels_at(x, y);
     cx += d[static_cast<std::size_t>(n)] * std::cos(2 * a);
     cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
   }
@@ -235,7 +243,7 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
     }
   if (start < 0) return res;  // no sign change at all
   std::vector<int> run_len;
-  std::vector<double> run_abs;
+  std::vector<double> run_abs, run_lv;
   int cur = 0;
   for (int m = 0; m < kN; ++m) {
     const std::size_t n = static_cast<std::size_t>((start + m) % kN);
@@ -244,20 +252,43 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
       cur = sgn[n];
       run_len.push_back(0);
       run_abs.push_back(0);
+      run_lv.push_back(0);
     }
     ++run_len.back();
     run_abs.back() += std::abs(d[n]);
+    run_lv.back() += std::abs(lv[n]);
   }
   if (run_len.size() != 4) return res;
-  double worst = 1e9;
+  double worst = 1e9, worst_lv = 1e9;
   for (std::size_t r = 0; r < 4; ++r) {
     if (run_len[r] < kN / 10) return res;
     worst = std::min(worst, run_abs[r] / run_len[r]);
+    worst_lv = std::min(worst_lv, run_lv[r] / run_len[r]);
   }
-  if (worst < min_contrast) return res;
+  if (worst < min_contrast || worst_lv < min_level) return res;
   res.ok = true;
   res.contrast = worst;
   return res;
+}
+
+// Robust standard deviation of r' - g' (balanced levels) over the image: the median
+// absolute difference of pixel pairs 2 px apart along a row, on the white balance's sparse
+// grid, divided by 0.6745 sqrt(2). Two pixels apart rather than one, because demosaicing
+// and codecs correlate neighbours. Edges and texture are few among the samples, so the
+// median is the noise's.
+double chroma_noise_levels(const cv::Mat& bgr8, const ChromaClassifier& cls, int step) {
+  step = std::max(1, step);
+  std::vector<float> d;
+  d.reserve(static_cast<std::size_t>((bgr8.rows / step + 1) * (bgr8.cols / step + 1)));
+  for (int y = step / 2; y < bgr8.rows; y += step) {
+    const std::uint8_t* row = bgr8.ptr<std::uint8_t>(y);
+    for (int x = step / 2; x + 2 < bgr8.cols; x += step)
+      d.push_back(std::abs(cls.red_minus_green_levels(row + 3 * x) - cls.red_minus_green_levels(row + 3 * x + 6)));
+  }
+  if (d.empty()) return 0.0;
+  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return 1.4826 / std::numbers::sqrt2 * *mid;
 }
 
 }  // namespace
@@ -290,6 +321,7 @@ struct Candidate {
 
 Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
+  const double min_level = cfg.ring_min_signal_sigmas * chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
   std::vector<int> ks = cfg.refined_offsets_px;
   std::sort(ks.begin(), ks.end());
 
@@ -404,7 +436,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
         }
         const double du = u - c.u(), dv = v - c.v();
         if (du * du + dv * dv > max_shift * max_shift) continue;
-        ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+        ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast, min_level);
       }
       if (!ring.ok) continue;
       if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))

@@ -1,5 +1,6 @@
 #include "detect_internal.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -28,6 +29,9 @@ void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   if (cfg.refined_offsets_px.empty())
     throw std::invalid_argument("detector config: refined_offsets_px must not be empty");
   for (int k : cfg.refined_offsets_px) positive(k, "refined_offsets_px[]");
+  if (!(cfg.ring_min_signal_sigmas >= 0) || !std::isfinite(cfg.ring_min_signal_sigmas))
+    throw std::invalid_argument("detector config: ring_min_signal_sigmas must be a finite value >= 0, got " +
+                                std::to_string(cfg.ring_min_signal_sigmas));
   if (cfg.refined_probe_angles_deg.empty())
     throw std::invalid_argument("detector config: refined_probe_angles_deg must not be empty");
 }

@@ -101,6 +101,10 @@ class ChromaClassifier {
     const int mrb = r > b ? r : b;
     return 3 * (g - mrb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
   }
+  // r' - g' in balanced 8-bit levels: the chroma difference before it is made relative.
+  float red_minus_green_levels(const std::uint8_t* bgr) const {
+    return static_cast<float>(lut_[2][bgr[2]] - lut_[1][bgr[1]]) * (1.f / 64.f);
+  }
   // Signed chroma in [-1, 1]: (r' - g') / (r' + g' + b' + eps). Positive on red.
   float red_minus_green(const std::uint8_t* bgr) const {
     const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];

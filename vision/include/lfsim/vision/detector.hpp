@@ -67,6 +67,12 @@ struct DetectorConfig {
   double saddle_eps_px = 0.005;  // px; stop when the centre moves less than this
   double min_ring_contrast = 0.10;  // 1; min |red-minus-green chroma| averaged per sector on
                                     // the verification ring (chroma in [-1, 1]; typ. 0.1)
+  double ring_min_signal_sigmas = 2.8;  // 1; each ring sector's mean |r' - g'| (balanced
+                                        // levels) must be at least this many times the image's
+                                        // r' - g' noise sigma (robust estimate): a relative
+                                        // chroma test amplifies noise where the image is dark.
+                                        // Measured: dark-noise rings <= 2.0, identifiers at
+                                        // 1/20 of nominal light >= 4.0 (typ. 2.8)
   double max_saddle_shift_px = 2;  // px; reject a candidate whose refined centre moved farther
                                    // than this plus k/4 from the coarse estimate (typ. 2)
 };
