@@ -21,17 +21,14 @@ class ChromaPatch {
     const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
     data_.resize(n);
     luma_.resize(n);
-    diff_.resize(n);
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
       const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
       float* out = &data_[o];
       float* lum = &luma_[o];
-      float* dif = &diff_[o];
       for (int x = 0; x < r.width; ++x) {
         const std::uint8_t* p = row + 3 * x;
         out[x] = chroma.red_minus_green(p);
-        dif[x] = chroma.red_minus_green_levels(p);
         // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
         // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
         lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
@@ -40,7 +37,6 @@ class ChromaPatch {
     if (smoothed) {
       smooth(data_);
       smooth(luma_);
-      smooth(diff_);
     }
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
@@ -50,7 +46,6 @@ class ChromaPatch {
   }
   float at(double u, double v) const { return sample(data_, u, v); }
   float luma_at(double u, double v) const { return sample(luma_, u, v); }
-  float levels_at(double u, double v) const { return sample(diff_, u, v); }
 
  private:
   float sample(const std::vector<float>& img, double u, double v) const {
@@ -87,7 +82,6 @@ class ChromaPatch {
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
   std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
-  std::vector<float> diff_;  // r' - g', balanced 8-bit levels
 };
 
 // Normal equations of the gradient-orthogonality model, sum w (g . (p - q))^2, for one
@@ -142,13 +136,16 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     w[static_cast<std::size_t>(d + h)] = std::exp(-0.5 * d * d / (sigma * sigma));
   u = u0;
   v = v0;
+  // Luma is evaluated while it carries weight; once the gate below excludes it (on a clean
+  // chroma checker, from the first iteration on) the fit continues on chroma alone.
+  bool use_luma = true;
   for (int it = 0; it < max_iter; ++it) {
     if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
         const std::size_t i = static_cast<std::size_t>(y * n + x);
         s[i] = patch.at(u + x - h - 1, v + y - h - 1);
-        t[i] = patch.luma_at(u + x - h - 1, v + y - h - 1);
+        if (use_luma) t[i] = patch.luma_at(u + x - h - 1, v + y - h - 1);
       }
     SaddleSystem chroma, luma;
     double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
@@ -158,8 +155,9 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
         const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
         const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
         const double cx = 0.5 * (s[c + 1] - s[c - 1]), cy = 0.5 * (s[c + nn] - s[c - nn]);
-        const double lx = 0.5 * (t[c + 1] - t[c - 1]), ly = 0.5 * (t[c + nn] - t[c - nn]);
         chroma.add(cx, cy, dx, dy, wt);
+        if (!use_luma) continue;
+        const double lx = 0.5 * (t[c + 1] - t[c - 1]), ly = 0.5 * (t[c + nn] - t[c - nn]);
         luma.add(lx, ly, dx, dy, wt);
         s2c += wt * (cx * cx + cy * cy);
         s2l += wt * (lx * lx + ly * ly);
@@ -180,10 +178,11 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     // chroma checker the fit is then chroma's alone.
     double wl = 0;
     const double rho = scl / std::sqrt(std::max(1e-30, s2c * s2l));
-    if (luma.regular() && rho < -0.5) {
+    if (use_luma && luma.regular() && rho < -0.5) {
       const double rc = chroma.residual() / chroma.trace(), rl = luma.residual() / luma.trace();
       wl = weight(luma) * std::clamp(rc / std::max(rl, 1e-12) - 1.0, 0.0, 1.0);
     }
+    use_luma = wl > 0;
     const double a11 = wc * chroma.a11 + wl * luma.a11, a12 = wc * chroma.a12 + wl * luma.a12,
                  a22 = wc * chroma.a22 + wl * luma.a22, b1 = wc * chroma.b1 + wl * luma.b1,
                  b2 = wc * chroma.b2 + wl * luma.b2;
@@ -206,18 +205,26 @@ struct RingResult {
 // alternating chroma sectors, the ring point-symmetric (opposite sectors alike: the two
 // diagonals agree), each sector at least 36 degrees wide, and the red sectors on the
 // top-right / bottom-left diagonal (the layout; rotations within +-45 degrees).
-RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, double min_contrast,
-                     double min_level) {
+//
+// Last, the minimum signal: each sector's mean |r' - g'| in balanced levels, sampled
+// bilinearly from the image, must reach min_level() (a multiple of the image's chroma noise
+// sigma, computed on first use). D is relative to brightness, so where the image is nearly
+// black its noise alone reaches any contrast in D; in levels it stays at the noise's size.
+template <class MinLevel>
+RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const ChromaPatch& patch,
+                     double u, double v, double rho, double min_contrast, MinLevel&& min_level) {
   constexpr int kN = 40;
   RingResult res;
-  std::array<float, kN> d{}, lv{};
+  std::array<float, kN> d{};
+  std::array<double, kN> px_u{}, px_v{};
   double cx = 0, cy = 0;  // sum of D e^{2i alpha}: points to the red diagonal's doubled angle
   for (int n = 0; n < kN; ++n) {
     const double a = 2.0 * std::numbers::pi * n / kN;
     const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
     if (!patch.inside(x, y)) return res;
     d[static_cast<std::size_t>(n)] = patch.at(x, y);
-    lv[static_cast<std::size_t>(n)] = patch.levels_at(x, y);
+    px_u[static_cast<std::size_t>(n)] = x;
+    px_v[static_cast<std::size_t>(n)] = y;
     cx += d[static_cast<std::size_t>(n)] * std::cos(2 * a);
     cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
   }
@@ -243,7 +250,9 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
     }
   if (start < 0) return res;  // no sign change at all
   std::vector<int> run_len;
-  std::vector<double> run_abs, run_lv;
+  std::vector<double> run_abs;
+  std::array<int, kN> run_of{};  // run index of each sample, -1 for zeros
+  run_of.fill(-1);
   int cur = 0;
   for (int m = 0; m < kN; ++m) {
     const std::size_t n = static_cast<std::size_t>((start + m) % kN);
@@ -252,20 +261,32 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
       cur = sgn[n];
       run_len.push_back(0);
       run_abs.push_back(0);
-      run_lv.push_back(0);
     }
     ++run_len.back();
     run_abs.back() += std::abs(d[n]);
-    run_lv.back() += std::abs(lv[n]);
+    run_of[n] = static_cast<int>(run_len.size()) - 1;
   }
   if (run_len.size() != 4) return res;
-  double worst = 1e9, worst_lv = 1e9;
+  double worst = 1e9;
   for (std::size_t r = 0; r < 4; ++r) {
     if (run_len[r] < kN / 10) return res;
     worst = std::min(worst, run_abs[r] / run_len[r]);
-    worst_lv = std::min(worst_lv, run_lv[r] / run_len[r]);
   }
-  if (worst < min_contrast || worst_lv < min_level) return res;
+  if (worst < min_contrast) return res;
+  std::array<double, 4> run_lv{};
+  for (std::size_t n = 0; n < kN; ++n) {
+    if (run_of[n] < 0) continue;
+    // Bilinear r' - g' at the ring point (inside the patch, hence inside the image).
+    const int x0 = static_cast<int>(px_u[n]), y0 = static_cast<int>(px_v[n]);
+    const double fx = px_u[n] - x0, fy = px_v[n] - y0;
+    auto lv = [&](int x, int y) { return static_cast<double>(cls.red_minus_green_levels(detail::px(bgr8, x, y))); };
+    const double top = lv(x0, y0) + fx * (lv(x0 + 1, y0) - lv(x0, y0));
+    const double bot = lv(x0, y0 + 1) + fx * (lv(x0 + 1, y0 + 1) - lv(x0, y0 + 1));
+    run_lv[static_cast<std::size_t>(run_of[n])] += std::abs(top + fy * (bot - top));
+  }
+  const double need = min_level();
+  for (std::size_t r = 0; r < 4; ++r)
+    if (run_lv[r] / run_len[r] < need) return res;
   res.ok = true;
   res.contrast = worst;
   return res;
@@ -321,7 +342,13 @@ struct Candidate {
 
 Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
-  const double min_level = cfg.ring_min_signal_sigmas * chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
+  double min_level_cache = -1;  // the noise estimate costs a pass over a sparse grid: on demand
+  auto min_level = [&]() {
+    if (min_level_cache < 0)
+      min_level_cache =
+          cfg.ring_min_signal_sigmas * chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
+    return min_level_cache;
+  };
   std::vector<int> ks = cfg.refined_offsets_px;
   std::sort(ks.begin(), ks.end());
 
@@ -377,7 +404,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
               j + p.reach_y_hi >= bgr8.rows)
             continue;
           if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
-              !cls.is_red(detail::px(bgr8, i + p.dx2, j + p.dy2)) ||
+              !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
               !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
             continue;
           const double mu = i + p.mx, mv = j + p.my;
@@ -436,7 +463,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
         }
         const double du = u - c.u(), dv = v - c.v();
         if (du * du + dv * dv > max_shift * max_shift) continue;
-        ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast, min_level);
+        ring = ring_test(bgr8, cls, patch, u, v, rho, cfg.min_ring_contrast, min_level);
       }
       if (!ring.ok) continue;
       if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
