@@ -67,16 +67,34 @@ class ChromaPatch {
     const int w = rect_.width, h = rect_.height;
     std::vector<float> tmp(img.size());
     auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
-    for (int y = 0; y < h; ++y)
+    auto tap = [](float m2, float m1, float c, float p1, float p2) {
+      return (m2 + p2 + 4.f * (m1 + p1) + 6.f * c) * (1.f / 16.f);
+    };
+    for (int y = 0; y < h; ++y) {
+      const float* r = &img[idx(0, y)];
+      float* o = &tmp[idx(0, y)];
       for (int x = 0; x < w; ++x) {
-        auto a = [&](int dx) { return img[idx(std::clamp(x + dx, 0, w - 1), y)]; };
-        tmp[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+        if (x >= 2 && x + 2 < w) {
+          o[x] = tap(r[x - 2], r[x - 1], r[x], r[x + 1], r[x + 2]);
+        } else {
+          auto a = [&](int dx) { return r[std::clamp(x + dx, 0, w - 1)]; };
+          o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
+        }
       }
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
-        img[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+    }
+    const std::size_t ws = static_cast<std::size_t>(w);
+    for (int y = 0; y < h; ++y) {
+      float* o = &img[idx(0, y)];
+      if (y >= 2 && y + 2 < h) {
+        const float *m2 = &tmp[idx(0, y - 2)], *m1 = m2 + ws, *c = m1 + ws, *p1 = c + ws, *p2 = p1 + ws;
+        for (int x = 0; x < w; ++x) o[x] = tap(m2[x], m1[x], c[x], p1[x], p2[x]);
+      } else {
+        for (int x = 0; x < w; ++x) {
+          auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
+          o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
+        }
       }
+    }
   }
 
   cv::Rect rect_;
@@ -293,15 +311,16 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
 }
 
 // Robust standard deviation of r' - g' (balanced levels) over the image: the median
-// absolute difference of pixel pairs 2 px apart along a row, on the white balance's sparse
-// grid, divided by 0.6745 sqrt(2). Two pixels apart rather than one, because demosaicing
+// absolute difference of pixel pairs 2 px apart along a row, on a sparse grid of `step` px
+// along rows and 2 `step` across them (600 pairs at 640 x 480 with the white balance's
+// 16 px), divided by 0.6745 sqrt(2). Two pixels apart rather than one, because demosaicing
 // and codecs correlate neighbours. Edges and texture are few among the samples, so the
 // median is the noise's.
 double chroma_noise_levels(const cv::Mat& bgr8, const ChromaClassifier& cls, int step) {
   step = std::max(1, step);
   std::vector<float> d;
   d.reserve(static_cast<std::size_t>((bgr8.rows / step + 1) * (bgr8.cols / step + 1)));
-  for (int y = step / 2; y < bgr8.rows; y += step) {
+  for (int y = step / 2; y < bgr8.rows; y += 2 * step) {
     const std::uint8_t* row = bgr8.ptr<std::uint8_t>(y);
     for (int x = step / 2; x + 2 < bgr8.cols; x += step)
       d.push_back(std::abs(cls.red_minus_green_levels(row + 3 * x) - cls.red_minus_green_levels(row + 3 * x + 6)));
@@ -346,7 +365,8 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   auto min_level = [&]() {
     if (min_level_cache < 0)
       min_level_cache =
-          cfg.ring_min_signal_sigmas * chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
+          cfg.ring_min_signal_sigmas *
+          chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
     return min_level_cache;
   };
   std::vector<int> ks = cfg.refined_offsets_px;
@@ -441,9 +461,11 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
     const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
     for (const Candidate& c : cands) {
       // Window and ring scale with the largest offset that passed: a block is at least about
-      // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
-      // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
-      // subsampling), one retry with a wider window.
+      // that wide, so a window of +-0.35 k stays clear of the blocks' outer edges (the
+      // Gaussian weight has fallen to a third at its edge). Wider than k/4 because JPEG's
+      // 8 x 8 blocks make the gradients of a few pixels around the centre unreliable. When
+      // the fit fails (too little chroma contrast across one edge), one retry with a wider
+      // window.
       const int h0 = std::clamp(static_cast<int>(std::lround(0.35 * c.kmax)), 2, 7);
       const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
       const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;

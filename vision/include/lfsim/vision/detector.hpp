@@ -116,7 +116,9 @@ bool p_mark(const cv::Mat& bgr8, int i, int j, int k, double factor = 1.15);
 // Sub-pixel saddle point of the checker near (u0, v0): the point q minimising
 // sum_p w(p) (grad D(p) . (p - q))^2 over a (2 half_window + 1)^2 window, where D is the
 // white-balanced red-minus-green chroma, iterated with the window re-centred (the
-// gradient-orthogonality corner model of Foerstner / cv::cornerSubPix, on chroma).
+// gradient-orthogonality corner model of Foerstner / cv::cornerSubPix, on chroma). Luma's
+// equations join, weighted by the two channels' residuals, where luma is the same checker
+// and fits better than chroma (JPEG's 4:2:0 chroma; docs/vision-detection.md).
 // Returns false when the system is singular or the point leaves the image.
 bool refine_saddle(const cv::Mat& bgr8, const ChromaClassifier& chroma, double u0, double v0,
                    int half_window, int max_iter, double eps_px, double& u, double& v);
