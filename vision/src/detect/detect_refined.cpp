@@ -461,8 +461,8 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
     const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
     for (const Candidate& c : cands) {
       // Window and ring scale with the largest offset that passed: a block is at least about
-      // that wide, so a window of +-0.35 k stays clear of the blocks' outer edges (the
-      // Gaussian weight has fallen to a third at its edge). Wider than k/4 because JPEG's
+      // that wide, so a window of +-0.35 k stays clear of the blocks' outer edges (and its
+      // Gaussian weight is down to 0.4-0.55 at the window edge). Wider than k/4 because JPEG's
       // 8 x 8 blocks make the gradients of a few pixels around the centre unreliable. When
       // the fit fails (too little chroma contrast across one edge), one retry with a wider
       // window.
