@@ -18,13 +18,26 @@ class ChromaPatch {
   ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r,
               bool smoothed)
       : rect_(r) {
-    data_.resize(static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height));
+    const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
+    data_.resize(n);
+    luma_.resize(n);
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
-      float* out = &data_[static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width)];
-      for (int x = 0; x < r.width; ++x) out[x] = chroma.red_minus_green(row + 3 * x);
+      const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
+      float* out = &data_[o];
+      float* lum = &luma_[o];
+      for (int x = 0; x < r.width; ++x) {
+        const std::uint8_t* p = row + 3 * x;
+        out[x] = chroma.red_minus_green(p);
+        // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
+        // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
+        lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
+      }
     }
-    if (smoothed) smooth(data_);
+    if (smoothed) {
+      smooth(data_);
+      smooth(luma_);
+    }
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
   bool inside(double u, double v) const {
@@ -32,6 +45,7 @@ class ChromaPatch {
     return x >= 0 && y >= 0 && x <= rect_.width - 1.001 && y <= rect_.height - 1.001;
   }
   float at(double u, double v) const { return sample(data_, u, v); }
+  float luma_at(double u, double v) const { return sample(luma_, u, v); }
 
  private:
   float sample(const std::vector<float>& img, double u, double v) const {
@@ -53,30 +67,86 @@ class ChromaPatch {
     const int w = rect_.width, h = rect_.height;
     std::vector<float> tmp(img.size());
     auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
-    for (int y = 0; y < h; ++y)
+    auto tap = [](float m2, float m1, float c, float p1, float p2) {
+      return (m2 + p2 + 4.f * (m1 + p1) + 6.f * c) * (1.f / 16.f);
+    };
+    for (int y = 0; y < h; ++y) {
+      const float* r = &img[idx(0, y)];
+      float* o = &tmp[idx(0, y)];
       for (int x = 0; x < w; ++x) {
-        auto a = [&](int dx) { return img[idx(std::clamp(x + dx, 0, w - 1), y)]; };
-        tmp[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+        if (x >= 2 && x + 2 < w) {
+          o[x] = tap(r[x - 2], r[x - 1], r[x], r[x + 1], r[x + 2]);
+        } else {
+          auto a = [&](int dx) { return r[std::clamp(x + dx, 0, w - 1)]; };
+          o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
+        }
       }
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
-        img[idx(x, y)] = (a(-2) + a(2) + 4.f * (a(-1) + a(1)) + 6.f * a(0)) * (1.f / 16.f);
+    }
+    const std::size_t ws = static_cast<std::size_t>(w);
+    for (int y = 0; y < h; ++y) {
+      float* o = &img[idx(0, y)];
+      if (y >= 2 && y + 2 < h) {
+        const float *m2 = &tmp[idx(0, y - 2)], *m1 = m2 + ws, *c = m1 + ws, *p1 = c + ws, *p2 = p1 + ws;
+        for (int x = 0; x < w; ++x) o[x] = tap(m2[x], m1[x], c[x], p1[x], p2[x]);
+      } else {
+        for (int x = 0; x < w; ++x) {
+          auto a = [&](int dy) { return tmp[idx(x, std::clamp(y + dy, 0, h - 1))]; };
+          o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
+        }
       }
+    }
   }
 
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
+  std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
 };
 
-// Gradient-orthogonality saddle refinement on a chroma patch (see detector.hpp). The
-// window is resampled around the current estimate each iteration, so that it is
-// symmetric about it: a point-symmetric pattern (two straight edges crossing, which a
-// homography keeps) then has its crossing as the exact fixed point.
+// Normal equations of the gradient-orthogonality model, sum w (g . (p - q))^2, for one
+// channel, with p taken relative to the current estimate.
+struct SaddleSystem {
+  double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0, c = 0;
+  void add(double gx, double gy, double dx, double dy, double wt) {
+    const double l = gx * dx + gy * dy;
+    a11 += wt * gx * gx;
+    a12 += wt * gx * gy;
+    a22 += wt * gy * gy;
+    b1 += wt * gx * l;
+    b2 += wt * gy * l;
+    c += wt * l * l;
+  }
+  double trace() const { return a11 + a22; }
+  // Both edge directions must be present: a single edge gives a rank-1 system.
+  bool regular() const {
+    const double det = a11 * a22 - a12 * a12;
+    return det > 1e-6 * trace() * trace() && trace() > 1e-9;
+  }
+  // The weighted sum of squares left at this channel's own optimum, c - b^T A^-1 b: how far
+  // the channel is from two straight edges crossing in the window.
+  double residual() const {
+    const double det = a11 * a22 - a12 * a12;
+    return std::max(0.0, c - (a22 * b1 * b1 - 2 * a12 * b1 * b2 + a11 * b2 * b2) / det);
+  }
+};
+
+// Gradient-orthogonality saddle refinement (see detector.hpp). The window is resampled
+// around the current estimate each iteration, so that it is symmetric about it: a
+// point-symmetric pattern (two straight edges crossing, which a homography keeps) then has
+// its crossing as the exact fixed point.
+//
+// Two channels: red-minus-green chroma D and luma Y. Green blocks are brighter than red
+// ones in luma, so the identifier is a checker there too, and a 4:2:0 codec (JPEG) keeps
+// luma at full resolution while it halves and coarsely quantises chroma. Each channel's
+// normal equations are weighted by the inverse of its own residual per unit of gradient
+// energy (an estimate of the variance of its line-distance errors, as in Foerstner's
+// precision), which is the inverse-covariance combination of the two estimates. On a clean
+// checker chroma fits almost exactly and dominates; luma, whose outer block edges against
+// a bright board are stronger than the checker's own, then carries little weight. Under
+// JPEG, chroma's residual grows with its block artefacts and luma takes over.
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
                      double eps, double& u, double& v) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
-  std::vector<float> s(static_cast<std::size_t>(n * n));
+  std::vector<float> s(static_cast<std::size_t>(n * n)), t(s.size());
   // Gaussian weight, sigma = h / 1.5 + 0.5: falls off before the window edge.
   const double sigma = h / 1.5 + 0.5;
   std::vector<double> w(static_cast<std::size_t>(2 * h + 1));
@@ -84,29 +154,58 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     w[static_cast<std::size_t>(d + h)] = std::exp(-0.5 * d * d / (sigma * sigma));
   u = u0;
   v = v0;
+  // Luma is evaluated while it carries weight; once the gate below excludes it (on a clean
+  // chroma checker, from the first iteration on) the fit continues on chroma alone.
+  bool use_luma = true;
   for (int it = 0; it < max_iter; ++it) {
     if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
     for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-        s[static_cast<std::size_t>(y * n + x)] = patch.at(u + x - h - 1, v + y - h - 1);
-    double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
+      for (int x = 0; x < n; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y * n + x);
+        s[i] = patch.at(u + x - h - 1, v + y - h - 1);
+        if (use_luma) t[i] = patch.luma_at(u + x - h - 1, v + y - h - 1);
+      }
+    SaddleSystem chroma, luma;
+    double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
+    const std::size_t nn = static_cast<std::size_t>(n);
     for (int dy = -h; dy <= h; ++dy) {
       for (int dx = -h; dx <= h; ++dx) {
         const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
-        const std::size_t nn = static_cast<std::size_t>(n);
-        const double gx = 0.5 * (s[c + 1] - s[c - 1]), gy = 0.5 * (s[c + nn] - s[c - nn]);
         const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
-        const double gxx = wt * gx * gx, gxy = wt * gx * gy, gyy = wt * gy * gy;
-        a11 += gxx;
-        a12 += gxy;
-        a22 += gyy;
-        b1 += gxx * dx + gxy * dy;
-        b2 += gxy * dx + gyy * dy;
+        const double cx = 0.5 * (s[c + 1] - s[c - 1]), cy = 0.5 * (s[c + nn] - s[c - nn]);
+        chroma.add(cx, cy, dx, dy, wt);
+        if (!use_luma) continue;
+        const double lx = 0.5 * (t[c + 1] - t[c - 1]), ly = 0.5 * (t[c + nn] - t[c - nn]);
+        luma.add(lx, ly, dx, dy, wt);
+        s2c += wt * (cx * cx + cy * cy);
+        s2l += wt * (lx * lx + ly * ly);
+        scl += wt * (cx * lx + cy * ly);
       }
     }
+    if (!chroma.regular()) return false;
+    // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2);
+    // the floor (0.05 px rms) keeps an exactly fitting channel from an infinite weight.
+    auto weight = [](const SaddleSystem& sys) {
+      return 1.0 / (sys.residual() + 0.0025 * sys.trace());
+    };
+    const double wc = weight(chroma);
+    // Luma joins only where it is the identifier's checker (its gradients oppose chroma's:
+    // green is the brighter block; a board edge or texture is not) and only in proportion
+    // to how much worse chroma fits than luma: fully once chroma's mean squared line
+    // distance is twice luma's, not at all while chroma fits at least as well. On a clean
+    // chroma checker the fit is then chroma's alone.
+    double wl = 0;
+    const double rho = scl / std::sqrt(std::max(1e-30, s2c * s2l));
+    if (use_luma && luma.regular() && rho < -0.5) {
+      const double rc = chroma.residual() / chroma.trace(), rl = luma.residual() / luma.trace();
+      wl = weight(luma) * std::clamp(rc / std::max(rl, 1e-12) - 1.0, 0.0, 1.0);
+    }
+    use_luma = wl > 0;
+    const double a11 = wc * chroma.a11 + wl * luma.a11, a12 = wc * chroma.a12 + wl * luma.a12,
+                 a22 = wc * chroma.a22 + wl * luma.a22, b1 = wc * chroma.b1 + wl * luma.b1,
+                 b2 = wc * chroma.b2 + wl * luma.b2;
     const double det = a11 * a22 - a12 * a12;
-    // Both edge directions must be present: a single edge gives a rank-1 system.
-    if (!(det > 1e-6 * (a11 + a22) * (a11 + a22)) || a11 + a22 < 1e-9) return false;
+    if (!(det > 1e-12 * (a11 + a22) * (a11 + a22))) return false;
     const double du = (a22 * b1 - a12 * b2) / det, dv = (a11 * b2 - a12 * b1) / det;
     u += du;
     v += dv;
@@ -124,16 +223,26 @@ struct RingResult {
 // alternating chroma sectors, the ring point-symmetric (opposite sectors alike: the two
 // diagonals agree), each sector at least 36 degrees wide, and the red sectors on the
 // top-right / bottom-left diagonal (the layout; rotations within +-45 degrees).
-RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, double min_contrast) {
+//
+// Last, the minimum signal: each sector's mean |r' - g'| in balanced levels, sampled
+// bilinearly from the image, must reach min_level() (a multiple of the image's chroma noise
+// sigma, computed on first use). D is relative to brightness, so where the image is nearly
+// black its noise alone reaches any contrast in D; in levels it stays at the noise's size.
+template <class MinLevel>
+RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const ChromaPatch& patch,
+                     double u, double v, double rho, double min_contrast, MinLevel&& min_level) {
   constexpr int kN = 40;
   RingResult res;
   std::array<float, kN> d{};
+  std::array<double, kN> px_u{}, px_v{};
   double cx = 0, cy = 0;  // sum of D e^{2i alpha}: points to the red diagonal's doubled angle
   for (int n = 0; n < kN; ++n) {
     const double a = 2.0 * std::numbers::pi * n / kN;
     const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
     if (!patch.inside(x, y)) return res;
     d[static_cast<std::size_t>(n)] = patch.at(x, y);
+    px_u[static_cast<std::size_t>(n)] = x;
+    px_v[static_cast<std::size_t>(n)] = y;
     cx += d[static_cast<std::size_t>(n)] * std::cos(2 * a);
     cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
   }
@@ -160,6 +269,8 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
   if (start < 0) return res;  // no sign change at all
   std::vector<int> run_len;
   std::vector<double> run_abs;
+  std::array<int, kN> run_of{};  // run index of each sample, -1 for zeros
+  run_of.fill(-1);
   int cur = 0;
   for (int m = 0; m < kN; ++m) {
     const std::size_t n = static_cast<std::size_t>((start + m) % kN);
@@ -171,6 +282,7 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
     }
     ++run_len.back();
     run_abs.back() += std::abs(d[n]);
+    run_of[n] = static_cast<int>(run_len.size()) - 1;
   }
   if (run_len.size() != 4) return res;
   double worst = 1e9;
@@ -179,9 +291,44 @@ RingResult ring_test(const ChromaPatch& patch, double u, double v, double rho, d
     worst = std::min(worst, run_abs[r] / run_len[r]);
   }
   if (worst < min_contrast) return res;
+  std::array<double, 4> run_lv{};
+  for (std::size_t n = 0; n < kN; ++n) {
+    if (run_of[n] < 0) continue;
+    // Bilinear r' - g' at the ring point (inside the patch, hence inside the image).
+    const int x0 = static_cast<int>(px_u[n]), y0 = static_cast<int>(px_v[n]);
+    const double fx = px_u[n] - x0, fy = px_v[n] - y0;
+    auto lv = [&](int x, int y) { return static_cast<double>(cls.red_minus_green_levels(detail::px(bgr8, x, y))); };
+    const double top = lv(x0, y0) + fx * (lv(x0 + 1, y0) - lv(x0, y0));
+    const double bot = lv(x0, y0 + 1) + fx * (lv(x0 + 1, y0 + 1) - lv(x0, y0 + 1));
+    run_lv[static_cast<std::size_t>(run_of[n])] += std::abs(top + fy * (bot - top));
+  }
+  const double need = min_level();
+  for (std::size_t r = 0; r < 4; ++r)
+    if (run_lv[r] / run_len[r] < need) return res;
   res.ok = true;
   res.contrast = worst;
   return res;
+}
+
+// Robust standard deviation of r' - g' (balanced levels) over the image: the median
+// absolute difference of pixel pairs 2 px apart along a row, on a sparse grid of `step` px
+// along rows and 2 `step` across them (600 pairs at 640 x 480 with the white balance's
+// 16 px), divided by 0.6745 sqrt(2). Two pixels apart rather than one, because demosaicing
+// and codecs correlate neighbours. Edges and texture are few among the samples, so the
+// median is the noise's.
+double chroma_noise_levels(const cv::Mat& bgr8, const ChromaClassifier& cls, int step) {
+  step = std::max(1, step);
+  std::vector<float> d;
+  d.reserve(static_cast<std::size_t>((bgr8.rows / step + 1) * (bgr8.cols / step + 1)));
+  for (int y = step / 2; y < bgr8.rows; y += 2 * step) {
+    const std::uint8_t* row = bgr8.ptr<std::uint8_t>(y);
+    for (int x = step / 2; x + 2 < bgr8.cols; x += step)
+      d.push_back(std::abs(cls.red_minus_green_levels(row + 3 * x) - cls.red_minus_green_levels(row + 3 * x + 6)));
+  }
+  if (d.empty()) return 0.0;
+  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return 1.4826 / std::numbers::sqrt2 * *mid;
 }
 
 }  // namespace
@@ -214,6 +361,14 @@ struct Candidate {
 
 Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
+  double min_level_cache = -1;  // the noise estimate costs a pass over a sparse grid: on demand
+  auto min_level = [&]() {
+    if (min_level_cache < 0)
+      min_level_cache =
+          cfg.ring_min_signal_sigmas *
+          chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
+    return min_level_cache;
+  };
   std::vector<int> ks = cfg.refined_offsets_px;
   std::sort(ks.begin(), ks.end());
 
@@ -306,10 +461,12 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
     const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
     for (const Candidate& c : cands) {
       // Window and ring scale with the largest offset that passed: a block is at least about
-      // that wide, so a window of +-k/4 stays clear of the blocks' outer edges. When that
-      // fails (too little chroma contrast across one edge, e.g. after JPEG's chroma
-      // subsampling), one retry with a wider window.
-      const int h0 = std::clamp(static_cast<int>(std::lround(0.25 * c.kmax)), 2, 7);
+      // that wide, so a window of +-0.35 k stays clear of the blocks' outer edges (and its
+      // Gaussian weight is down to 0.4-0.55 at the window edge). Wider than k/4 because JPEG's
+      // 8 x 8 blocks make the gradients of a few pixels around the centre unreliable. When
+      // the fit fails (too little chroma contrast across one edge), one retry with a wider
+      // window.
+      const int h0 = std::clamp(static_cast<int>(std::lround(0.35 * c.kmax)), 2, 7);
       const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
       const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
       const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
@@ -328,7 +485,7 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
         }
         const double du = u - c.u(), dv = v - c.v();
         if (du * du + dv * dv > max_shift * max_shift) continue;
-        ring = ring_test(patch, u, v, rho, cfg.min_ring_contrast);
+        ring = ring_test(bgr8, cls, patch, u, v, rho, cfg.min_ring_contrast, min_level);
       }
       if (!ring.ok) continue;
       if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))

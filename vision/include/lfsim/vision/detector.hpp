@@ -67,6 +67,12 @@ struct DetectorConfig {
   double saddle_eps_px = 0.005;  // px; stop when the centre moves less than this
   double min_ring_contrast = 0.10;  // 1; min |red-minus-green chroma| averaged per sector on
                                     // the verification ring (chroma in [-1, 1]; typ. 0.1)
+  double ring_min_signal_sigmas = 2.8;  // 1; each ring sector's mean |r' - g'| (balanced
+                                        // levels) must be at least this many times the image's
+                                        // r' - g' noise sigma (robust estimate): a relative
+                                        // chroma test amplifies noise where the image is dark.
+                                        // Measured: dark-noise rings <= 2.0, identifiers at
+                                        // 1/20 of nominal light >= 4.0 (typ. 2.8)
   double max_saddle_shift_px = 2;  // px; reject a candidate whose refined centre moved farther
                                    // than this plus k/4 from the coarse estimate (typ. 2)
 };
@@ -110,7 +116,9 @@ bool p_mark(const cv::Mat& bgr8, int i, int j, int k, double factor = 1.15);
 // Sub-pixel saddle point of the checker near (u0, v0): the point q minimising
 // sum_p w(p) (grad D(p) . (p - q))^2 over a (2 half_window + 1)^2 window, where D is the
 // white-balanced red-minus-green chroma, iterated with the window re-centred (the
-// gradient-orthogonality corner model of Foerstner / cv::cornerSubPix, on chroma).
+// gradient-orthogonality corner model of Foerstner / cv::cornerSubPix, on chroma). Luma's
+// equations join, weighted by the two channels' residuals, where luma is the same checker
+// and fits better than chroma (JPEG's 4:2:0 chroma; docs/vision-detection.md).
 // Returns false when the system is singular or the point leaves the image.
 bool refine_saddle(const cv::Mat& bgr8, const ChromaClassifier& chroma, double u0, double v0,
                    int half_window, int max_iter, double eps_px, double& u, double& v);
