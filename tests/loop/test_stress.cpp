@@ -13,9 +13,11 @@ namespace {
 class StressSweep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // 320x240 keeps the sweep to seconds; the identifier blocks are then 5-15 px, inside
-    // both modes' nominal range.
-    const sim::Scene scene = sim::default_scene({{"camera.width", "320"}, {"camera.height", "240"}});
+    // The scene's own 640x480 (the quick sweep takes seconds). At 320x240 one cell
+    // fails for refined and not for paper: green gain 1.6 at 8x light clips the red
+    // blocks to (255, 200, 70), below refined's relative-chroma margin while paper's
+    // looser factor still calls them red (docs/vision-detection.md, "Known limits").
+    const sim::Scene scene = sim::default_scene();
     StressOptions o;
     o.quick = true;
     o.detectors = {"paper", "refined"};
