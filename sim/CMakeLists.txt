@@ -22,6 +22,8 @@ target_sources(lfsim_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/default_s
 
 # The CMOS model's per-row loops vectorise only with a sqrt that need not set errno
 # (its arguments are never negative) and selects that need not preserve FP traps.
-# Neither flag changes a computed value.
+# Neither flag changes a computed value. -ffp-contract=off keeps GCC from fusing a * b + c
+# into an FMA in the clones whose target has one (AVX-512): every clone must give the
+# same bytes (GCC contracts by default in C++, whatever the -std).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/camera/pipeline.cpp
-                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")

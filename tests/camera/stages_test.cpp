@@ -215,6 +215,38 @@ TEST(WhiteBalance, FixedWrongGainsGiveTheirChannelRatios) {
   EXPECT_NEAR(m[0] / m[1], 1.25, 1.0 / 127);
 }
 
+// The sensor pass blurs on the mosaic, fused with the colour response; it must agree with
+// blurring the RGB image first and then sampling (the same linear maps, summed in another
+// order), at every site, on odd and even sizes and in every direction.
+TEST(MotionBlur, OnTheMosaicMatchesBlurringTheImageFirst) {
+  constexpr double kRoundingTol = 1e-5;  // full scale: float sums of <= 30 terms reordered
+  camera_detail::SensorParams p;
+  p.response = {0.50f, 0.08f, 0.02f, 0.10f, 0.80f, 0.10f, 0.02f, 0.10f, 0.40f};
+  p.exposure = 1.3f;
+  p.noise = false;
+  p.saturate = false;
+  p.adc = false;
+  const std::pair<double, double> motions[] = {{4.0, 1.0}, {-3.5, 6.2}, {7.0, -7.0}, {1.2, 0.0}, {0.0, -2.0}, {13.0, 2.0}};
+  for (const cv::Size size : {cv::Size(160, 120), cv::Size(37, 23)}) {
+    const cv::Mat in = test::reference_radiance(size.width, size.height);
+    const cv::Mat vig = vignetting_map(VignettingStage{}, size.width, size.height);
+    for (const auto& [du, dv] : motions) {
+      SCOPED_TRACE(testing::Message() << size << " motion " << du << ", " << dv);
+      p.blur_du_px = du;
+      p.blur_dv_px = dv;
+      camera_detail::RawStats fused_stats, ref_stats;
+      const cv::Mat fused = camera_detail::sensor_pass(in, vig, p, fused_stats);
+      camera_detail::SensorParams still = p;
+      still.blur_du_px = still.blur_dv_px = 0;
+      const cv::Mat ref = camera_detail::sensor_pass(motion_blur(in, du, dv), vig, still, ref_stats);
+      ASSERT_EQ(fused.size(), ref.size());
+      EXPECT_LT(cv::norm(fused, ref, cv::NORM_INF), kRoundingTol);
+      EXPECT_GT(cv::norm(fused, camera_detail::sensor_pass(in, vig, still, ref_stats), cv::NORM_INF), 0.01)
+          << "the blur changes the mosaic";
+    }
+  }
+}
+
 TEST(MotionBlur, SpreadsAnImpulseEvenlyAlongThePath) {
   cv::Mat in(21, 101, CV_32FC3, cv::Scalar::all(0));
   in.col(50).setTo(cv::Scalar::all(1.0));
@@ -314,7 +346,7 @@ TEST(Golden, HashPerPreset) {
   const std::pair<const char*, std::uint64_t> golden[] = {
       {"ideal", 0x85c8e38bc4f023bdull},      {"normal", 0xa3694ac2ba24b2f5ull},
       {"green-cast", 0xf9a568a85978b46cull}, {"weak-light", 0xc52287c386ee4ffbull},
-      {"bright-light", 0xc1bcd3639264ad57ull}};
+      {"bright-light", 0xc9eaa93539d17b3eull}};
   const cv::Mat in = test::reference_radiance();
   for (const auto& [name, hash] : golden) {
     SCOPED_TRACE(name);

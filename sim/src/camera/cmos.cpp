@@ -296,8 +296,6 @@ cv::Mat CmosCamera::capture(const cv::Mat& radiance, double t, std::uint64_t fra
     du = motion.du_px * c.motion_blur.scale * time_scale;
     dv = motion.dv_px * c.motion_blur.scale * time_scale;
   }
-  const cv::Mat blurred = camera_detail::motion_blur(radiance, du, dv);
-
   if (s.vignette.size() != radiance.size())
     s.vignette = camera_detail::vignetting_map(c.vignetting, radiance.cols, radiance.rows);
 
@@ -314,8 +312,10 @@ cv::Mat CmosCamera::capture(const cv::Mat& radiance, double t, std::uint64_t fra
   p.adc_bits = c.adc.bits;
   p.noise_key = camera_detail::stream_key(s.seed, frame_index, camera_detail::Stream::kSensorNoise);
   p.poisson_key = camera_detail::stream_key(s.seed, frame_index, camera_detail::Stream::kPoissonUniform);
+  p.blur_du_px = du;
+  p.blur_dv_px = dv;
   RawStats stats;
-  const cv::Mat raw = camera_detail::sensor_pass(blurred, s.vignette, p, stats);
+  const cv::Mat raw = camera_detail::sensor_pass(radiance, s.vignette, p, stats);
 
   // White balance: gray-world or fixed gains, then scheduled gains blended in.
   std::array<double, 3> wb{1, 1, 1};

@@ -5,14 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
-// The per-row loops are written to auto-vectorise; on x86-64 GCC also builds an AVX2
-// copy of each and picks one at load time. Results are bit-identical either way: no
-// FMA contraction (ISO C++ mode) and no reassociation, so each element sees the same
-// IEEE operations.
+// The per-row loops are written to auto-vectorise; on x86-64 GCC also builds AVX-512
+// (x86-64-v4) and AVX2 copies of each and picks one at load time. Results are
+// bit-identical whichever runs: no FMA contraction (-ffp-contract=off on this file, see
+// sim/CMakeLists.txt) and no reassociation, so each element sees the same IEEE operations.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(LFSIM_NO_VECTOR_CLONES)
-#define LFSIM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#define LFSIM_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define LFSIM_VECTOR_CLONES
 #endif
@@ -50,18 +51,62 @@ cv::Mat vignetting_map(const VignettingStage& v, int width, int height) {
 
 namespace {
 
-// One weighted source sample of the blur: a row pointer, a column offset and a weight.
+// acc[i] (+)= ((w0 p0[i] + w1 p1[i]) + (w2 p2[i] + w3 p3[i])) for i in [0, n): four
+// weighted source rows per call (`=` on a row's first call, so acc needs no clearing);
+// four terms per pass over acc cut its load/store traffic.
+LFSIM_VECTOR_CLONES void accumulate4(float* __restrict acc, bool first, const float* __restrict p0,
+                                     const float* __restrict p1, const float* __restrict p2,
+                                     const float* __restrict p3, float w0, float w1, float w2, float w3, int n) {
+  if (first) {
+    for (int i = 0; i < n; ++i) acc[i] = ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
+  } else {
+    for (int i = 0; i < n; ++i) acc[i] += ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
+  }
+}
+
+// One weighted source sample of the blur, relative to the output pixel.
+struct BlurOffset {
+  int row, col;
+  float weight;
+};
+
+// The blur path as weighted (row, col) offsets; empty when the path is shorter than 1 px.
+// Taps at integer steps k along the major axis; tap k covers [k - 1/2, k + 1/2] of the
+// box [-len/2, len/2], so its weight is the overlap over len; each tap is two samples,
+// the linear interpolation across the minor axis.
+std::vector<BlurOffset> blur_offsets(double du_px, double dv_px) {
+  std::vector<BlurOffset> offsets;
+  const double len = std::max(std::abs(du_px), std::abs(dv_px));
+  if (len < 1.0) return offsets;
+  const bool major_x = std::abs(du_px) >= std::abs(dv_px);
+  const double minor_per_step = major_x ? dv_px / du_px : du_px / dv_px;
+  const int K = static_cast<int>(std::floor(len / 2 + 0.5));
+  for (int k = -K; k <= K; ++k) {
+    const double w = (std::min(k + 0.5, len / 2) - std::max(k - 0.5, -len / 2)) / len;
+    if (w <= 0) continue;
+    const double m = k * minor_per_step;
+    const double m0 = std::floor(m);
+    const double f = m - m0;
+    const float wt[2] = {static_cast<float>(w * (1 - f)), static_cast<float>(w * f)};
+    for (int j = 0; j < 2; ++j) {
+      if (wt[j] == 0.0f) continue;
+      const int minor = static_cast<int>(m0) + j;
+      offsets.push_back(major_x ? BlurOffset{minor, k, wt[j]} : BlurOffset{k, minor, wt[j]});
+    }
+  }
+  return offsets;
+}
+
+// One blur term of a 3-channel row: a source row, a column offset and a weight.
 struct Term {
   const float* row;
   int col;
   float weight;
 };
 
-// acc[i] (+)= sum over the 4 terms of weight * row[i + 3 col] over one row of 3-channel
-// floats (`=` on the first call for a row, so the row needs no clearing), with the
-// source column clamped to the image (replicated border). Four terms per call cut the
-// traffic on acc.
-LFSIM_VECTOR_CLONES void accumulate_terms(float* __restrict acc, bool first, const Term* t, int width) {
+// acc (+)= the 4 terms over one row of 3-channel floats, the source column clamped to
+// the image (replicated border).
+void accumulate_terms(float* acc, bool first, const Term* t, int width) {
   // Columns x with every x + col inside [0, width) need no clamping.
   int lo = 0, hi = width;
   for (int k = 0; k < 4; ++k) {
@@ -78,59 +123,20 @@ LFSIM_VECTOR_CLONES void accumulate_terms(float* __restrict acc, bool first, con
     }
   };
   for (int x = 0; x < lo; ++x) clamped(x);
-  const float* __restrict p0 = t[0].row + 3 * t[0].col;
-  const float* __restrict p1 = t[1].row + 3 * t[1].col;
-  const float* __restrict p2 = t[2].row + 3 * t[2].col;
-  const float* __restrict p3 = t[3].row + 3 * t[3].col;
-  const float w0 = t[0].weight, w1 = t[1].weight, w2 = t[2].weight, w3 = t[3].weight;
-  if (first) {
-    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] = ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
-  } else {
-    for (int i = 3 * lo; i < 3 * hi; ++i) acc[i] += ((0.0f + w0 * p0[i]) + w1 * p1[i]) + (w2 * p2[i] + w3 * p3[i]);
-  }
+  const int i0 = 3 * lo;
+  accumulate4(acc + i0, first, t[0].row + 3 * t[0].col + i0, t[1].row + 3 * t[1].col + i0,
+              t[2].row + 3 * t[2].col + i0, t[3].row + 3 * t[3].col + i0, t[0].weight, t[1].weight, t[2].weight,
+              t[3].weight, 3 * (hi - lo));
   for (int x = hi; x < width; ++x) clamped(x);
 }
 
 }  // namespace
 
 cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
-  const double len = std::max(std::abs(du_px), std::abs(dv_px));
-  if (len < 1.0) return src;
-  const bool major_x = std::abs(du_px) >= std::abs(dv_px);
-  const double minor_per_step = major_x ? dv_px / du_px : du_px / dv_px;
-  // Taps at integer steps k along the major axis; tap k covers [k - 1/2, k + 1/2] of the
-  // box [-len/2, len/2], so its weight is the overlap over len.
-  const int K = static_cast<int>(std::floor(len / 2 + 0.5));
-  struct Tap {
-    int major;
-    int minor0;
-    float w0, w1;  // weights of minor offsets minor0 and minor0 + 1
-  };
-  std::vector<Tap> taps;
-  for (int k = -K; k <= K; ++k) {
-    const double w = (std::min(k + 0.5, len / 2) - std::max(k - 0.5, -len / 2)) / len;
-    if (w <= 0) continue;
-    const double m = k * minor_per_step;
-    const double m0 = std::floor(m);
-    const double f = m - m0;
-    taps.push_back({k, static_cast<int>(m0), static_cast<float>(w * (1 - f)), static_cast<float>(w * f)});
-  }
-  const int w = src.cols, h = src.rows;
-  // Each tap is two weighted source samples (the minor-axis interpolation): as terms,
-  // a row offset, a column offset and a weight.
-  struct Offset {
-    int row, col;
-    float weight;
-  };
-  std::vector<Offset> offsets;
-  for (const Tap& t : taps)
-    for (int j = 0; j < 2; ++j) {
-      const float wt = j == 0 ? t.w0 : t.w1;
-      if (wt == 0.0f) continue;
-      if (major_x) offsets.push_back({t.minor0 + j, t.major, wt});
-      else offsets.push_back({t.major, t.minor0 + j, wt});
-    }
+  std::vector<BlurOffset> offsets = blur_offsets(du_px, dv_px);
+  if (offsets.empty()) return src;
   while (offsets.size() % 4) offsets.push_back({0, 0, 0.0f});
+  const int w = src.cols, h = src.rows;
   cv::Mat out(h, w, CV_32FC3);
   std::vector<Term> terms(offsets.size());
   for (int y = 0; y < h; ++y) {
@@ -141,6 +147,133 @@ cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
   }
   return out;
 }
+
+namespace {
+
+// Motion blur fused with the colour response, on the mosaic. Both are linear, so the
+// blur of each site's own filter response, sum_t w_t (M_c . rgb)(x + d_t), equals the
+// response M_c . blur(rgb) of the blurred image (the float sums differ only in rounding,
+// a few 1e-7 relative); and each site needs one channel, not three, so the blur does a
+// third of the work of blurring R, G and B. Rows of the three responses P_c are computed
+// once per source row (a ring of the rows the path spans), padded by replicated columns
+// so that no term needs clamping, and split into even and odd columns: along an output
+// row the sites alternate between two filter colours, and split planes turn each term
+// into one contiguous load per site parity.
+class MosaicBlur {
+ public:
+  MosaicBlur(const cv::Mat& rgb, const std::array<float, 9>& m, std::vector<BlurOffset> offsets)
+      : rgb_(rgb), m_(m), offsets_(std::move(offsets)), w_(rgb.cols), h_(rgb.rows) {
+    int max_col = 0, min_row = 0, max_row = 0;
+    for (const BlurOffset& o : offsets_) {
+      max_col = std::max(max_col, std::abs(o.col));
+      min_row = std::min(min_row, o.row);
+      max_row = std::max(max_row, o.row);
+    }
+    pad_ = max_col + (max_col & 1);  // even, so a padded column keeps the parity of its site
+    half_ = (w_ + 1) / 2 + pad_;     // covers column (w-1)/2 + pad of either parity
+    slots_ = max_row - min_row + 1;  // distinct source rows one output row can touch
+    planes_.assign(static_cast<std::size_t>(slots_) * 6 * static_cast<std::size_t>(half_), 0.0f);
+    slot_row_.assign(static_cast<std::size_t>(slots_), -1);
+    full_.resize(6 * static_cast<std::size_t>(half_));
+    acc_even_.resize(static_cast<std::size_t>(half_));
+    acc_odd_.resize(static_cast<std::size_t>(half_));
+    while (offsets_.size() % 4) offsets_.push_back({0, 0, 0.0f});
+    terms_even_.resize(offsets_.size());
+    terms_odd_.resize(offsets_.size());
+  }
+
+  // s[x] = sum_t w_t P_c(x)(y + row_t, x + col_t) for the row's sites, c(x) the RGGB
+  // colour of site (x, y); rows and columns outside the image replicate the border.
+  void row(int y, float* s) {
+    // Even rows R G R G, odd rows G B G B: the colours of even and odd sites.
+    const int c_even = (y & 1) ? 1 : 0, c_odd = (y & 1) ? 2 : 1;
+    for (std::size_t i = 0; i < offsets_.size(); ++i) {
+      const BlurOffset& o = offsets_[i];
+      const int r = std::clamp(y + o.row, 0, h_ - 1);
+      // Site x = 2j + q reads padded column X = 2j + q + pad + col: plane parity X & 1,
+      // index X >> 1 (pad + col >= 0 since pad >= |col|).
+      const int shift = pad_ + o.col;
+      terms_even_[i] = plane(r, c_even, shift & 1) + (shift >> 1);
+      terms_odd_[i] = plane(r, c_odd, (shift + 1) & 1) + ((shift + 1) >> 1);
+    }
+    const int n_even = (w_ + 1) / 2, n_odd = w_ / 2;
+    for (std::size_t i = 0; i < offsets_.size(); i += 4) {
+      const float w0 = offsets_[i].weight, w1 = offsets_[i + 1].weight, w2 = offsets_[i + 2].weight,
+                  w3 = offsets_[i + 3].weight;
+      accumulate4(acc_even_.data(), i == 0, terms_even_[i], terms_even_[i + 1], terms_even_[i + 2],
+                  terms_even_[i + 3], w0, w1, w2, w3, n_even);
+      accumulate4(acc_odd_.data(), i == 0, terms_odd_[i], terms_odd_[i + 1], terms_odd_[i + 2], terms_odd_[i + 3],
+                  w0, w1, w2, w3, n_odd);
+    }
+    interleave(s, acc_even_.data(), acc_odd_.data(), w_);
+  }
+
+ private:
+  // Split plane (colour c, column parity q) of source row r, computed on first use.
+  const float* plane(int r, int c, int q) {
+    const int slot = r % slots_;
+    float* base = planes_.data() + static_cast<std::size_t>(slot) * 6 * static_cast<std::size_t>(half_);
+    if (slot_row_[static_cast<std::size_t>(slot)] != r) {
+      compute(r, base);
+      slot_row_[static_cast<std::size_t>(slot)] = r;
+    }
+    return base + static_cast<std::size_t>(2 * c + q) * static_cast<std::size_t>(half_);
+  }
+
+  void compute(int r, float* base) {
+    const int n = 2 * half_;
+    float* full[3];
+    for (int c = 0; c < 3; ++c) full[c] = full_.data() + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+    response_rows(full[0] + pad_, full[1] + pad_, full[2] + pad_, rgb_.ptr<float>(r), m_, w_);
+    for (int c = 0; c < 3; ++c) {
+      float* f = full[c];
+      std::fill(f, f + pad_, f[pad_]);
+      std::fill(f + pad_ + w_, f + n, f[pad_ + w_ - 1]);
+      split_row(base + static_cast<std::size_t>(2 * c) * static_cast<std::size_t>(half_),
+                base + static_cast<std::size_t>(2 * c + 1) * static_cast<std::size_t>(half_), f, half_);
+    }
+  }
+
+  // The three filter responses M_c . rgb of one row, read once.
+  static LFSIM_VECTOR_CLONES void response_rows(float* __restrict pr, float* __restrict pg, float* __restrict pb,
+                                                const float* __restrict rgb, const std::array<float, 9>& m, int w) {
+    const float m0 = m[0], m1 = m[1], m2 = m[2], m3 = m[3], m4 = m[4], m5 = m[5], m6 = m[6], m7 = m[7], m8 = m[8];
+    for (int i = 0; i < w; ++i) {
+      const float r = rgb[3 * i], g = rgb[3 * i + 1], b = rgb[3 * i + 2];
+      pr[i] = m0 * r + m1 * g + m2 * b;
+      pg[i] = m3 * r + m4 * g + m5 * b;
+      pb[i] = m6 * r + m7 * g + m8 * b;
+    }
+  }
+  static LFSIM_VECTOR_CLONES void split_row(float* __restrict even, float* __restrict odd, const float* __restrict in,
+                                            int n) {
+    for (int j = 0; j < n; ++j) {
+      even[j] = in[2 * j];
+      odd[j] = in[2 * j + 1];
+    }
+  }
+  static LFSIM_VECTOR_CLONES void interleave(float* __restrict s, const float* __restrict even,
+                                             const float* __restrict odd, int w) {
+    for (int j = 0; j < w / 2; ++j) {
+      s[2 * j] = even[j];
+      s[2 * j + 1] = odd[j];
+    }
+    if (w & 1) s[w - 1] = even[w / 2];
+  }
+
+  const cv::Mat& rgb_;
+  std::array<float, 9> m_;
+  std::vector<BlurOffset> offsets_;
+  int w_, h_;
+  int pad_ = 0, half_ = 0, slots_ = 1;
+  std::vector<float> planes_;  // slots x (R even, R odd, G even, G odd, B even, B odd) x half
+  std::vector<int> slot_row_;  // the source row each slot holds, -1 for none
+  std::vector<float> full_;    // the padded R, G, B response rows before the split
+  std::vector<float> acc_even_, acc_odd_;
+  std::vector<const float*> terms_even_, terms_odd_;
+};
+
+}  // namespace
 
 namespace {
 
@@ -174,6 +307,11 @@ struct SensorRow {
 LFSIM_VECTOR_CLONES void row_signal(float* s, const float* rgb, const float* vig, const float* cr,
                                     const float* cg, const float* cb, int n) {
   for (int i = 0; i < n; ++i) s[i] = vig[i] * (cr[i] * rgb[3 * i] + cg[i] * rgb[3 * i + 1] + cb[i] * rgb[3 * i + 2]);
+}
+
+// s[i] = V(i) * s[i]: vignetting after the blur (the lens darkens the blurred image).
+LFSIM_VECTOR_CLONES void scale_row(float* __restrict s, const float* __restrict vig, int n) {
+  for (int i = 0; i < n; ++i) s[i] = vig[i] * s[i];
 }
 
 // Without a colour filter array: three samples per pixel, s[3i + c] = V(i) (M_c . rgb_i).
@@ -248,8 +386,8 @@ double strided_sum(const float* p, int n) {
 
 }  // namespace
 
-cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorParams& p, RawStats& stats) {
-  const int w = rgb.cols, h = rgb.rows;
+cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats) {
+  const int w = radiance.cols, h = radiance.rows;
   const float levels = static_cast<float>((1 << p.adc_bits) - 1);
   const SensorRow row_params{p, GaussianTable::instance().edges(), p.noise_key, p.poisson_key, levels, 1.0f / levels};
   stats = {};
@@ -267,6 +405,12 @@ cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorPar
         coef[parity][k][static_cast<std::size_t>(i)] = m[static_cast<std::size_t>(3 * colour + k)];
       }
     }
+  // Motion blur: on the mosaic, fused with the colour response (MosaicBlur); without a
+  // colour filter every channel is sampled, so the RGB image itself is blurred.
+  std::vector<BlurOffset> blur = blur_offsets(p.blur_du_px, p.blur_dv_px);
+  const cv::Mat rgb = !p.bayer && !blur.empty() ? motion_blur(radiance, p.blur_du_px, p.blur_dv_px) : radiance;
+  std::optional<MosaicBlur> mosaic_blur;
+  if (p.bayer && !blur.empty()) mosaic_blur.emplace(rgb, m, std::move(blur));
   std::vector<float> zbuf(static_cast<std::size_t>(n)), sigbuf(static_cast<std::size_t>(n));
   std::vector<std::uint32_t> hbuf(static_cast<std::size_t>(n));
 
@@ -276,7 +420,10 @@ cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorPar
     const float* vig = vignette.ptr<float>(y);
     float* out = p.bayer ? raw.ptr<float>(y + 1) + 1 : raw.ptr<float>(y);
     const auto& c = coef[y & 1];
-    if (p.bayer) {
+    if (mosaic_blur) {
+      mosaic_blur->row(y, out);
+      scale_row(out, vig, w);
+    } else if (p.bayer) {
       row_signal(out, in, vig, c[0].data(), c[1].data(), c[2].data(), w);
     } else {
       row_signal3(out, in, vig, m, w);
@@ -347,11 +494,13 @@ LFSIM_VECTOR_CLONES void demosaic_row(const float* __restrict c, std::ptrdiff_t 
   }
 }
 
-// rgb' = A rgb, then tone-table indices round(clamp(v, 0, 1) * kToneSize), written in
-// B, G, R order. `stride` is the distance between consecutive pixels in r/g/b.
+// rgb' = A rgb, then tone-table indices round(clamp(v, 0, 1) * kToneSize), one plane per
+// channel (planar stores keep the loop free of interleaving shuffles; the scalar table
+// lookup interleaves for free). `stride` is the distance between consecutive pixels in r/g/b.
 template <int stride>
 LFSIM_VECTOR_CLONES void colour_row(const float* __restrict r, const float* __restrict g, const float* __restrict b,
-                                    int w, const std::array<float, 9>& a, std::uint16_t* __restrict idx) {
+                                    int w, const std::array<float, 9>& a, std::uint16_t* __restrict ir,
+                                    std::uint16_t* __restrict ig, std::uint16_t* __restrict ib) {
   const float n = static_cast<float>(kToneSize);
   const float a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5], a6 = a[6], a7 = a[7], a8 = a[8];
   for (int x = 0; x < w; ++x) {
@@ -359,14 +508,22 @@ LFSIM_VECTOR_CLONES void colour_row(const float* __restrict r, const float* __re
     const float ro = a0 * rv + a1 * gv + a2 * bv;
     const float go = a3 * rv + a4 * gv + a5 * bv;
     const float bo = a6 * rv + a7 * gv + a8 * bv;
-    idx[3 * x + 0] = static_cast<std::uint16_t>(static_cast<int>(unit(bo) * n + 0.5f));
-    idx[3 * x + 1] = static_cast<std::uint16_t>(static_cast<int>(unit(go) * n + 0.5f));
-    idx[3 * x + 2] = static_cast<std::uint16_t>(static_cast<int>(unit(ro) * n + 0.5f));
+    ir[x] = static_cast<std::uint16_t>(static_cast<int>(unit(ro) * n + 0.5f));
+    ig[x] = static_cast<std::uint16_t>(static_cast<int>(unit(go) * n + 0.5f));
+    ib[x] = static_cast<std::uint16_t>(static_cast<int>(unit(bo) * n + 0.5f));
   }
 }
 
-void tone_row(const std::uint16_t* __restrict idx, int n, const std::uint8_t* lut, std::uint8_t* out) {
-  for (int i = 0; i < n; ++i) out[i] = lut[idx[i]];
+// 8-bit B, G, R from the planar indices. Byte lookups do not vectorise (no byte gather);
+// the loop is one load of each index, one table load and one store per channel.
+void tone_row(const std::uint16_t* __restrict ir, const std::uint16_t* __restrict ig,
+              const std::uint16_t* __restrict ib, int w, const std::uint8_t* __restrict lut,
+              std::uint8_t* __restrict out) {
+  for (int x = 0; x < w; ++x) {
+    out[3 * x + 0] = lut[ib[x]];
+    out[3 * x + 1] = lut[ig[x]];
+    out[3 * x + 2] = lut[ir[x]];
+  }
 }
 
 }  // namespace
@@ -379,15 +536,18 @@ cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const st
   float* g = r + width;
   float* b = g + width;
   std::vector<std::uint16_t> idx(3 * static_cast<std::size_t>(width));
+  std::uint16_t* ir = idx.data();
+  std::uint16_t* ig = ir + width;
+  std::uint16_t* ib = ig + width;
   for (int y = 0; y < height; ++y) {
     if (bayer) {
       demosaic_row(raw.ptr<float>(y + 1) + 1, raw.cols, (y & 1) != 0, width, r, g, b);
-      colour_row<1>(r, g, b, width, colour, idx.data());
+      colour_row<1>(r, g, b, width, colour, ir, ig, ib);
     } else {
       const float* in = raw.ptr<float>(y);
-      colour_row<3>(in, in + 1, in + 2, width, colour, idx.data());
+      colour_row<3>(in, in + 1, in + 2, width, colour, ir, ig, ib);
     }
-    tone_row(idx.data(), 3 * width, tone.data(), out.ptr<std::uint8_t>(y));
+    tone_row(ir, ig, ib, width, tone.data(), out.ptr<std::uint8_t>(y));
   }
   return out;
 }

@@ -36,6 +36,8 @@ struct SensorParams {
   int adc_bits = 10;
   StreamKey noise_key;    // stream_key(seed, frame, kSensorNoise): the Gaussian draws
   StreamKey poisson_key;  // stream_key(seed, frame, kPoissonUniform): exact small-mean Poisson
+  double blur_du_px = 0;  // image motion during this exposure (px; motion_blur's du, dv);
+  double blur_dv_px = 0;  // a path shorter than 1 px is not blurred
 };
 
 // Sums of the raw samples per colour channel (after gain and ADC), for gray-world white
@@ -46,12 +48,13 @@ struct RawStats {
   double mean(int c) const { return count[static_cast<std::size_t>(c)] > 0 ? sum[static_cast<std::size_t>(c)] / count[static_cast<std::size_t>(c)] : 0.0; }
 };
 
-// Exposure, vignetting, colour response, mosaic, noise, saturation, gain and ADC in one
-// pass. `rgb`: CV_32FC3 linear R,G,B. `vignette`: CV_32FC1 of the same size.
+// Motion blur, exposure, vignetting, colour response, mosaic, noise, saturation, gain and
+// ADC in one pass. `radiance`: CV_32FC3 linear R,G,B (not yet blurred). `vignette`:
+// CV_32FC1 of the same size.
 // Output, in units of full scale: Bayer on, a CV_32FC1 mosaic padded by one pixel on
 // every side (border mirrored, BORDER_REFLECT_101, which keeps each site's colour);
 // Bayer off, a CV_32FC3 R,G,B image.
-cv::Mat sensor_pass(const cv::Mat& rgb, const cv::Mat& vignette, const SensorParams& p, RawStats& stats);
+cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats);
 
 // Tone curve as a table over [0, 1]: index round(v * kToneSize) -> 8-bit code.
 constexpr int kToneSize = 16384;
