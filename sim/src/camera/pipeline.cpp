@@ -481,16 +481,32 @@ LFSIM_VECTOR_CLONES void demosaic_row(const float* __restrict c, std::ptrdiff_t 
   // Even rows R G R G: R sites at even x; odd rows G B G B: B sites at odd x.
   float* __restrict same = odd_row ? b : r;   // the row's own non-green colour
   float* __restrict other = odd_row ? r : b;  // the colour of the rows above and below
-  const int first_rb = odd_row ? 1 : 0;
-  for (int x = first_rb; x < w; x += 2) {
+  // One loop over site pairs (x, x + 1), so that each plane gets contiguous stores (two
+  // loops of stride 2 would leave every other element of each store to the other loop).
+  // Even rows pair (R, G) sites, odd rows (G, B): the pair starts at the row's
+  // non-green site in even rows and at its green site in odd rows.
+  const auto rb_site = [&](int x) {
     same[x] = c[x];
     g[x] = 0.25f * (up[x] + dn[x] + c[x - 1] + c[x + 1]);
     other[x] = 0.25f * (up[x - 1] + up[x + 1] + dn[x - 1] + dn[x + 1]);
-  }
-  for (int x = 1 - first_rb; x < w; x += 2) {
+  };
+  const auto g_site = [&](int x) {
     g[x] = c[x];
     same[x] = 0.5f * (c[x - 1] + c[x + 1]);
     other[x] = 0.5f * (up[x] + dn[x]);
+  };
+  if (!odd_row) {
+    for (int x = 0; x + 1 < w; x += 2) {
+      rb_site(x);
+      g_site(x + 1);
+    }
+    if (w & 1) rb_site(w - 1);
+  } else {
+    for (int x = 0; x + 1 < w; x += 2) {
+      g_site(x);
+      rb_site(x + 1);
+    }
+    if (w & 1) g_site(w - 1);
   }
 }
 
