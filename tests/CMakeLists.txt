@@ -18,12 +18,7 @@ foreach(area vision sim render camera control loop)
     target_include_directories(lfsim_${area}_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
     target_link_libraries(lfsim_${area}_tests PRIVATE yaml-cpp)
   endif()
-  # Closed-loop cases run whole scenes: labelled slow, left out of the sanitizer pass.
-  set(labels ${area})
-  if(area STREQUAL "loop")
-    list(APPEND labels slow)
-  endif()
-  gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
 endforeach()
 
 # The camera tests also reach single pipeline stages and the `cmos:` section parser,

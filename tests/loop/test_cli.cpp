@@ -21,8 +21,10 @@ struct Result {
   std::string out;  // stdout and stderr together
 };
 
-Result lfsim(const std::string& args) {
-  const std::string cmd = std::string(LFSIM_CLI) + " " + args + " 2>&1";
+// `with_stderr` merges stderr into `out`; JSON output is read from stdout alone
+// (sanitizer builds print their own statistics on stderr at exit).
+Result lfsim(const std::string& args, bool with_stderr = true) {
+  const std::string cmd = std::string(LFSIM_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   Result r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -49,7 +51,7 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, RunWritesEveryOutputAndPrintsMetrics) {
-  const Result r = lfsim("run --duration 4 --json --video --out " + path("out") + kSmall);
+  const Result r = lfsim("run --duration 4 --json --video --out " + path("out") + kSmall, false);
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json m = nlohmann::json::parse(r.out);
   for (const char* key : {"frames", "sim_seconds", "wall_seconds", "realtime_factor", "detection_rate",
@@ -101,7 +103,8 @@ TEST_F(Cli, BadInputIsOneLineAndExitTwo) {
 }
 
 TEST_F(Cli, CalibrateSimWritesALoadableCalibration) {
-  const Result r = lfsim("calibrate-sim --json --out " + path("cal.json") + " --plot " + path("fig.png") + kSmall);
+  const Result r =
+      lfsim("calibrate-sim --json --out " + path("cal.json") + " --plot " + path("fig.png") + kSmall, false);
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["points"].size(), 10u);
