@@ -1,6 +1,8 @@
 // The Box2D world behind lfsim::sim::World (see world.hpp for the robot model).
 #include "lfsim/sim/world.hpp"
 
+#include "lfsim/sim/geometry.hpp"
+
 #include <box2d/box2d.h>
 
 #include <algorithm>
@@ -336,11 +338,10 @@ WheelSpeeds World::commanded_speeds(RobotId id) const {
   return impl_->robots[static_cast<std::size_t>(id)].command;
 }
 
+// The geometry of the mounts is written once, in lfsim/sim/geometry.hpp, and shared
+// with the renderer so that ground truth and image agree by construction.
 Eigen::Vector3d World::identifier_world() const {
-  const Robot& l = impl_->robots[0];
-  const Pose2 p = impl_->pose(l);
-  const double back = 0.5 * l.cfg.footprint[0] + l.cfg.identifier.back_offset_m;
-  return {p.x - back * std::cos(p.theta), p.y - back * std::sin(p.theta), l.cfg.identifier.centre_height_m};
+  return identifier_centre_world(pose(RobotId::leader), impl_->robots[0].cfg);
 }
 
 Eigen::Vector3d World::identifier_follower() const {
@@ -365,15 +366,7 @@ Eigen::Isometry3d World::T_world_identifier() const {
 Eigen::Isometry3d World::T_follower_camera() const { return camera_in_follower(impl_->robots[1].cfg.camera); }
 
 Eigen::Isometry3d World::T_world_camera() const {
-  const Robot& f = impl_->robots[1];
-  const Pose2 p = impl_->pose(f);
-  // F's origin lies on the floor below the follower's front-edge centre; its Y axis
-  // points along the heading, so W <- F is a yaw of theta - pi/2.
-  Eigen::Isometry3d T_world_follower = Eigen::Isometry3d::Identity();
-  T_world_follower.linear() = Eigen::AngleAxisd(p.theta - 0.5 * M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const double front = 0.5 * f.cfg.footprint[0];
-  T_world_follower.translation() = Eigen::Vector3d(p.x + front * std::cos(p.theta), p.y + front * std::sin(p.theta), 0.0);
-  return T_world_follower * camera_in_follower(f.cfg.camera);
+  return camera_pose_world(pose(RobotId::follower), impl_->robots[1].cfg);
 }
 
 GroundTruth World::truth() const {
