@@ -1,5 +1,6 @@
 // Unit tests of the strict scene reader (sim/src/scene/yaml_reader.hpp).
 #include "scene/yaml_reader.hpp"
+#include "sim_test_util.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -19,17 +20,7 @@ Reader reader(const std::string& text, YAML::Node* keep = nullptr) {
   return Reader(n, std::make_shared<const std::string>("f.yaml"), "");
 }
 
-// Runs `f`, expects std::invalid_argument, returns its message.
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no std::invalid_argument thrown";
-  return "";
-}
+using test::error_of;
 
 TEST(Range, ContainsAndDescribe) {
   EXPECT_TRUE(Range::positive().contains(1e-9));
