@@ -4,6 +4,7 @@
 // that samples can be made in any order, on any thread, in any run shard.
 //
 #include "lfsim/sim/dataset/source.hpp"
+#include "dataset/splitmix.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
@@ -15,13 +16,7 @@
 namespace lfsim::sim::dataset {
 namespace {
 
-// splitmix64: stream k of sample i is mix(key(seed, i) + k), independent of other samples.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+// Stream k of sample i is mix(key(seed, i) + k) (splitmix.hpp).
 
 class Draw {
  public:

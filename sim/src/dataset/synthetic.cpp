@@ -1,4 +1,5 @@
 #include "lfsim/sim/dataset/synthetic.hpp"
+#include "dataset/splitmix.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,15 +8,6 @@
 
 namespace lfsim::sim::dataset {
 namespace {
-
-// splitmix64 (Steele, Lea, Flood 2014): a counter-based generator, so that any pixel of
-// any sample can be drawn without drawing the ones before it.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 double unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
