@@ -196,6 +196,29 @@ TEST(Image, LightingScheduleScalesRadiance) {
   EXPECT_NEAR(p6[2] / p0[2], c.z(), 1e-4);
 }
 
+// The colour buffer is never cleared (the renderer's black enclosure covers every
+// pixel instead): an image must not depend on what the frame before it drew. A small
+// arena without walls, seen up to its edge and beyond; the leader fills the view in the
+// first frame and is gone in the second.
+TEST(Image, NoPixelKeepsThePreviousFrame) {
+  Scene s = test::small_scene(160, 120);
+  s.world.walls = false;
+  s.world.size = {3.0, 3.0};
+  s.follower.start = {0.6, 0.0, 0.0};  // 0.9 m from the arena's edge, looking out
+  Renderer used(s), fresh(s);
+  const RenderState near{0.0, {1.0, 0.0, 0.0}, s.follower.start};
+  const RenderState gone{0.0, {-1.2, 1.2, 0.0}, s.follower.start};
+  const cv::Mat first = used.render(near).radiance.clone();
+  const cv::Mat second = used.render(gone).radiance.clone();
+  const cv::Mat expected = fresh.render(gone).radiance.clone();
+  EXPECT_GT(cv::norm(first, second, cv::NORM_INF), 0.05);  // the leader did cover pixels
+  EXPECT_EQ(test::fnv1a(second), test::fnv1a(expected));
+  // Above the horizon and beyond the arena's floor: radiance 0, whatever the light.
+  EXPECT_EQ(second.at<cv::Vec3f>(0, 80), cv::Vec3f(0, 0, 0));
+  EXPECT_EQ(second.at<cv::Vec3f>(55, 80), cv::Vec3f(0, 0, 0));
+  EXPECT_GT(second.at<cv::Vec3f>(119, 80)[1], 0.01f);  // the floor at the bottom row
+}
+
 // Determinism: llvmpipe's results depend only on the Mesa/LLVM build and the CPU's
 // vector width, so two renders in one process give the same bytes, and the golden hash
 // below holds for the renderer string it names (Debian 12's Mesa 22.3.6, LLVM 15).

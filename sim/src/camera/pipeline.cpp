@@ -349,6 +349,10 @@ LFSIM_VECTOR_CLONES void row_sensor(float* s, float* sig, float* z, std::uint32_
     if (n_small > 0) {
       for (int i = 0; i < n; ++i) {
         if (sig[i] >= small) continue;
+        if (sig[i] == 0.0f) {  // Poisson(0) is 0: no draw (black background, blocked light)
+          s[i] = (0.0f + p.read_noise_e * z[i]) * inv_fw;
+          continue;
+        }
         const std::uint32_t u = counter_hash(r.poisson_key, first + static_cast<std::uint32_t>(i));
         const float electrons = static_cast<float>(poisson_inversion(sig[i], u));
         s[i] = (electrons + p.read_noise_e * z[i]) * inv_fw;

@@ -35,6 +35,9 @@ class OsMesaContext final : public GlContext {
   OsMesaContext& operator=(const OsMesaContext&) = delete;
 
   void make_current() override {
+    // Binding again costs a framebuffer validation; one renderer per thread is the
+    // common case.
+    if (OSMesaGetCurrentContext() == ctx_) return;
     // The window-system buffer is a dummy: all drawing goes to framebuffer objects.
     if (OSMesaMakeCurrent(ctx_, dummy_.data(), GL_UNSIGNED_BYTE, kDummy, kDummy) == 0) {
       throw std::runtime_error("OSMesa: OSMesaMakeCurrent failed");

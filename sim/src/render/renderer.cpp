@@ -24,7 +24,9 @@ using render::Pattern;
 namespace {
 
 constexpr double kNear = 0.01;  // m, near clip plane
-constexpr double kFar = 100.0;  // m, far clip plane
+// The enclosure (build_enclosure) is a box of half-width max(kEnclosureMin, 4 x the
+// arena's larger side) around the arena; the far plane lies beyond its corners.
+constexpr double kEnclosureMin = 40.0;  // m
 // The identifier's block colours (linear albedo): saturated enough to pass the paper's
 // 1.15 x luma test under any plausible white balance.
 const Eigen::Vector3d kIdRed(0.70, 0.04, 0.04);
@@ -48,16 +50,44 @@ Surface material(const sim::Material& m) { return {rgb(m.colour), pattern_of(m.p
 // The pinhole projection as a GL clip transform on OpenCV camera coordinates
 // (docs/rendering.md): x_ndc = 2 (u + 1/2) / W - 1 with u = fx x/z + cx, likewise y
 // with v; image row v = 0 lands on GL window row 0, which glReadPixels returns first.
-Eigen::Matrix4d gl_projection(double fx, double fy, double cx, double cy, int w, int h) {
+Eigen::Matrix4d gl_projection(double fx, double fy, double cx, double cy, int w, int h, double far) {
   Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
   P(0, 0) = 2.0 * fx / w;
   P(0, 2) = 2.0 * (cx + 0.5) / w - 1.0;
   P(1, 1) = 2.0 * fy / h;
   P(1, 2) = 2.0 * (cy + 0.5) / h - 1.0;
-  P(2, 2) = (kFar + kNear) / (kFar - kNear);
-  P(2, 3) = -2.0 * kFar * kNear / (kFar - kNear);
+  P(2, 2) = (far + kNear) / (far - kNear);
+  P(2, 3) = -2.0 * far * kNear / (far - kNear);
   P(3, 2) = 1.0;
   return P;
+}
+
+double enclosure_half_width(const WorldConfig& w) { return std::max(kEnclosureMin, 4.0 * std::max(w.size[0], w.size[1])); }
+
+// The background: a closed black box around the arena, so that every view ray hits a
+// surface and the colour buffer needs no clear (llvmpipe clears 12-byte RGB32F pixels
+// one memcpy at a time, Mesa's generic util_fill_rect: 0.4 ms per 640x480 frame, and a
+// full-screen background quad costs as much in depth tests). Its floor is a frame
+// around the arena's floor (overlapping it by 1 cm, 1 mm below it), so the two share
+// almost no pixels: the box costs only the pixels that show it. Black (albedo 0),
+// whatever the light: what no scene surface covers renders as radiance 0.
+void build_enclosure(Mesh& m, const WorldConfig& w) {
+  const Surface black{Eigen::Vector3d::Zero(), Pattern::plain, 1.0};
+  constexpr double kOverlap = 0.01, kBelow = 0.001;  // m
+  const double hx = 0.5 * w.size[0] - kOverlap, hy = 0.5 * w.size[1] - kOverlap;
+  const double H = enclosure_half_width(w), z = -kBelow, top = H;
+  // The floor frame: four trapezoids from the arena's edge out to the box's base.
+  const std::array<Eigen::Vector3d, 4> in{Eigen::Vector3d(-hx, -hy, z), Eigen::Vector3d(hx, -hy, z),
+                                          Eigen::Vector3d(hx, hy, z), Eigen::Vector3d(-hx, hy, z)};
+  const std::array<Eigen::Vector3d, 4> out{Eigen::Vector3d(-H, -H, z), Eigen::Vector3d(H, -H, z),
+                                           Eigen::Vector3d(H, H, z), Eigen::Vector3d(-H, H, z)};
+  const Eigen::Vector3d up(0, 0, top - z);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::size_t j = (i + 1) % 4;
+    m.quad(in[i], in[j], out[j], out[i], black);
+    m.quad(out[i], out[j], out[j] + up, out[i] + up, black);  // side wall
+  }
+  m.quad(out[0] + up, out[1] + up, out[2] + up, out[3] + up, black);  // ceiling
 }
 
 Mesh build_static(const Scene& s) {
@@ -122,6 +152,7 @@ Mesh build_static(const Scene& s) {
                                   "' unknown (allowed box, sphere, plate)");
     }
   }
+  build_enclosure(m, w);
   return m;
 }
 
@@ -269,6 +300,7 @@ struct Renderer::Impl {
   Scene scene;
   Intrinsics out;        // the output image's intrinsics
   int ss = 1;            // supersample factor
+  double far = 0.0;      // m, far clip plane: beyond every corner of the enclosure
   // The undistorted pinhole render, in output-resolution pixels: render pixel
   // (u - ou, v - ov) is output pinhole coordinate (u, v). ou = ov = 0 without distortion.
   int rw = 0, rh = 0;
@@ -459,6 +491,7 @@ Renderer::Renderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   m.scene = scene;
   m.out = resolve_intrinsics(scene.camera);
   m.ss = scene.camera.supersample;
+  m.far = 4.0 * enclosure_half_width(scene.world);
   if (m.ss < 1 || m.ss > 4) throw std::invalid_argument("camera.supersample: must be in 1..4");
   const int ms = scene.camera.msaa_samples;
   if (ms != 1 && ms != 2 && ms != 4) throw std::invalid_argument("camera.msaa_samples: allowed 1, 2, 4");
@@ -511,7 +544,8 @@ const RenderOutput& Renderer::render(const RenderState& st) {
   const Eigen::Isometry3d T_world_camera = camera_pose_world(st.follower, m.scene.follower);
   const double s = m.ss;
   const Eigen::Matrix4d P = gl_projection(s * m.out.fx, s * m.out.fy, s * (m.out.cx - m.ou + 0.5) - 0.5,
-                                          s * (m.out.cy - m.ov + 0.5) - 0.5, m.rw * m.ss, m.rh * m.ss);
+                                          s * (m.out.cy - m.ov + 0.5) - 0.5, m.rw * m.ss, m.rh * m.ss,
+                                          m.far);
   const Eigen::Matrix4f clip = to_gl(P * T_world_camera.inverse().matrix());
   const Eigen::Vector3f cam = T_world_camera.translation().cast<float>();
 
@@ -532,8 +566,7 @@ const RenderOutput& Renderer::render(const RenderState& st) {
   };
 
   m.target->bind_colour();
-  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glClear(GL_DEPTH_BUFFER_BIT);  // no colour clear: the enclosure covers every pixel
   use_colour(m.colour[0]);
   draw(m.colour[0], m.leader_mesh, model);
   for (std::size_t p = 0; p < m.world_mesh.size(); ++p) {
