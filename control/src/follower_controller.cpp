@@ -14,6 +14,13 @@ constexpr double kDegToRad = M_PI / 180.0;
 // abeam the pivot. Closer than this to that line the law rotates in place instead.
 constexpr double kMinAheadOfPivotM = 0.05;
 
+// Below this bearing rate (rad/s) the identifier is taken as not swinging: the filter's
+// velocity noise on a still leader at 0.6 m is a few hundredths of a rad/s.
+constexpr double kMinSwingRadPerS = 0.1;
+// An identifier that leaves the view across its edge is lost within a few frames of
+// reaching it: extrapolated this far (s) from the last update, it is beyond the edge.
+constexpr double kExitHorizonS = 0.25;
+
 void require(bool ok, const std::string& key, double value, const std::string& allowed) {
   if (!ok) {
     throw std::invalid_argument("controller." + key + " = " + std::to_string(value) + " (allowed " +
@@ -57,6 +64,8 @@ void validate(const sim::ControllerConfig& c) {
   require(nonneg(c.feedforward) && c.feedforward <= 1.0, "feedforward", c.feedforward, "0..1");
   require(pos(c.search_omega) && c.search_omega <= c.max_omega, "search_omega", c.search_omega,
           "> 0 and <= max_omega rad/s");
+  require(std::isfinite(c.search_sweep_deg) && c.search_sweep_deg >= 1.0 && c.search_sweep_deg <= 360.0,
+          "search_sweep_deg", c.search_sweep_deg, "1..360 deg");
   require(nonneg(c.miss_tolerance_s), "miss_tolerance_s", c.miss_tolerance_s, ">= 0 s");
   require(nonneg(c.coast_s) && c.coast_s >= c.miss_tolerance_s, "coast_s", c.coast_s,
           ">= miss_tolerance_s");
@@ -99,7 +108,35 @@ void FollowerController::reset() {
   started_ = false;
   t_prev_ = 0.0;
   last_seen_bearing_ = 0.0;
+  last_seen_swing_ = 0.0;
+  last_seen_p_.setZero();
+  last_seen_v_.setZero();
   last_seen_static_.setZero();
+  search_turned_ = 0.0;
+  search_reversed_ = false;
+}
+
+void FollowerController::set_field_of_view(double half_fov_rad) {
+  if (!std::isfinite(half_fov_rad) || half_fov_rad < 0.0 || half_fov_rad >= M_PI) {
+    throw std::invalid_argument("FollowerController::set_field_of_view: " + std::to_string(half_fov_rad) +
+                                " rad (allowed 0 <= half angle < pi)");
+  }
+  half_fov_rad_ = half_fov_rad;
+}
+
+// The side to search (+1 left, -1 right). Extrapolated over kExitHorizonS from the last
+// accepted update, a leader that was leaving the view is beyond its edge: search that
+// way. One that vanished well inside the view turned its identifier away (or something
+// hid it); a leader turning on the spot swings its back, and the identifier on it,
+// against the turn, so search against the last swing. Without a field of view, or
+// with no swing, the side of the extrapolated position; straight ahead counts as left.
+int FollowerController::search_side() const {
+  const auto side = [](double x) { return x < 0.0 ? -1 : 1; };
+  if (half_fov_rad_ <= 0.0) return side(last_seen_bearing_);
+  const double exit_bearing = bearing_of(last_seen_p_ + kExitHorizonS * last_seen_v_);
+  if (std::abs(exit_bearing) >= half_fov_rad_) return side(exit_bearing);
+  if (std::abs(last_seen_swing_) > kMinSwingRadPerS) return -side(last_seen_swing_);
+  return side(last_seen_bearing_);
 }
 
 // Separation-bearing feedback linearisation (Desai, Ostrowski and Kumar, "Modeling and
@@ -190,7 +227,12 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       // Where the leader was heading when last seen: the filter's position extrapolated
       // over coast_s with its velocity, in that moment's frame. The bearing alone misleads
       // in turns: the identifier on the leader's back first swings the other way.
-      last_seen_bearing_ = bearing_of(tracker_.position() + config_.coast_s * tracker_.velocity());
+      const Eigen::Vector2d p = tracker_.position(), V = tracker_.velocity();
+      last_seen_p_ = p;
+      last_seen_v_ = V;
+      last_seen_bearing_ = bearing_of(p + config_.coast_s * V);
+      // d/dt atan2(-X, Y) = (X Y' - Y X') / r^2
+      last_seen_swing_ = (p.x() * V.y() - p.y() * V.x()) / std::max(p.squaredNorm(), 1e-6);
     }
   }
 
@@ -205,8 +247,16 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       state = FollowState::kCoasting;
     } else {
       if (before != FollowState::kSearching) {
-        // Toward the side the leader was last seen heading; straight ahead counts as left.
-        status_.search_direction = last_seen_bearing_ < 0.0 ? -1 : 1;
+        status_.search_direction = search_side();
+        search_turned_ = 0.0;
+        search_reversed_ = false;
+      } else if (!search_reversed_) {
+        // The side was a guess (search_side): after search_sweep_deg in vain, the other way.
+        search_turned_ += odometry.omega * dt;
+        if (status_.search_direction * search_turned_ >= config_.search_sweep_deg * kDegToRad) {
+          status_.search_direction = -status_.search_direction;
+          search_reversed_ = true;
+        }
       }
       state = FollowState::kSearching;
     }

@@ -240,6 +240,11 @@ RunResult Simulation::run(const RunOptions& options) {
   sim::Renderer renderer(scene);
   sim::CmosCamera camera(scene.cmos, scene.seed);
   const double fx = renderer.intrinsics().fx;
+  if (follow != nullptr && follow->field_of_view() == 0.0 && scene.follower.camera.yaw_deg == 0.0) {
+    // A forward-looking camera: the nearer image edge bounds the bearings it sees.
+    const sim::Intrinsics& in = renderer.intrinsics();
+    follow->set_field_of_view(std::atan(std::min(in.cx + 0.5, in.width - 0.5 - in.cx) / in.fx));
+  }
   const bool drive_follower = scene.controller.type == "follow";
 
   const double duration = options.duration_s > 0.0 ? options.duration_s : scene.duration_s;

@@ -266,6 +266,81 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
   }
 }
 
+// With the camera's field of view known, a leader whose identifier vanished well inside
+// the view is taken to have turned away on the spot: its back, and the identifier on it,
+// swings against the turn, so the search goes against the swing (docs/control.md).
+TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
+  for (const int side : {-1, +1}) {
+    SCOPED_TRACE(side < 0 ? "leader turns right" : "leader turns left");
+    const sim::ControllerConfig cfg;
+    FollowerController ctl(cfg, 0.15);
+    ctl.set_field_of_view(30.0 * kDegToRad);
+    OracleSource oracle(camera_like_oracle());
+    HarnessConfig h;
+    h.duration_s = 20.0;
+    // A quarter turn on the spot at 8 s, 0.5 m off to that side, a quarter turn back:
+    // the identifier is edge-on (hidden) from half-way through the first turn until
+    // the leader faces away again.
+    h.leader_twist = [side](double t) {
+      if (t < 8.0) return sim::Twist2{0.3, 0.0};
+      if (t < 8.6) return sim::Twist2{0.0, side * 2.618};
+      if (t < 9.6) return sim::Twist2{0.5, 0.0};
+      if (t < 10.2) return sim::Twist2{0.0, -side * 2.618};
+      return sim::Twist2{0.0, 0.0};
+    };
+    h.occluded = [](double t) { return t >= 8.3 && t < 10.2; };
+    const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+    expect_within_limits(rec, cfg, h.control_dt);
+    int searching = 0;
+    for (const Record& r : rec) {
+      if (r.state != FollowState::kSearching) continue;
+      ++searching;
+      EXPECT_EQ(r.status.search_direction, side) << "t = " << r.t;
+    }
+    EXPECT_GT(searching, 15);  // it did search (at least half a second)
+    EXPECT_EQ(rec.back().status.reacquisitions, 1);
+    EXPECT_EQ(rec.back().state, FollowState::kTracking);
+    EXPECT_LT(rec.back().status.max_time_lost_s, 4.5);
+    EXPECT_NEAR(rec.back().range, cfg.desired_range_m, 0.05);
+  }
+}
+
+// The same guess is wrong for a leader hidden while it drives a curve (the identifier
+// swings toward the turn): the first sweep goes the wrong way; after search_sweep_deg
+// the search turns back and finds it.
+TEST(ClosedLoop, WrongFirstGuessTurnsBackAfterTheSweep) {
+  const sim::ControllerConfig cfg;
+  FollowerController ctl(cfg, 0.15);
+  ctl.set_field_of_view(30.0 * kDegToRad);
+  OracleSource oracle(camera_like_oracle());
+  HarnessConfig h;
+  h.duration_s = 25.0;
+  h.leader_twist = [](double t) {
+    if (t < 8.0) return sim::Twist2{0.3, 0.0};
+    if (t < 11.0) return sim::Twist2{0.3, -0.8};  // a right turn, hidden half-way
+    if (t < 12.0) return sim::Twist2{0.3, 0.0};
+    return sim::Twist2{0.0, 0.0};
+  };
+  h.occluded = [](double t) { return t >= 9.2 && t < 10.8; };
+  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
+  expect_within_limits(rec, cfg, h.control_dt);
+  std::vector<int> directions;
+  double turned = 0.0;
+  for (std::size_t i = 1; i < rec.size(); ++i) {
+    const Record& r = rec[i];
+    if (r.state != FollowState::kSearching) continue;
+    if (directions.empty() || directions.back() != r.status.search_direction)
+      directions.push_back(r.status.search_direction);
+    if (directions.size() == 1) turned += r.cmd.omega * h.control_dt;
+  }
+  ASSERT_EQ(directions.size(), 2u) << "one sweep each way; first " << directions.at(0) << ", turned " << turned;
+  EXPECT_EQ(directions[0], +1);  // against the right swing: wrong here
+  EXPECT_NEAR(std::abs(turned), cfg.search_sweep_deg * kDegToRad, 0.1);
+  EXPECT_EQ(rec.back().status.reacquisitions, 1);
+  EXPECT_EQ(rec.back().state, FollowState::kTracking);
+  EXPECT_NEAR(rec.back().range, cfg.desired_range_m, 0.05);
+}
+
 TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
   // The leader drives 0.5 m/s and stops dead the moment the view is cut. Coasting on
   // the prediction drives on as if it had not; the worst-case range (the leader stopped

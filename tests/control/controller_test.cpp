@@ -157,6 +157,7 @@ TEST(FollowerController, BadConfigNamesTheKey) {
       {"controller.gate_probability", [](sim::ControllerConfig& c) { c.gate_probability = 1.5; }},
       {"controller.sigma_a", [](sim::ControllerConfig& c) { c.sigma_a = NAN; }},
       {"controller.search_omega", [](sim::ControllerConfig& c) { c.search_omega = 9.0; }},
+      {"controller.search_sweep_deg", [](sim::ControllerConfig& c) { c.search_sweep_deg = 0.5; }},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.key);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace lfsim {
 namespace {
 
@@ -47,6 +49,44 @@ TEST(Follow, DefaultSceneWithLightingChangeAndGreenCast) {
   testing::FollowCriteria c = nominal();
   c.min_detection_rate = 0.92;
   EXPECT_TRUE(testing::follows(run("default"), c));
+}
+
+// scenes/sidestep.yaml: the leader turns sharply left on the spot (its identifier turns
+// edge-on and is lost inside the view, having swung right), drives off to the left,
+// turns back part way and waits, far outside the view. The follower must coast, search
+// to the left (against the swing: docs/control.md) and re-acquire it, then follow it
+// when it drives on; all without touching it.
+TEST(Follow, LeaderLeavesTheViewAndIsReacquired) {
+  const control::RunResult r = run("sidestep");
+  const control::Metrics& m = r.metrics;
+  const double coast_s = 1.0;  // the scene's controller.coast_s (default)
+  EXPECT_GT(m.max_lost_seconds, coast_s + 0.5) << "the leader was never out of view long enough to search";
+  EXPECT_LT(m.max_lost_seconds, 4.0);  // turning the wrong way first takes about 5 s
+  EXPECT_GE(m.reacquisitions, 1);
+  double searched_left = 0, searched_right = 0;
+  for (const control::FrameRecord& f : r.frames) {
+    if (f.controller_state != "searching") continue;
+    (f.cmd_omega > 0 ? searched_left : searched_right) += 1;
+  }
+  EXPECT_GT(searched_left, 20);  // at least 2/3 s of searching, all of it to the left
+  EXPECT_EQ(searched_right, 0);
+  // Once found again, it follows: the last 10 s are tracked, at the desired range.
+  int late = 0, late_tracked = 0;
+  double late_sq = 0.0;
+  for (const control::FrameRecord& f : r.frames) {
+    if (f.t < r.frames.back().t - 10.0) continue;
+    ++late;
+    late_tracked += f.controller_state == "tracking";
+    const double range = std::hypot(f.true_x, f.true_y);
+    late_sq += (range - 0.6) * (range - 0.6);
+  }
+  ASSERT_GT(late, 0);
+  EXPECT_EQ(late_tracked, late);
+  EXPECT_LT(std::sqrt(late_sq / late), 0.05);
+  testing::FollowCriteria c = nominal();
+  c.max_follow_range_rmse_m = 0.2;  // the whole run, the search included
+  c.min_detection_rate = 0.95;      // the sharp turn shows the plate at up to 80 degrees
+  EXPECT_TRUE(testing::follows(r, c));
 }
 
 TEST(Follow, OracleSourceFollowsTighterThanVision) {

@@ -190,6 +190,7 @@ void parse_controller(const yaml::Reader& r, ControllerConfig& out) {
   out.stop_range_m = r.get("stop_range_m", out.stop_range_m, Range::closed(0.0, 10.0));
   out.feedforward = r.get("feedforward", out.feedforward, Range::closed(0.0, 1.0));
   out.search_omega = r.get("search_omega", out.search_omega, Range::closed(0.0, 50.0));
+  out.search_sweep_deg = r.get("search_sweep_deg", out.search_sweep_deg, Range::closed(1.0, 360.0));
   out.miss_tolerance_s = r.get("miss_tolerance_s", out.miss_tolerance_s, Range::positive());
   out.sigma_a = r.get("sigma_a", out.sigma_a, Range::positive());
   out.odom_sigma_v = r.get("odom_sigma_v", out.odom_sigma_v, Range::non_negative());

@@ -39,8 +39,8 @@ struct FollowStatus {
   double max_time_lost_s = 0.0;  // s, longest such gap so far
   bool leader_lost = false;      // time_lost_s > lost_after_s
   int reacquisitions = 0;        // returns to tracking from coasting or searching
-  int search_direction = 0;      // +1 turn left, -1 turn right: the side of the last-seen
-                                 //   position extrapolated over coast_s (docs/control.md)
+  int search_direction = 0;      // +1 turn left, -1 turn right: the side the leader was
+                                 //   last seen leaving toward (docs/control.md)
   double range_m = 0.0;          // m, estimated range (filter position norm), 0 while waiting
   double bearing_rad = 0.0;      // rad, estimated bearing, positive to the left
   sim::Twist2 command;           // the last command
@@ -60,6 +60,13 @@ class FollowerController final : public Controller {
   void reset() override;
   std::string name() const override { return "follow"; }
 
+  // The camera's horizontal half field of view as a bearing (rad; 0 = unknown, the
+  // default). Known, it tells a leader that left the view at its edge from one whose
+  // identifier turned away inside it, which decides the side to search
+  // (docs/control.md). control::Simulation sets it from the scene's camera.
+  void set_field_of_view(double half_fov_rad);
+  double field_of_view() const { return half_fov_rad_; }
+
   const FollowStatus& status() const { return status_; }
   const RelativeTracker& tracker() const { return tracker_; }
   const sim::ControllerConfig& config() const { return config_; }
@@ -71,6 +78,7 @@ class FollowerController final : public Controller {
 
  private:
   sim::Twist2 limit(sim::Twist2 target, double dt, bool allow_reverse) const;
+  int search_side() const;
 
   sim::ControllerConfig config_;
   double pivot_to_front_m_;
@@ -78,7 +86,13 @@ class FollowerController final : public Controller {
   FollowStatus status_;
   bool started_ = false;
   double t_prev_ = 0.0;
-  double last_seen_bearing_ = 0.0;
+  double half_fov_rad_ = 0.0;
+  double last_seen_bearing_ = 0.0;  // rad, of the last-seen position extrapolated over coast_s
+  double last_seen_swing_ = 0.0;    // rad/s, the bearing's rate of change when last seen
+  Eigen::Vector2d last_seen_p_ = Eigen::Vector2d::Zero();  // m, filter position at the last update
+  Eigen::Vector2d last_seen_v_ = Eigen::Vector2d::Zero();  // m/s, filter velocity then
+  double search_turned_ = 0.0;      // rad, heading change (odometry) since the search began
+  bool search_reversed_ = false;    // the search turned back after its first sweep
   Eigen::Vector2d last_seen_static_ = Eigen::Vector2d::Zero();  // m, in F
 };
 

@@ -133,6 +133,7 @@ struct ControllerConfig {
   double stop_range_m = 0.3;         // m, no forward motion while the leader is closer
   double feedforward = 1.0;          // 0..1, weight of the leader-velocity feed-forward
   double search_omega = 1.0;         // rad/s, turn rate while searching
+  double search_sweep_deg = 90.0;    // deg, the search turns back after this much in vain
   double miss_tolerance_s = 0.1;     // s, gap without a measurement still counted as tracking
   double sigma_a = 1.0;              // m/s^2, std of the leader's unknown acceleration (filter)
   double odom_sigma_v = 0.01;        // m/sqrt(s), random-walk density of odometry speed error
