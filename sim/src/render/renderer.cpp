@@ -1,5 +1,6 @@
 // The renderer: one GL program, one static vertex buffer (floor, walls, obstacles,
-// distractors) and one for the leader (body, wheels, identifier plate) drawn with its
+// distractors, enclosure; split by surface pattern, and refilled when the dressing
+// changes) and one for the leader (body, wheels, identifier plate) drawn with its
 // pose as model matrix. docs/rendering.md explains the projection and the labels.
 #include "lfsim/sim/render/renderer.hpp"
 
@@ -248,9 +249,7 @@ struct GpuMesh {
     glBindVertexArray(vao);
     glGenBuffers(1, &vbo);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    const auto& v = m.vertices();
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(render::Vertex)), v.data(),
-                 GL_STATIC_DRAW);
+    fill(m);
     const GLsizei stride = sizeof(render::Vertex);
     const int sizes[5] = {3, 3, 3, 2, 2};
     std::size_t offset = 0;
@@ -260,6 +259,17 @@ struct GpuMesh {
                             reinterpret_cast<const void*>(offset * sizeof(float)));
       offset += static_cast<std::size_t>(sizes[i]);
     }
+  }
+  // Replaces the buffer's contents; the vertex array's attribute bindings refer to the
+  // buffer object, not to its data store, so they stay valid.
+  void refill(const Mesh& m) {
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    fill(m);
+  }
+  void fill(const Mesh& m) {
+    const auto& v = m.vertices();
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(render::Vertex)), v.data(),
+                 GL_STATIC_DRAW);
     count = static_cast<GLsizei>(v.size());
   }
   void release() {
@@ -506,6 +516,18 @@ Renderer::Renderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   }
   m.setup_distortion();
   m.setup_gl();
+}
+
+void Renderer::set_world_dressing(const Material& floor, const std::vector<Distractor>& distractors) {
+  Impl& m = *impl_;
+  if (floor == m.scene.world.floor && distractors == m.scene.distractors) return;
+  Scene changed = m.scene;
+  changed.world.floor = floor;
+  changed.distractors = distractors;
+  const std::array<Mesh, kPatterns> parts = split_by_pattern(build_static(changed));  // throws before any change
+  m.ctx->make_current();
+  for (std::size_t p = 0; p < parts.size(); ++p) m.world_mesh[p].refill(parts[p]);
+  m.scene = std::move(changed);
 }
 
 Renderer::~Renderer() {

@@ -16,6 +16,8 @@ struct Material {
   std::string pattern = "tiles";              // tiles | carpet | wood | plain
   std::array<double, 3> colour{0.6, 0.6, 0.6};  // linear RGB albedo, 0..1
   double tile_size_m = 0.3;                   // m, period of the pattern
+
+  bool operator==(const Material&) const = default;
 };
 
 struct Obstacle {

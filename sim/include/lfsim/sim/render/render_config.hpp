@@ -58,6 +58,8 @@ struct Distractor {
   std::array<double, 3> position{1, 1, 0.1};  // m, centre in W
   std::array<double, 3> size{0.1, 0.1, 0.1};  // m
   std::array<double, 3> colour{0.8, 0.05, 0.05};  // linear RGB albedo
+
+  bool operator==(const Distractor&) const = default;
 };
 
 }  // namespace lfsim::sim

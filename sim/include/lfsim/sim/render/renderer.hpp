@@ -106,6 +106,14 @@ class Renderer {
   // clone it to keep it.
   const RenderOutput& render(const RenderState& state);
 
+  // Replaces the floor's material and the distractor list (the scene's world.floor and
+  // distractors) for the frames that follow, in the same GL context: the static meshes
+  // are rebuilt and their vertex buffers refilled. Frames rendered afterwards are
+  // byte-identical to those of a Renderer built from the scene with these values.
+  // Nothing is rebuilt when both equal the current ones. Throws std::invalid_argument
+  // for an unknown pattern or shape, leaving the renderer unchanged.
+  void set_world_dressing(const Material& floor, const std::vector<Distractor>& distractors);
+
   // Labels only, without drawing (occluded_fraction from geometry is not available:
   // it is set to 0 when the checker is fully inside the image, else the fraction outside).
   FrameLabels labels(const RenderState& state) const;
