@@ -1,6 +1,6 @@
 // Scene assembly: the top-level keys and the world, robot, motion and controller
-// sections (docs/scenes.md). Camera, lighting, distractor and CMOS sections are parsed
-// beside the code that uses them (parse_render.cpp, parse_cmos.cpp).
+// sections (docs/scenes.md). Camera, lighting, distractor, CMOS and dataset sections are
+// parsed beside the code that uses them (parse_render.cpp, parse_cmos.cpp, parse_dataset.cpp).
 #include "lfsim/sim/scene.hpp"
 
 #include "lfsim/sim/motion.hpp"
@@ -257,6 +257,7 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
     sp::parse_distractor(d, dist);
     s.distractors.push_back(dist);
   }
+  sp::parse_dataset(r.child("dataset"), s.dataset);
   r.finish();
   return s;
 }

@@ -22,4 +22,7 @@ void parse_distractor(const yaml::Reader& r, Distractor& out);
 // parse_cmos.cpp
 void parse_cmos(const yaml::Reader& r, CmosConfig& out);
 
+// parse_dataset.cpp
+void parse_dataset(const yaml::Reader& r, DatasetRandomisation& out);
+
 }  // namespace lfsim::sim::scene_parse

@@ -1,5 +1,6 @@
 #include "scene/yaml_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -189,6 +190,26 @@ std::vector<double> Reader::get_vector(const std::string& key, const std::vector
       fail(key, "element " + std::to_string(i) + " = " + n[i].Scalar() + " out of range (allowed " +
                     range.describe() + ")");
     out.push_back(x);
+  }
+  return out;
+}
+
+std::vector<std::string> Reader::get_string_list(const std::string& key, const std::vector<std::string>& fallback,
+                                                 const std::vector<std::string>& allowed,
+                                                 std::size_t min_size) const {
+  YAML::Node n = value(key);
+  if (!n || n.IsNull()) return fallback;
+  if (!n.IsSequence()) fail(key, "expected a list of names (allowed: " + join(allowed) + ")");
+  if (n.size() < min_size)
+    fail(key, "expected at least " + std::to_string(min_size) + " name" + (min_size == 1 ? "" : "s") +
+                  " (allowed: " + join(allowed) + ")");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar()) fail(key, "element " + std::to_string(i) + " is not a name");
+    const std::string& s = n[i].Scalar();
+    if (std::find(allowed.begin(), allowed.end(), s) == allowed.end())
+      fail(key, "element " + std::to_string(i) + ": unknown value '" + s + "' (allowed: " + join(allowed) + ")");
+    out.push_back(s);
   }
   return out;
 }

@@ -57,6 +57,10 @@ class Reader {
   // A list of numbers; `exact_size` 0 = any length.
   std::vector<double> get_vector(const std::string& key, const std::vector<double>& fallback,
                                  Range range = {}, std::size_t exact_size = 0) const;
+  // A list of strings, each one of `allowed`, at least `min_size` of them.
+  std::vector<std::string> get_string_list(const std::string& key, const std::vector<std::string>& fallback,
+                                           const std::vector<std::string>& allowed,
+                                           std::size_t min_size = 1) const;
   // A list of [a, b] pairs (e.g. polyline points).
   std::vector<std::array<double, 2>> get_pairs(const std::string& key) const;
 

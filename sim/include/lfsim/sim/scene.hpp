@@ -3,6 +3,7 @@
 #pragma once
 
 #include "lfsim/sim/camera/cmos_config.hpp"
+#include "lfsim/sim/dataset/randomisation.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 #include "lfsim/sim/world_config.hpp"
 
@@ -26,6 +27,7 @@ struct Scene {
   CmosConfig cmos;
   LightingConfig lighting;
   std::vector<Distractor> distractors;
+  DatasetRandomisation dataset;  // `lfsim dataset` only
 };
 
 // One `--set key.path=value` override. `value` is parsed as YAML ("0.5", "[1, 2]",

@@ -1,0 +1,79 @@
+// The domain-randomisation ranges of `lfsim dataset`: a scene's `dataset:` section
+// (docs/scenes.md, "dataset"; what each draw does: docs/datasets.md, "Randomisation").
+// Every range is [min, max] with min <= max; a range with min == max is a constant.
+// The defaults reproduce the datasets made before scenes could declare ranges: the
+// paper's working range (0.3..2.5 m ahead, within the field of view), no colour cast,
+// no random distractors, no occluders, the scene's own floor.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace lfsim::sim {
+
+// Per-channel gains on the camera's output colour, after white balance (they scale the
+// rows of the colour-correction matrix), so gray-world white balance does not remove
+// them: a cast the detector has to live with. 1 = no cast.
+struct ColourCastRandomisation {
+  std::array<double, 2> red{1.0, 1.0};    // gain on R; typical [0.8, 1.2]
+  std::array<double, 2> green{1.0, 1.0};  // gain on G; typical [0.8, 1.3]
+  std::array<double, 2> blue{1.0, 1.0};   // gain on B; typical [0.8, 1.2]
+};
+
+// Objects added at random to every sample, besides the scene's own `distractors`. They
+// stand on the floor in the visible workspace (the follower-frame sector below), never
+// on the leader nor between the camera and the identifier (they would occlude it).
+struct DistractorRandomisation {
+  std::array<int, 2> count{0, 0};  // objects per sample, drawn uniformly; typical [0, 6]
+  std::vector<std::string> shapes{"box", "sphere", "plate"};  // drawn uniformly (repeat a name to weight it)
+  // Colour classes drawn uniformly: red = red-ish (R 0.45..0.9, G and B 0.02..0.15),
+  // green = green-ish (G 0.3..0.7, R 0.02..0.15, B 0.02..0.2), other = any colour
+  // (each channel 0.05..0.9), linear albedo. Red and green ones are the real test for
+  // a red/green identifier detector.
+  std::vector<std::string> colours{"red", "green", "other"};
+  std::array<double, 2> size_m{0.03, 0.15};   // m, each extent (sphere: diameter; plate: its
+                                              // two large sides, 1 cm thick, upright); typical [0.03, 0.15]
+  std::array<double, 2> range_m{0.3, 3.0};    // m, distance of the centre ahead of the follower's front
+  double bearing_max_deg = 30.0;              // deg, |bearing| of the centre; typical half the field of view
+};
+
+// The floor's material drawn per sample. With `patterns` empty the floor is the
+// scene's world.floor and the other keys are not used.
+struct FloorRandomisation {
+  std::vector<std::string> patterns;            // of tiles, carpet, wood, plain; drawn uniformly;
+                                                // typical all four; empty = world.floor unchanged
+  std::array<double, 2> albedo{0.3, 0.7};       // mean linear albedo of the three channels; typical [0.2, 0.8]
+  double tint = 0.1;                            // relative per-channel deviation: channel c is
+                                                // albedo * (1 + tint * u_c), u_c uniform in [-1, 1]; typical 0.1
+  std::array<double, 2> tile_size_m{0.15, 0.6};  // m, pattern period; typical [0.1, 0.8]
+};
+
+struct DatasetRandomisation {
+  // The identifier centre relative to the follower (polar in the follower frame F:
+  // range from the front-edge centre, bearing positive to the left) and the leader's
+  // heading relative to the follower's.
+  std::array<double, 2> range_m{0.3, 2.5};  // m, identifier distance ahead; typical [0.3, 2.5]
+  double bearing_max_deg = 25.0;            // deg, |bearing| of positives; typical just inside half the field of view
+  double yaw_max_deg = 30.0;                // deg, |relative heading| of the leader; typical 30
+  // Negatives, as shares of all samples (their sum at most 1): the leader turned out of
+  // view (bearing beyond the field of view), or in view behind an occluding box placed
+  // between the camera and the identifier.
+  double out_of_view_share = 0.1;  // typical 0.1
+  double occluded_share = 0.0;     // typical 0.1
+  // Lighting: every light scaled by one factor and given one colour temperature.
+  std::array<double, 2> light_scale{0.3, 3.0};               // multiplier on every light; typical [0.3, 3]
+  std::array<double, 2> colour_temperature_k{3000.0, 8000.0};  // K, light colour; typical [3000, 8000]
+  ColourCastRandomisation colour_cast;
+  // CMOS presets drawn uniformly (cmos_preset_names(); repeat a name to weight it).
+  std::vector<std::string> camera_presets{"ideal", "normal", "green-cast", "weak-light", "bright-light"};
+  DistractorRandomisation distractors;
+  FloorRandomisation floor;
+};
+
+// Throws std::invalid_argument "dataset.key: what is wrong (allowed ...)" for the first
+// value out of its allowed range (the ranges of docs/scenes.md, the same the scene
+// parser enforces with file and line).
+void validate(const DatasetRandomisation& config);
+
+}  // namespace lfsim::sim

@@ -1,0 +1,76 @@
+// Validation of DatasetRandomisation built in code; scene files are checked by the
+// `dataset:` section parser (scene/parse_dataset.cpp) with the same ranges.
+#include "lfsim/sim/dataset/randomisation.hpp"
+
+#include "lfsim/sim/camera/cmos.hpp"
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+
+namespace lfsim::sim {
+namespace {
+
+std::string fmt(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+[[noreturn]] void fail(const std::string& key, const std::string& what) {
+  throw std::invalid_argument("dataset." + key + ": " + what);
+}
+
+template <typename T>
+void check_interval(const std::string& key, const std::array<T, 2>& v, double lo, double hi) {
+  for (T x : v)
+    if (!(x >= lo && x <= hi)) fail(key, "value " + fmt(double(x)) + " out of range (allowed in [" + fmt(lo) + ", " + fmt(hi) + "])");
+  if (v[0] > v[1]) fail(key, "min " + fmt(double(v[0])) + " > max " + fmt(double(v[1])) + " (allowed [min, max] with min <= max)");
+}
+
+void check_value(const std::string& key, double v, double lo, double hi) {
+  if (!(v >= lo && v <= hi)) fail(key, "value " + fmt(v) + " out of range (allowed in [" + fmt(lo) + ", " + fmt(hi) + "])");
+}
+
+void check_names(const std::string& key, const std::vector<std::string>& names,
+                 const std::vector<std::string>& allowed, std::size_t min_size) {
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  if (names.size() < min_size) fail(key, "expected at least " + std::to_string(min_size) + " name (allowed: " + list + ")");
+  for (const auto& n : names)
+    if (std::find(allowed.begin(), allowed.end(), n) == allowed.end())
+      fail(key, "unknown value '" + n + "' (allowed: " + list + ")");
+}
+
+}  // namespace
+
+void validate(const DatasetRandomisation& c) {
+  check_interval("range_m", c.range_m, 0.05, 50.0);
+  check_value("bearing_max_deg", c.bearing_max_deg, 0.0, 90.0);
+  check_value("yaw_max_deg", c.yaw_max_deg, 0.0, 90.0);
+  check_value("out_of_view_share", c.out_of_view_share, 0.0, 1.0);
+  check_value("occluded_share", c.occluded_share, 0.0, 1.0);
+  if (c.out_of_view_share + c.occluded_share > 1.0 + 1e-12)
+    fail("occluded_share", "out_of_view_share + occluded_share = " + fmt(c.out_of_view_share + c.occluded_share) +
+                               " > 1 (allowed: shares of all samples, summing to at most 1)");
+  check_interval("light_scale", c.light_scale, 0.0, 100.0);
+  check_interval("colour_temperature_k", c.colour_temperature_k, 1667.0, 25000.0);
+  check_interval("colour_cast.red", c.colour_cast.red, 0.05, 4.0);
+  check_interval("colour_cast.green", c.colour_cast.green, 0.05, 4.0);
+  check_interval("colour_cast.blue", c.colour_cast.blue, 0.05, 4.0);
+  check_names("camera_presets", c.camera_presets, cmos_preset_names(), 1);
+  const DistractorRandomisation& d = c.distractors;
+  check_interval("distractors.count", d.count, 0, 64);
+  check_names("distractors.shapes", d.shapes, {"box", "sphere", "plate"}, 1);
+  check_names("distractors.colours", d.colours, {"red", "green", "other"}, 1);
+  check_interval("distractors.size_m", d.size_m, 0.005, 2.0);
+  check_interval("distractors.range_m", d.range_m, 0.0, 50.0);
+  check_value("distractors.bearing_max_deg", d.bearing_max_deg, 0.0, 180.0);
+  const FloorRandomisation& f = c.floor;
+  check_names("floor.patterns", f.patterns, {"tiles", "carpet", "wood", "plain"}, 0);
+  check_interval("floor.albedo", f.albedo, 0.0, 1.0);
+  check_value("floor.tint", f.tint, 0.0, 1.0);
+  check_interval("floor.tile_size_m", f.tile_size_m, 0.01, 10.0);
+}
+
+}  // namespace lfsim::sim
