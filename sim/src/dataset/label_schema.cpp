@@ -1,5 +1,6 @@
 #include "lfsim/sim/dataset/label_schema.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lfsim::sim::dataset {
@@ -56,6 +57,24 @@ class Validator {
     if (!(v >= lo && v <= hi))
       fail(join(path, key), "value " + m->dump() + " out of range [" + num(lo) + ", " + num(hi) + "]");
   }
+  // A string, one of `allowed` unless that is empty; returns it ("" if absent or wrong).
+  std::string name(const json& obj, const std::string& path, const std::string& key,
+                   const std::vector<std::string>& allowed = {}) {
+    const json* m = member(obj, path, key);
+    if (!m) return "";
+    if (!m->is_string()) {
+      fail(join(path, key), "must be a string, got " + m->dump());
+      return "";
+    }
+    const std::string v = m->get<std::string>();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(join(path, key), "unknown value " + m->dump() + " (expected one of " + list + ")");
+      return "";
+    }
+    return v;
+  }
   void vector(const json& obj, const std::string& path, const std::string& key, std::size_t n) {
     const json* m = member(obj, path, key);
     if (m && !is_vector(*m, n)) fail(join(path, key), "must be an array of " + std::to_string(n) + " numbers");
@@ -78,6 +97,35 @@ class Validator {
   }
   void fail(const std::string& path, const std::string& what) { problems_.push_back(path + ": " + what); }
 
+  // An object placed by the randomisation (a distractor or the occluder): shape, and
+  // position, size (m, > 0) and colour (linear albedo, 0..1) as 3 numbers each.
+  void placed_object(const json& o, const std::string& path) {
+    if (!o.is_object()) {
+      fail(path, "must be an object, got " + std::string(o.type_name()));
+      return;
+    }
+    name(o, path, "shape", {"box", "sphere", "plate"});
+    vector(o, path, "position", 3);
+    positive_vector(o, path, "size");
+    unit_vector(o, path, "colour");
+  }
+  void positive_vector(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (!m) return;
+    bool ok = is_vector(*m, 3);
+    if (ok)
+      for (const auto& e : *m) ok = ok && e.get<double>() > 0.0;
+    if (!ok) fail(join(path, key), "must be an array of 3 numbers > 0");
+  }
+  void unit_vector(const json& obj, const std::string& path, const std::string& key) {
+    const json* m = member(obj, path, key);
+    if (!m) return;
+    bool ok = is_vector(*m, 3);
+    if (ok)
+      for (const auto& e : *m) ok = ok && e.get<double>() >= 0.0 && e.get<double>() <= 1.0;
+    if (!ok) fail(join(path, key), "must be an array of 3 numbers in [0, 1]");
+  }
+
   static bool is_vector(const json& j, std::size_t n) {
     if (!j.is_array() || j.size() != n) return false;
     for (const auto& e : j)
@@ -95,6 +143,44 @@ class Validator {
   }
   std::vector<std::string>& problems_;
 };
+
+void validate_randomisation(Validator& v, const json& r) {
+  const std::string p = "randomisation";
+  v.boolean(r, p, "negative");
+  const std::string kind = v.name(r, p, "negative_kind", {"none", "out_of_view", "occluded"});
+  if (!kind.empty() && r.contains("negative") && r["negative"].is_boolean() &&
+      r["negative"].get<bool>() != (kind != "none"))
+    v.fail(p + ".negative", "disagrees with negative_kind \"" + kind + "\"");
+  v.number(r, p, "range_m", 0.0);
+  v.number(r, p, "bearing_deg", -180.0, 180.0);
+  v.number(r, p, "yaw_deg", -180.0, 180.0);
+  v.number(r, p, "light_scale", 0.0);
+  v.number(r, p, "colour_temperature_k", 0.0);
+  v.name(r, p, "camera_preset");
+  v.positive_vector(r, p, "colour_cast_gains");
+  if (const json* floor = v.object(r, p, "floor")) {
+    v.name(*floor, p + ".floor", "pattern", {"tiles", "carpet", "wood", "plain"});
+    v.unit_vector(*floor, p + ".floor", "colour");
+    v.number(*floor, p + ".floor", "tile_size_m", 0.0);
+  }
+  if (const json* d = v.member(r, p, "distractors")) {
+    if (!d->is_array()) {
+      v.fail(p + ".distractors", "must be an array, got " + std::string(d->type_name()));
+    } else {
+      for (std::size_t i = 0; i < d->size(); ++i) {
+        const std::string path = p + ".distractors[" + std::to_string(i) + "]";
+        v.placed_object((*d)[i], path);
+        if ((*d)[i].is_object()) v.name((*d)[i], path, "colour_class", {"red", "green", "other"});
+      }
+    }
+  }
+  if (const json* o = v.member(r, p, "occluder")) {
+    if (!o->is_null()) v.placed_object(*o, p + ".occluder");
+    if (!kind.empty() && o->is_null() != (kind != "occluded"))
+      v.fail(p + ".occluder", kind == "occluded" ? "missing (null) for an occluded negative"
+                                                 : "given, but negative_kind is \"" + kind + "\"");
+  }
+}
 
 }  // namespace
 
@@ -148,6 +234,10 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels) {
   if (const json* rel = v.object(labels, "", "relative")) {
     v.number(*rel, "relative", "x");
     v.number(*rel, "relative", "y");
+  }
+  // The scene sample source's draws (docs/datasets.md, "Randomisation").
+  if (labels.contains("randomisation")) {
+    if (const json* r = v.object(labels, "", "randomisation")) validate_randomisation(v, *r);
   }
   return problems;
 }

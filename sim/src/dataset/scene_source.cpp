@@ -1,7 +1,8 @@
 // The scene sample source: the one place where `lfsim dataset` meets the renderer and the
 // CMOS camera. Sample i is a function of (scene, seed, i) alone: every random choice below
-// is drawn from a counter-based generator keyed by (seed, i), never from shared state, so
-// that samples can be made in any order, on any thread, in any run shard.
+// is drawn from a counter-based generator keyed by (seed, i), never from shared state or
+// from what the renderer drew before, so that samples can be made in any order, on any
+// thread, in any run shard. What is drawn and how: docs/datasets.md, "Randomisation".
 //
 #include "lfsim/sim/dataset/source.hpp"
 #include "dataset/splitmix.hpp"
@@ -10,20 +11,28 @@
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <stdexcept>
 
 namespace lfsim::sim::dataset {
 namespace {
 
-// Stream k of sample i is mix(key(seed, i) + k) (splitmix.hpp).
-
+// Stream k of sample i is mix(key(seed, i) + k) (splitmix.hpp). The draws of a sample
+// come in a fixed order; ranges the scene leaves at their defaults consume the same
+// draws as before scenes could declare them, so such datasets keep their images.
 class Draw {
  public:
   Draw(std::uint64_t seed, std::uint64_t index) : key_(mix(seed ^ mix(index ^ 0xda7a5e7ULL))) {}
   double uniform(double lo, double hi) { return lo + (hi - lo) * unit(); }
+  double uniform(const std::array<double, 2>& r) { return uniform(r[0], r[1]); }
   bool chance(double p) { return unit() < p; }
   std::size_t pick(std::size_t n) { return static_cast<std::size_t>(unit() * static_cast<double>(n)) % n; }
+  int integer(const std::array<int, 2>& r) {
+    return r[0] + static_cast<int>(pick(static_cast<std::size_t>(r[1] - r[0]) + 1));
+  }
 
  private:
   double unit() { return static_cast<double>(mix(key_ + counter_++) >> 11) * 0x1.0p-53; }
@@ -31,45 +40,92 @@ class Draw {
   std::uint64_t counter_ = 0;
 };
 
-// Domain-randomisation ranges. Until scenes declare them (a `dataset:` section), these
-// defaults cover the paper's working range: 0.3..2.5 m ahead, within the field of view.
-struct Ranges {
-  double range_min_m = 0.3, range_max_m = 2.5;     // m, identifier distance ahead of the follower
-  double bearing_max_deg = 25.0;                   // deg, |bearing| of the leader seen from the follower
-  double yaw_max_deg = 30.0;                       // deg, leader heading relative to the follower's
-  double negative_share = 0.1;                     // share of samples with the leader out of view
-  double light_scale_min = 0.3, light_scale_max = 3.0;  // multiplier on every light's intensity
-  double temperature_min_k = 3000.0, temperature_max_k = 8000.0;  // K, light colour
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Out-of-view negatives: the bearing lies beyond half the field of view by this margin
+// (the identifier is up to ~10 deg wide at the nearest range), and at least kMinDeg.
+constexpr double kOutOfViewMarginDeg = 20.0;
+constexpr double kOutOfViewMinDeg = 60.0;
+
+// Distractor colour classes (linear albedo per channel, [lo, hi]).
+struct ColourClass {
+  std::array<double, 2> r, g, b;
 };
+constexpr ColourClass kRedish{{0.45, 0.9}, {0.02, 0.15}, {0.02, 0.15}};
+constexpr ColourClass kGreenish{{0.02, 0.15}, {0.3, 0.7}, {0.02, 0.2}};
+constexpr ColourClass kOther{{0.05, 0.9}, {0.05, 0.9}, {0.05, 0.9}};
+constexpr double kPlateThicknessM = 0.01;
+// A distractor position is redrawn up to this many times when it would touch the leader
+// or stand between the camera and the identifier, then the distractor is dropped.
+constexpr int kPlacementTries = 8;
+constexpr double kClearanceM = 0.03;  // m, kept free around the leader and the view corridor
+
+// The occluder: a box standing on the floor at a fraction f of the way from the camera
+// to the identifier, wider and taller than the identifier's silhouette by the factor k.
+constexpr std::array<double, 2> kOccluderAt{0.35, 0.65};      // f
+constexpr std::array<double, 2> kOccluderCover{1.3, 2.0};     // k
+constexpr std::array<double, 2> kOccluderGrey{0.1, 0.7};      // linear albedo, all channels
+
+enum class Negative { none, out_of_view, occluded };
+
+const char* to_string(Negative n) {
+  switch (n) {
+    case Negative::out_of_view: return "out_of_view";
+    case Negative::occluded: return "occluded";
+    default: return "none";
+  }
+}
+
+nlohmann::json arr(const std::array<double, 3>& a) { return nlohmann::json::array({a[0], a[1], a[2]}); }
+
+nlohmann::json to_json(const Distractor& d) {
+  return {{"shape", d.shape}, {"position", arr(d.position)}, {"size", arr(d.size)}, {"colour", arr(d.colour)}};
+}
+
+// Distance from p to the segment a-b (2D).
+double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+  return (a + t * ab - p).norm();
+}
 
 class SceneSampleSource final : public SampleSource {
  public:
   SceneSampleSource(const Scene& scene, std::uint64_t seed)
-      : scene_(without_schedules(scene)), seed_(seed), renderer_(scene_) {
+      : scene_(without_schedules(scene)), r_(validated(scene.dataset)), seed_(seed), renderer_(scene_) {
     // The identifier centre's offset from the leader's body centre, in the leader frame.
     const Eigen::Vector3d c0 = identifier_centre_world(Pose2{}, scene_.leader);
     id_offset_ = {c0.x(), c0.y()};
+    id_half_m_ = scene_.leader.identifier.block_size_m + scene_.leader.identifier.border_m;
+    leader_radius_m_ = 0.5 * std::hypot(scene_.leader.footprint[0], scene_.leader.footprint[1]);
     ref_rgb_ = colour_temperature_rgb(scene_.lighting.lights.empty()
                                           ? 5500.0
                                           : scene_.lighting.lights.front().colour_temperature_k);
+    const Intrinsics& in = renderer_.intrinsics();
+    const double half_hfov_deg = std::atan(0.5 * in.width / in.fx) / kDeg;
+    out_of_view_min_deg_ = std::max(kOutOfViewMinDeg, half_hfov_deg + kOutOfViewMarginDeg);
+    for (const std::string& p : r_.camera_presets) presets_.push_back(cmos_preset(p));
   }
 
   Sample make(std::uint64_t index) override {
     Draw d(seed_, index);
-    const double deg = std::numbers::pi / 180.0;
 
     // The identifier centre relative to the follower, in the follower frame F (X right,
     // Y forward; docs/frames.md), and the leader's heading relative to the follower's.
-    const bool negative = d.chance(ranges_.negative_share);
-    const double range = d.uniform(ranges_.range_min_m, ranges_.range_max_m);
-    const double bearing = negative ? d.uniform(60.0, 180.0) * (d.chance(0.5) ? 1 : -1)
-                                    : d.uniform(-ranges_.bearing_max_deg, ranges_.bearing_max_deg);
-    const double yaw = d.uniform(-ranges_.yaw_max_deg, ranges_.yaw_max_deg);
+    const double u = d.uniform(0.0, 1.0);
+    const Negative negative = u < r_.out_of_view_share                       ? Negative::out_of_view
+                              : u < r_.out_of_view_share + r_.occluded_share ? Negative::occluded
+                                                                             : Negative::none;
+    const double range = d.uniform(r_.range_m);
+    const double bearing = negative == Negative::out_of_view
+                               ? d.uniform(out_of_view_min_deg_, 180.0) * (d.chance(0.5) ? 1 : -1)
+                               : d.uniform(-r_.bearing_max_deg, r_.bearing_max_deg);
+    const double yaw = d.uniform(-r_.yaw_max_deg, r_.yaw_max_deg);
     const Pose2 f = scene_.follower.start;
-    const Eigen::Vector2d p_follower(-range * std::sin(bearing * deg), range * std::cos(bearing * deg));
+    const Eigen::Vector2d p_follower(-range * std::sin(bearing * kDeg), range * std::cos(bearing * kDeg));
     const Eigen::Vector2d id_world = follower_to_world(f, half_length(scene_.follower), p_follower);
     Pose2 leader;
-    leader.theta = f.theta + yaw * deg;
+    leader.theta = f.theta + yaw * kDeg;
     const double c = std::cos(leader.theta), sn = std::sin(leader.theta);
     leader.x = id_world.x() - (c * id_offset_.x() - sn * id_offset_.y());
     leader.y = id_world.y() - (sn * id_offset_.x() + c * id_offset_.y());
@@ -77,11 +133,26 @@ class SceneSampleSource final : public SampleSource {
     // Lighting: the renderer is linear in the lights, so scaling every light by `scale`
     // and giving all of them one colour temperature is exactly a per-channel factor on
     // the rendered radiance (the scene's lights share one temperature).
-    const double scale = d.uniform(ranges_.light_scale_min, ranges_.light_scale_max);
-    const double temperature = d.uniform(ranges_.temperature_min_k, ranges_.temperature_max_k);
+    const double scale = d.uniform(r_.light_scale);
+    const double temperature = d.uniform(r_.colour_temperature_k);
     const Eigen::Vector3d k = scale * colour_temperature_rgb(temperature).cwiseQuotient(ref_rgb_);
-    const auto& presets = cmos_preset_names();
-    CmosConfig cmos = cmos_preset(presets[d.pick(presets.size())]);
+    const std::size_t preset = d.pick(presets_.size());
+    CmosConfig cmos = presets_[preset];
+    const std::array<double, 3> cast{d.uniform(r_.colour_cast.red), d.uniform(r_.colour_cast.green),
+                                     d.uniform(r_.colour_cast.blue)};
+    apply_cast(cast, cmos);
+
+    // The occluder before the floor and the distractors, so that it does not depend on
+    // how many distractors found a place.
+    std::optional<Distractor> occluder;
+    if (negative == Negative::occluded) occluder = draw_occluder(d, f, leader);
+    const Material floor = draw_floor(d);
+    std::vector<Distractor> dressing = scene_.distractors;
+    const std::size_t first_random = dressing.size();
+    std::vector<std::string> classes;
+    draw_distractors(d, f, leader, dressing, classes);
+    if (occluder) dressing.push_back(*occluder);
+    renderer_.set_world_dressing(floor, dressing);
 
     const RenderOutput& out = renderer_.render(RenderState{0.0, leader, f});
     cv::multiply(out.radiance, cv::Scalar(k.x(), k.y(), k.z()), radiance_);
@@ -93,14 +164,34 @@ class SceneSampleSource final : public SampleSource {
     labels.frame = static_cast<std::int64_t>(index);
     labels.camera_effects = camera.last_parameters();
     sample.labels = labels.to_json();
-    sample.labels["randomisation"] = {{"negative", negative},       {"range_m", range},
-                                      {"bearing_deg", bearing},     {"yaw_deg", yaw},
-                                      {"light_scale", scale},       {"colour_temperature_k", temperature},
-                                      {"camera_preset", cmos.preset}};
+
+    nlohmann::json distractors = nlohmann::json::array();
+    for (std::size_t i = 0; i < classes.size(); ++i) {
+      distractors.push_back(to_json(dressing[first_random + i]));
+      distractors.back()["colour_class"] = classes[i];
+    }
+    sample.labels["randomisation"] = {
+        {"negative", negative != Negative::none},
+        {"negative_kind", to_string(negative)},
+        {"range_m", range},
+        {"bearing_deg", bearing},
+        {"yaw_deg", yaw},
+        {"light_scale", scale},
+        {"colour_temperature_k", temperature},
+        {"camera_preset", r_.camera_presets[preset]},
+        {"colour_cast_gains", arr(cast)},
+        {"floor", {{"pattern", floor.pattern}, {"colour", arr(floor.colour)}, {"tile_size_m", floor.tile_size_m}}},
+        {"distractors", distractors},
+        {"occluder", occluder ? to_json(*occluder) : nlohmann::json(nullptr)}};
     return sample;
   }
 
  private:
+  static const DatasetRandomisation& validated(const DatasetRandomisation& r) {
+    validate(r);
+    return r;
+  }
+
   static Scene without_schedules(Scene s) {
     s.lighting.schedule.clear();
     s.cmos.schedule.clear();
@@ -108,11 +199,117 @@ class SceneSampleSource final : public SampleSource {
     return s;
   }
 
+  // The cast multiplies the rows of the colour-correction matrix: output channel c is
+  // scaled by cast[c] after white balance. A camera without a CCM stage gets
+  // diag(cast) as one. No cast leaves the preset exactly as it is.
+  static void apply_cast(const std::array<double, 3>& cast, CmosConfig& cmos) {
+    if (cast[0] == 1.0 && cast[1] == 1.0 && cast[2] == 1.0) return;
+    if (!cmos.ccm.enabled) {
+      cmos.ccm.enabled = true;
+      cmos.ccm.matrix = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    }
+    for (std::size_t row = 0; row < 3; ++row)
+      for (std::size_t col = 0; col < 3; ++col) cmos.ccm.matrix[3 * row + col] *= cast[row];
+  }
+
+  Material draw_floor(Draw& d) const {
+    const FloorRandomisation& fr = r_.floor;
+    if (fr.patterns.empty()) return scene_.world.floor;
+    Material m;
+    m.pattern = fr.patterns[d.pick(fr.patterns.size())];
+    const double albedo = d.uniform(fr.albedo);
+    for (double& ch : m.colour) ch = std::clamp(albedo * (1.0 + fr.tint * d.uniform(-1.0, 1.0)), 0.0, 1.0);
+    m.tile_size_m = d.uniform(fr.tile_size_m);
+    return m;
+  }
+
+  // Appends the drawn distractors to `out` and their colour classes to `classes`.
+  void draw_distractors(Draw& d, const Pose2& f, const Pose2& leader, std::vector<Distractor>& out,
+                        std::vector<std::string>& classes) const {
+    const DistractorRandomisation& dr = r_.distractors;
+    const int n = d.integer(dr.count);
+    const Eigen::Vector2d camera_xy = camera_pose_world(f, scene_.follower).translation().head<2>();
+    const Eigen::Vector2d id_xy = identifier_centre_world(leader, scene_.leader).head<2>();
+    // Plates face the camera roughly: thin along the world axis nearer the follower's heading.
+    const bool thin_in_y = std::abs(std::sin(f.theta)) > std::abs(std::cos(f.theta));
+    for (int i = 0; i < n; ++i) {
+      Distractor dist;
+      dist.shape = dr.shapes[d.pick(dr.shapes.size())];
+      const std::string& cls = dr.colours[d.pick(dr.colours.size())];
+      const ColourClass& cc = cls == "red" ? kRedish : cls == "green" ? kGreenish : kOther;
+      dist.colour = {d.uniform(cc.r), d.uniform(cc.g), d.uniform(cc.b)};
+      if (dist.shape == "sphere") {
+        const double diameter = d.uniform(dr.size_m);
+        dist.size = {diameter, diameter, diameter};
+      } else if (dist.shape == "plate") {
+        const double wide = d.uniform(dr.size_m), tall = d.uniform(dr.size_m);
+        dist.size = thin_in_y ? std::array<double, 3>{wide, kPlateThicknessM, tall}
+                              : std::array<double, 3>{kPlateThicknessM, wide, tall};
+      } else {
+        dist.size = {d.uniform(dr.size_m), d.uniform(dr.size_m), d.uniform(dr.size_m)};
+      }
+      const double footprint_radius = 0.5 * std::hypot(dist.size[0], dist.size[1]);
+      for (int attempt = 0; attempt < kPlacementTries; ++attempt) {
+        const double range = d.uniform(dr.range_m);
+        const double bearing = d.uniform(-dr.bearing_max_deg, dr.bearing_max_deg) * kDeg;
+        const Eigen::Vector2d p_follower(-range * std::sin(bearing), range * std::cos(bearing));
+        const Eigen::Vector2d p = follower_to_world(f, half_length(scene_.follower), p_follower);
+        const Eigen::Vector2d leader_xy(leader.x, leader.y);
+        const bool clear = p_follower.y() > footprint_radius + kClearanceM &&
+                           (p - leader_xy).norm() > leader_radius_m_ + footprint_radius + kClearanceM &&
+                           segment_distance(p, camera_xy, id_xy) > id_half_m_ + footprint_radius + kClearanceM;
+        if (!clear) continue;
+        dist.position = {p.x(), p.y(), 0.5 * dist.size[2]};
+        out.push_back(dist);
+        classes.push_back(cls);
+        break;
+      }
+    }
+  }
+
+  // A box on the floor that hides the identifier from the camera. Its footprint is a
+  // square of half-width w, so across the line of sight it is at least w wide and along
+  // it at most e = w sqrt(2) deep, whatever the direction. With horizontal distances
+  // from the camera (s to the box centre, D to the identifier) and h the identifier's
+  // half-size with border, it covers the identifier widened by the factor k when
+  //   across: w / (s + e) >= k h / D, i.e. w = k h s / (D - k h sqrt(2)), and
+  //   up: its top is above the sight line to the height z_id + k h at both its near
+  //   and its far side (the line falls or rises linearly between camera and identifier).
+  // The box stands on the floor, so every lower sight line ends in it as well.
+  Distractor draw_occluder(Draw& d, const Pose2& f, const Pose2& leader) const {
+    const double frac = d.uniform(kOccluderAt), cover = d.uniform(kOccluderCover);
+    const double grey = d.uniform(kOccluderGrey);
+    const Eigen::Vector3d cam = camera_pose_world(f, scene_.follower).translation();
+    const Eigen::Vector3d id = identifier_centre_world(leader, scene_.leader);
+    const Eigen::Vector2d dir = (id - cam).head<2>();
+    const double D = std::max(dir.norm(), 1e-6);
+    const double s = frac * D, kh = cover * id_half_m_;
+    // Very near the camera the formula breaks down (D <= k h sqrt 2); a box of a
+    // quarter of D's room still hides a near identifier in most views, and the labels
+    // say whether it did.
+    const double w = kh * s / std::max(D - kh * std::sqrt(2.0), 0.25 * D);
+    const double e = w * std::sqrt(2.0);
+    const double z_target = id.z() + kh;
+    auto sight = [&](double x) { return cam.z() + (z_target - cam.z()) * x / D; };
+    const double top = std::max(sight(std::max(s - e, 0.0)), sight(s + e));
+    const Eigen::Vector2d c = cam.head<2>() + s * dir / D;
+    Distractor box;
+    box.shape = "box";
+    box.position = {c.x(), c.y(), 0.5 * top};
+    box.size = {2.0 * w, 2.0 * w, top};
+    box.colour = {grey, grey, grey};
+    return box;
+  }
+
   Scene scene_;
+  DatasetRandomisation r_;
   std::uint64_t seed_;
-  Ranges ranges_;
   Renderer renderer_;
+  std::vector<CmosConfig> presets_;
   Eigen::Vector2d id_offset_;
+  double id_half_m_ = 0.0;
+  double leader_radius_m_ = 0.0;
+  double out_of_view_min_deg_ = kOutOfViewMinDeg;
   Eigen::Vector3d ref_rgb_;
   cv::Mat radiance_;
 };

@@ -1,5 +1,7 @@
-// The sample source that renders a scene: domain-randomised leader poses, lighting,
-// colour casts, camera effects and distractors, within the ranges the scene declares.
+// The sample source that renders a scene: domain-randomised leader poses (with negatives
+// out of view or occluded), lighting, colour casts, camera presets, distractors and
+// floors, within the ranges of the scene's `dataset:` section (Scene::dataset,
+// lfsim/sim/dataset/randomisation.hpp; docs/datasets.md, "Randomisation").
 #pragma once
 
 #include "lfsim/sim/dataset/sample.hpp"
@@ -11,7 +13,8 @@
 namespace lfsim::sim::dataset {
 
 // Sample i is rendered from (scene, seed, i) alone. Defined in sim/src/dataset/scene_source.cpp,
-// the one place where the dataset path meets the renderer and the CMOS camera.
+// the one place where the dataset path meets the renderer and the CMOS camera. Throws
+// std::invalid_argument if scene.dataset fails validate().
 std::unique_ptr<SampleSource> make_scene_sample_source(const Scene& scene, std::uint64_t seed);
 
 }  // namespace lfsim::sim::dataset
