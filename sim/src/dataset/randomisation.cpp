@@ -22,13 +22,15 @@ std::string fmt(double x) {
 }
 
 template <typename T>
-void check_interval(const std::string& key, const std::array<T, 2>& v, double lo, double hi) {
+void check_interval(const std::string& key, const std::array<T, 2>& v, dataset_limits::Interval in) {
+  const double lo = in.lo, hi = in.hi;
   for (T x : v)
     if (!(x >= lo && x <= hi)) fail(key, "value " + fmt(double(x)) + " out of range (allowed in [" + fmt(lo) + ", " + fmt(hi) + "])");
   if (v[0] > v[1]) fail(key, "min " + fmt(double(v[0])) + " > max " + fmt(double(v[1])) + " (allowed [min, max] with min <= max)");
 }
 
-void check_value(const std::string& key, double v, double lo, double hi) {
+void check_value(const std::string& key, double v, dataset_limits::Interval in) {
+  const double lo = in.lo, hi = in.hi;
   if (!(v >= lo && v <= hi)) fail(key, "value " + fmt(v) + " out of range (allowed in [" + fmt(lo) + ", " + fmt(hi) + "])");
 }
 
@@ -45,32 +47,33 @@ void check_names(const std::string& key, const std::vector<std::string>& names,
 }  // namespace
 
 void validate(const DatasetRandomisation& c) {
-  check_interval("range_m", c.range_m, 0.05, 50.0);
-  check_value("bearing_max_deg", c.bearing_max_deg, 0.0, 90.0);
-  check_value("yaw_max_deg", c.yaw_max_deg, 0.0, 90.0);
-  check_value("out_of_view_share", c.out_of_view_share, 0.0, 1.0);
-  check_value("occluded_share", c.occluded_share, 0.0, 1.0);
+  namespace L = dataset_limits;
+  check_interval("range_m", c.range_m, L::range_m);
+  check_value("bearing_max_deg", c.bearing_max_deg, L::bearing_max_deg);
+  check_value("yaw_max_deg", c.yaw_max_deg, L::yaw_max_deg);
+  check_value("out_of_view_share", c.out_of_view_share, L::share);
+  check_value("occluded_share", c.occluded_share, L::share);
   if (c.out_of_view_share + c.occluded_share > 1.0 + 1e-12)
     fail("occluded_share", "out_of_view_share + occluded_share = " + fmt(c.out_of_view_share + c.occluded_share) +
                                " > 1 (allowed: shares of all samples, summing to at most 1)");
-  check_interval("light_scale", c.light_scale, 0.0, 100.0);
-  check_interval("colour_temperature_k", c.colour_temperature_k, 1667.0, 25000.0);
-  check_interval("colour_cast.red", c.colour_cast.red, 0.05, 4.0);
-  check_interval("colour_cast.green", c.colour_cast.green, 0.05, 4.0);
-  check_interval("colour_cast.blue", c.colour_cast.blue, 0.05, 4.0);
+  check_interval("light_scale", c.light_scale, L::light_scale);
+  check_interval("colour_temperature_k", c.colour_temperature_k, L::colour_temperature_k);
+  check_interval("colour_cast.red", c.colour_cast.red, L::cast_gain);
+  check_interval("colour_cast.green", c.colour_cast.green, L::cast_gain);
+  check_interval("colour_cast.blue", c.colour_cast.blue, L::cast_gain);
   check_names("camera_presets", c.camera_presets, cmos_preset_names(), 1);
   const DistractorRandomisation& d = c.distractors;
-  check_interval("distractors.count", d.count, 0, 64);
-  check_names("distractors.shapes", d.shapes, {"box", "sphere", "plate"}, 1);
-  check_names("distractors.colours", d.colours, {"red", "green", "other"}, 1);
-  check_interval("distractors.size_m", d.size_m, 0.005, 2.0);
-  check_interval("distractors.range_m", d.range_m, 0.0, 50.0);
-  check_value("distractors.bearing_max_deg", d.bearing_max_deg, 0.0, 180.0);
+  check_interval("distractors.count", d.count, {0.0, double(L::max_distractors)});
+  check_names("distractors.shapes", d.shapes, L::distractor_shapes, 1);
+  check_names("distractors.colours", d.colours, L::distractor_colours, 1);
+  check_interval("distractors.size_m", d.size_m, L::distractor_size_m);
+  check_interval("distractors.range_m", d.range_m, L::distractor_range_m);
+  check_value("distractors.bearing_max_deg", d.bearing_max_deg, L::distractor_bearing_max_deg);
   const FloorRandomisation& f = c.floor;
-  check_names("floor.patterns", f.patterns, {"tiles", "carpet", "wood", "plain"}, 0);
-  check_interval("floor.albedo", f.albedo, 0.0, 1.0);
-  check_value("floor.tint", f.tint, 0.0, 1.0);
-  check_interval("floor.tile_size_m", f.tile_size_m, 0.01, 10.0);
+  check_names("floor.patterns", f.patterns, L::floor_patterns, 0);
+  check_interval("floor.albedo", f.albedo, L::floor_albedo);
+  check_value("floor.tint", f.tint, L::floor_tint);
+  check_interval("floor.tile_size_m", f.tile_size_m, L::floor_tile_size_m);
 }
 
 }  // namespace lfsim::sim

@@ -15,6 +15,9 @@ namespace lfsim::sim::scene_parse {
 namespace {
 
 using yaml::Range;
+namespace L = dataset_limits;
+
+Range closed(L::Interval in) { return Range::closed(in.lo, in.hi); }
 
 std::string fmt(double x) {
   std::ostringstream s;
@@ -45,12 +48,8 @@ std::array<int, 2> get_int_interval(const yaml::Reader& r, const std::string& ke
   return out;
 }
 
-// Colour-cast gains: a gain of 0 would black a channel out, beyond 4 nothing is left of
-// the image but clipping.
-constexpr double kCastGainMin = 0.05, kCastGainMax = 4.0;
-
 void parse_colour_cast(const yaml::Reader& r, ColourCastRandomisation& out) {
-  const Range gain = Range::closed(kCastGainMin, kCastGainMax);
+  const Range gain = closed(L::cast_gain);
   out.red = get_interval(r, "red", out.red, gain);
   out.green = get_interval(r, "green", out.green, gain);
   out.blue = get_interval(r, "blue", out.blue, gain);
@@ -58,21 +57,20 @@ void parse_colour_cast(const yaml::Reader& r, ColourCastRandomisation& out) {
 }
 
 void parse_distractors(const yaml::Reader& r, DistractorRandomisation& out) {
-  constexpr int kMaxDistractors = 64;  // per sample; each costs a few hundred triangles
-  out.count = get_int_interval(r, "count", out.count, 0, kMaxDistractors);
-  out.shapes = r.get_string_list("shapes", out.shapes, {"box", "sphere", "plate"});
-  out.colours = r.get_string_list("colours", out.colours, {"red", "green", "other"});
-  out.size_m = get_interval(r, "size_m", out.size_m, Range::closed(0.005, 2.0));
-  out.range_m = get_interval(r, "range_m", out.range_m, Range::closed(0.0, 50.0));
-  out.bearing_max_deg = r.get("bearing_max_deg", out.bearing_max_deg, Range::closed(0.0, 180.0));
+  out.count = get_int_interval(r, "count", out.count, 0, L::max_distractors);
+  out.shapes = r.get_string_list("shapes", out.shapes, L::distractor_shapes);
+  out.colours = r.get_string_list("colours", out.colours, L::distractor_colours);
+  out.size_m = get_interval(r, "size_m", out.size_m, closed(L::distractor_size_m));
+  out.range_m = get_interval(r, "range_m", out.range_m, closed(L::distractor_range_m));
+  out.bearing_max_deg = r.get("bearing_max_deg", out.bearing_max_deg, closed(L::distractor_bearing_max_deg));
   r.finish();
 }
 
 void parse_floor(const yaml::Reader& r, FloorRandomisation& out) {
-  out.patterns = r.get_string_list("patterns", out.patterns, {"tiles", "carpet", "wood", "plain"}, 0);
-  out.albedo = get_interval(r, "albedo", out.albedo, Range::closed(0.0, 1.0));
-  out.tint = r.get("tint", out.tint, Range::closed(0.0, 1.0));
-  out.tile_size_m = get_interval(r, "tile_size_m", out.tile_size_m, Range::closed(0.01, 10.0));
+  out.patterns = r.get_string_list("patterns", out.patterns, L::floor_patterns, 0);
+  out.albedo = get_interval(r, "albedo", out.albedo, closed(L::floor_albedo));
+  out.tint = r.get("tint", out.tint, closed(L::floor_tint));
+  out.tile_size_m = get_interval(r, "tile_size_m", out.tile_size_m, closed(L::floor_tile_size_m));
   if (out.patterns.empty()) {
     // Without patterns the floor is world.floor: a range given here would be ignored.
     for (const char* key : {"albedo", "tint", "tile_size_m"})
@@ -84,19 +82,18 @@ void parse_floor(const yaml::Reader& r, FloorRandomisation& out) {
 }  // namespace
 
 void parse_dataset(const yaml::Reader& r, DatasetRandomisation& out) {
-  out.range_m = get_interval(r, "range_m", out.range_m, Range::closed(0.05, 50.0));
-  out.bearing_max_deg = r.get("bearing_max_deg", out.bearing_max_deg, Range::closed(0.0, 90.0));
-  out.yaw_max_deg = r.get("yaw_max_deg", out.yaw_max_deg, Range::closed(0.0, 90.0));
-  out.out_of_view_share = r.get("out_of_view_share", out.out_of_view_share, Range::closed(0.0, 1.0));
-  out.occluded_share = r.get("occluded_share", out.occluded_share, Range::closed(0.0, 1.0));
+  out.range_m = get_interval(r, "range_m", out.range_m, closed(L::range_m));
+  out.bearing_max_deg = r.get("bearing_max_deg", out.bearing_max_deg, closed(L::bearing_max_deg));
+  out.yaw_max_deg = r.get("yaw_max_deg", out.yaw_max_deg, closed(L::yaw_max_deg));
+  out.out_of_view_share = r.get("out_of_view_share", out.out_of_view_share, closed(L::share));
+  out.occluded_share = r.get("occluded_share", out.occluded_share, closed(L::share));
   if (out.out_of_view_share + out.occluded_share > 1.0 + 1e-12)
     r.fail(r.has("occluded_share") ? "occluded_share" : "out_of_view_share",
            "out_of_view_share + occluded_share = " + fmt(out.out_of_view_share + out.occluded_share) +
                " > 1 (allowed: shares of all samples, summing to at most 1)");
-  out.light_scale = get_interval(r, "light_scale", out.light_scale, Range::closed(0.0, 100.0));
-  // colour_temperature_rgb() fits the Planckian locus on [1667, 25000] K.
+  out.light_scale = get_interval(r, "light_scale", out.light_scale, closed(L::light_scale));
   out.colour_temperature_k =
-      get_interval(r, "colour_temperature_k", out.colour_temperature_k, Range::closed(1667.0, 25000.0));
+      get_interval(r, "colour_temperature_k", out.colour_temperature_k, closed(L::colour_temperature_k));
   parse_colour_cast(r.child("colour_cast"), out.colour_cast);
   out.camera_presets = r.get_string_list("camera_presets", out.camera_presets, cmos_preset_names());
   parse_distractors(r.child("distractors"), out.distractors);

@@ -71,6 +71,31 @@ struct DatasetRandomisation {
   FloorRandomisation floor;
 };
 
+// What each key allows (docs/scenes.md): the scene parser and validate() both read these.
+namespace dataset_limits {
+struct Interval {
+  double lo, hi;
+};
+inline constexpr Interval range_m{0.05, 50.0};                   // m
+inline constexpr Interval bearing_max_deg{0.0, 90.0};           // deg
+inline constexpr Interval yaw_max_deg{0.0, 90.0};               // deg
+inline constexpr Interval share{0.0, 1.0};                      // each share; their sum <= 1
+inline constexpr Interval light_scale{0.0, 100.0};
+inline constexpr Interval colour_temperature_k{1667.0, 25000.0};  // colour_temperature_rgb()'s fit
+// A gain of 0 would black a channel out; beyond 4 nothing is left of the image but clipping.
+inline constexpr Interval cast_gain{0.05, 4.0};
+inline constexpr int max_distractors = 64;                      // per sample; a few hundred triangles each
+inline constexpr Interval distractor_size_m{0.005, 2.0};        // m
+inline constexpr Interval distractor_range_m{0.0, 50.0};        // m
+inline constexpr Interval distractor_bearing_max_deg{0.0, 180.0};  // deg
+inline constexpr Interval floor_albedo{0.0, 1.0};
+inline constexpr Interval floor_tint{0.0, 1.0};
+inline constexpr Interval floor_tile_size_m{0.01, 10.0};        // m
+inline const std::vector<std::string> distractor_shapes{"box", "sphere", "plate"};
+inline const std::vector<std::string> distractor_colours{"red", "green", "other"};
+inline const std::vector<std::string> floor_patterns{"tiles", "carpet", "wood", "plain"};
+}  // namespace dataset_limits
+
 // Throws std::invalid_argument "dataset.key: what is wrong (allowed ...)" for the first
 // value out of its allowed range (the ranges of docs/scenes.md, the same the scene
 // parser enforces with file and line).
