@@ -222,6 +222,10 @@ TEST(DatasetSource, DrawnValuesLieWithinTheDeclaredRanges) {
       EXPECT_TRUE(within(p.norm(), r.distractors.range_m)) << p.transpose();
       EXPECT_LE(std::abs(std::atan2(-p.x(), p.y())) * 180.0 / std::numbers::pi, r.distractors.bearing_max_deg + 1e-9);
       EXPECT_DOUBLE_EQ(o["position"][2].get<double>(), 0.5 * o["size"][2].get<double>());
+      // On the arena's floor: its footprint inside the walls.
+      const double foot = 0.5 * std::hypot(o["size"][0].get<double>(), o["size"][1].get<double>());
+      EXPECT_LT(std::abs(p_world.x()) + foot, 0.5 * scene.world.size[0]) << p_world.transpose();
+      EXPECT_LT(std::abs(p_world.y()) + foot, 0.5 * scene.world.size[1]) << p_world.transpose();
       const std::string shape = o["shape"];
       ++shapes[shape];
       for (int k = 0; k < 3; ++k) {
@@ -248,6 +252,22 @@ TEST(DatasetSource, DrawnValuesLieWithinTheDeclaredRanges) {
   EXPECT_EQ(shapes.size(), 3u);
   EXPECT_EQ(classes.size(), 3u);
   EXPECT_GT(distractors, 50 * 3 * 3 / 4);  // mean 3 per sample; most find a place
+}
+
+// In a 3 m x 3 m arena most of the declared sector (up to 3 m ahead of a follower 0.9 m
+// behind the centre) lies beyond the walls: every distractor placed is on the floor.
+TEST(DatasetSource, DistractorsStayOnTheArenaFloor) {
+  const Scene scene = randomised_scene({{"world.size", "[3, 3]"}, {"leader.start.y", "0.3"}});
+  int placed = 0;
+  for (const dataset::Sample& s : make_samples(scene, 5, 30)) {
+    for (const json& o : s.labels["randomisation"]["distractors"]) {
+      const double foot = 0.5 * std::hypot(o["size"][0].get<double>(), o["size"][1].get<double>());
+      EXPECT_LT(std::abs(o["position"][0].get<double>()) + foot, 1.5) << "sample " << s.index;
+      EXPECT_LT(std::abs(o["position"][1].get<double>()) + foot, 1.5) << "sample " << s.index;
+      ++placed;
+    }
+  }
+  EXPECT_GT(placed, 20);  // most still find a place
 }
 
 TEST(DatasetSource, NegativeSharesComeOutAsDeclared) {

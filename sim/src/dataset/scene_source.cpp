@@ -55,8 +55,9 @@ constexpr ColourClass kRedish{{0.45, 0.9}, {0.02, 0.15}, {0.02, 0.15}};
 constexpr ColourClass kGreenish{{0.02, 0.15}, {0.3, 0.7}, {0.02, 0.2}};
 constexpr ColourClass kOther{{0.05, 0.9}, {0.05, 0.9}, {0.05, 0.9}};
 constexpr double kPlateThicknessM = 0.01;
-// A distractor position is redrawn up to this many times when it would touch the leader
-// or stand between the camera and the identifier, then the distractor is dropped.
+// A distractor position is redrawn up to this many times when it would be off the
+// arena's floor, touch the leader or stand between the camera and the identifier; then
+// the distractor is dropped.
 constexpr int kPlacementTries = 8;
 constexpr double kClearanceM = 0.03;  // m, kept free around the leader and the view corridor
 
@@ -255,7 +256,11 @@ class SceneSampleSource final : public SampleSource {
         const Eigen::Vector2d p_follower(-range * std::sin(bearing), range * std::cos(bearing));
         const Eigen::Vector2d p = follower_to_world(f, half_length(scene_.follower), p_follower);
         const Eigen::Vector2d leader_xy(leader.x, leader.y);
-        const bool clear = p_follower.y() > footprint_radius + kClearanceM &&
+        // On the arena's floor (not in or behind a wall), clear of the leader and of the
+        // line of sight to the identifier.
+        const bool on_floor = std::abs(p.x()) + footprint_radius < 0.5 * scene_.world.size[0] &&
+                              std::abs(p.y()) + footprint_radius < 0.5 * scene_.world.size[1];
+        const bool clear = on_floor && p_follower.y() > footprint_radius + kClearanceM &&
                            (p - leader_xy).norm() > leader_radius_m_ + footprint_radius + kClearanceM &&
                            segment_distance(p, camera_xy, id_xy) > id_half_m_ + footprint_radius + kClearanceM;
         if (!clear) continue;
