@@ -2,6 +2,7 @@
 // and the scene sample source's draws against the declared ranges, shares, distractors,
 // floors, determinism, run shards and the CLI round trip.
 #include "lfsim/sim/camera/cmos.hpp"
+#include "lfsim/sim/dataset/check.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/source.hpp"
 #include "lfsim/sim/frames.hpp"
@@ -15,6 +16,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <set>
@@ -432,6 +435,37 @@ TEST(DatasetSource, CliRoundTripsASceneWithADatasetSection) {
                                  "-bad --set dataset.occluded_share=0.95");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.output, HasSubstr("--set: dataset.occluded_share: out_of_view_share + occluded_share = 1.05 > 1"));
+}
+
+// dataset.json's lfsim_dataset says which label schema dataset-check applies: datasets
+// of format 1 (made before scenes had a dataset: section) have none of the newer
+// randomisation keys and are still sound.
+TEST(DatasetSource, CheckAppliesTheSchemaOfTheManifestsFormatVersion) {
+  const lfsim::test::ScratchDir dir;
+  const std::filesystem::path out = dir / "ds";
+  const auto made = lfsim::test::run_cli("dataset " + kRandomisedScene + " --count 3 --quiet" +
+                                         " --set camera.width=64 --set camera.height=48 --out " + out.string());
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  auto rewrite = [](const std::filesystem::path& p, const std::function<void(json&)>& edit) {
+    json j = json::parse(std::ifstream(p));
+    edit(j);
+    std::ofstream(p) << j.dump();
+  };
+  EXPECT_THAT(dataset::check_dataset(out).problems, ::testing::IsEmpty());
+  for (const auto& e : std::filesystem::directory_iterator(out / "labels")) {
+    rewrite(e.path(), [](json& l) {
+      for (const char* k : {"negative_kind", "colour_cast_gains", "floor", "distractors", "occluder"})
+        l["randomisation"].erase(k);
+    });
+  }
+  const auto v2 = dataset::check_dataset(out).problems;
+  ASSERT_EQ(v2.size(), 3u * 5u);  // five keys missing in each of three labels
+  EXPECT_THAT(v2[0], HasSubstr("randomisation.negative_kind: missing"));
+  rewrite(out / "dataset.json", [](json& m) { m["lfsim_dataset"] = 1; });
+  EXPECT_THAT(dataset::check_dataset(out).problems, ::testing::IsEmpty());
+  rewrite(out / "dataset.json", [](json& m) { m["lfsim_dataset"] = dataset::kDatasetVersion + 1; });
+  EXPECT_THAT(dataset::check_dataset(out).problems,
+              ::testing::Contains(HasSubstr("lfsim_dataset: format version 3 unknown (this lfsim reads 1..2)")));
 }
 
 }  // namespace

@@ -63,6 +63,15 @@ class Checker {
     };
     auto is_uint = [](const json& j) { return j.is_number_unsigned(); };
     auto is_str = [](const json& j) { return j.is_string(); };
+    if (need("lfsim_dataset", is_uint, "a format version")) {
+      const std::uint64_t v = (*manifest_)["lfsim_dataset"].get<std::uint64_t>();
+      if (v < 1 || v > static_cast<std::uint64_t>(kDatasetVersion)) {
+        problem(p, "lfsim_dataset: format version " + std::to_string(v) + " unknown (this lfsim reads 1.." +
+                       std::to_string(kDatasetVersion) + ")");
+      } else {
+        version_ = static_cast<int>(v);
+      }
+    }
     if (need("count", is_uint, "a non-negative integer")) count_ = (*manifest_)["count"].get<std::uint64_t>();
     if (need("seed", is_uint, "a non-negative integer")) seed_ = (*manifest_)["seed"].get<std::uint64_t>();
     if (need("format", is_str, "a string")) {
@@ -136,7 +145,7 @@ class Checker {
       report_.problems.push_back(label_where + ": not valid JSON (" + e.what() + ")");
       return;
     }
-    const auto problems = validate_labels(labels);
+    const auto problems = validate_labels(labels, version_);
     for (const auto& p : problems) report_.problems.push_back(label_where + ": " + p);
     if (!problems.empty()) return;
     if (labels["index"].get<std::uint64_t>() != key)
@@ -427,6 +436,7 @@ class Checker {
   fs::path dir_;
   CheckReport report_;
   std::optional<json> manifest_;
+  int version_ = kDatasetVersion;  // of the labels: the manifest's lfsim_dataset
   std::optional<DatasetFormat> format_;
   std::optional<std::uint64_t> count_, seed_, per_shard_;
   std::optional<std::string> image_ext_, shard_name_;

@@ -144,9 +144,18 @@ class Validator {
   std::vector<std::string>& problems_;
 };
 
-void validate_randomisation(Validator& v, const json& r) {
+void validate_randomisation(Validator& v, const json& r, int version) {
   const std::string p = "randomisation";
   v.boolean(r, p, "negative");
+  if (version < 2) {
+    v.number(r, p, "range_m", 0.0);
+    v.number(r, p, "bearing_deg", -180.0, 180.0);
+    v.number(r, p, "yaw_deg", -180.0, 180.0);
+    v.number(r, p, "light_scale", 0.0);
+    v.number(r, p, "colour_temperature_k", 0.0);
+    v.name(r, p, "camera_preset");
+    return;
+  }
   const std::string kind = v.name(r, p, "negative_kind", {"none", "out_of_view", "occluded"});
   if (!kind.empty() && r.contains("negative") && r["negative"].is_boolean() &&
       r["negative"].get<bool>() != (kind != "none"))
@@ -199,9 +208,14 @@ bool read_matrix(const nlohmann::json& j, std::size_t rows, std::size_t cols, st
   return true;
 }
 
-std::vector<std::string> validate_labels(const nlohmann::json& labels) {
+std::vector<std::string> validate_labels(const nlohmann::json& labels, int version) {
   std::vector<std::string> problems;
   Validator v(problems);
+  if (version < 1 || version > kDatasetVersion) {
+    v.fail("(labels)", "dataset format version " + std::to_string(version) + " unknown (expected 1.." +
+                           std::to_string(kDatasetVersion) + ")");
+    return problems;
+  }
   if (!labels.is_object()) {
     v.fail("(labels)", "must be a JSON object, got " + std::string(labels.type_name()));
     return problems;
@@ -237,7 +251,7 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels) {
   }
   // The scene sample source's draws (docs/datasets.md, "Randomisation").
   if (labels.contains("randomisation")) {
-    if (const json* r = v.object(labels, "", "randomisation")) validate_randomisation(v, *r);
+    if (const json* r = v.object(labels, "", "randomisation")) validate_randomisation(v, *r, version);
   }
   return problems;
 }

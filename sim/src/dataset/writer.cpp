@@ -41,7 +41,7 @@ std::string png_encoder_name(const PngOptions& o) {
 // Everything that determines the bytes of the samples and the layout: a run into a
 // directory that holds a dataset with another manifest would mix two datasets.
 json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
-  json m = {{"lfsim_dataset", 1},
+  json m = {{"lfsim_dataset", kDatasetVersion},
             {"format", to_string(c.format)},
             {"count", c.count},
             {"seed", c.seed},

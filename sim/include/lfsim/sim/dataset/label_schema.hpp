@@ -10,9 +10,15 @@
 
 namespace lfsim::sim::dataset {
 
-// Problems found in `labels`, one line each as "key.path: what is wrong (expected ...)";
-// empty when the labels are valid.
-std::vector<std::string> validate_labels(const nlohmann::json& labels);
+// The dataset format version, `lfsim_dataset` in dataset.json. 1: labels whose
+// `randomisation` object has negative, range_m, bearing_deg, yaw_deg, light_scale,
+// colour_temperature_k and camera_preset; 2 (scenes with a `dataset:` section) adds
+// negative_kind, colour_cast_gains, floor, distractors and occluder.
+inline constexpr int kDatasetVersion = 2;
+
+// Problems found in `labels` of a dataset of format `version` (1..kDatasetVersion), one
+// line each as "key.path: what is wrong (expected ...)"; empty when the labels are valid.
+std::vector<std::string> validate_labels(const nlohmann::json& labels, int version = kDatasetVersion);
 
 // Reads a numeric matrix given either nested (rows of numbers) or flat row-major, as the
 // schema allows for camera.K (3x3) and camera.T_camera_world (4x4). Returns false if the
