@@ -147,25 +147,17 @@ class Validator {
 void validate_randomisation(Validator& v, const json& r, int version) {
   const std::string p = "randomisation";
   v.boolean(r, p, "negative");
-  if (version < 2) {
-    v.number(r, p, "range_m", 0.0);
-    v.number(r, p, "bearing_deg", -180.0, 180.0);
-    v.number(r, p, "yaw_deg", -180.0, 180.0);
-    v.number(r, p, "light_scale", 0.0);
-    v.number(r, p, "colour_temperature_k", 0.0);
-    v.name(r, p, "camera_preset");
-    return;
-  }
-  const std::string kind = v.name(r, p, "negative_kind", {"none", "out_of_view", "occluded"});
-  if (!kind.empty() && r.contains("negative") && r["negative"].is_boolean() &&
-      r["negative"].get<bool>() != (kind != "none"))
-    v.fail(p + ".negative", "disagrees with negative_kind \"" + kind + "\"");
   v.number(r, p, "range_m", 0.0);
   v.number(r, p, "bearing_deg", -180.0, 180.0);
   v.number(r, p, "yaw_deg", -180.0, 180.0);
   v.number(r, p, "light_scale", 0.0);
   v.number(r, p, "colour_temperature_k", 0.0);
   v.name(r, p, "camera_preset");
+  if (version < 2) return;  // the keys below came with the dataset: section
+  const std::string kind = v.name(r, p, "negative_kind", {"none", "out_of_view", "occluded"});
+  if (!kind.empty() && r.contains("negative") && r["negative"].is_boolean() &&
+      r["negative"].get<bool>() != (kind != "none"))
+    v.fail(p + ".negative", "disagrees with negative_kind \"" + kind + "\"");
   v.positive_vector(r, p, "colour_cast_gains");
   if (const json* floor = v.object(r, p, "floor")) {
     v.name(*floor, p + ".floor", "pattern", {"tiles", "carpet", "wood", "plain"});
