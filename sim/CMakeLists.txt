@@ -1,13 +1,14 @@
 # lfsim::sim: the simulated world (world/, scene/), the renderer (render/) and the
 # CMOS camera model (camera/). Box2D and OSMesa stay PRIVATE: no public header shows them.
+# It builds on lfsim::control only for the controller settings a scene carries.
 file(GLOB_RECURSE LFSIM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(lfsim_sim ${LFSIM_SIM_SOURCES})
 add_library(lfsim::sim ALIAS lfsim_sim)
 target_include_directories(lfsim_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_sim
-  PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options box2d::box2d yaml-cpp PkgConfig::OSMESA PkgConfig::SPNG PkgConfig::LIBDEFLATE Threads::Threads glm::glm)
+  PUBLIC lfsim::core lfsim::control Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  PRIVATE lfsim_options box2d::box2d yaml-cpp PkgConfig::OSMESA Threads::Threads glm::glm)
 target_compile_definitions(lfsim_sim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}"
                            LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 
@@ -27,3 +28,6 @@ target_sources(lfsim_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/default_s
 # same bytes (GCC contracts by default in C++, whatever the -std).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/camera/pipeline.cpp
                             PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+
+# Datasets are a target of their own: sim/dataset/.
+add_subdirectory(dataset)

@@ -1,12 +1,21 @@
 # One GoogleTest executable per area (tests/<area>/*.cpp), each test registered with ctest.
 include(GoogleTest)
+
+# The deployable follower: lfsim::control and lfsim::vision, and nothing else. It fails to
+# build or link as soon as either needs the simulator.
+add_executable(lfsim_deploy_tests ${CMAKE_CURRENT_SOURCE_DIR}/deploy/follower_without_sim_test.cpp)
+target_link_libraries(lfsim_deploy_tests PRIVATE lfsim::control lfsim::vision lfsim_options
+                      GTest::gtest GTest::gtest_main)
+target_include_directories(lfsim_deploy_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(lfsim_deploy_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS deploy)
+
 foreach(area vision sim render camera control loop)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT sources)
     continue()
   endif()
   add_executable(lfsim_${area}_tests ${sources})
-  target_link_libraries(lfsim_${area}_tests PRIVATE lfsim::vision lfsim::sim lfsim::control
+  target_link_libraries(lfsim_${area}_tests PRIVATE lfsim::harness lfsim::dataset
                         lfsim_options GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(lfsim_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(lfsim_${area}_tests PRIVATE

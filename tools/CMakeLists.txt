@@ -2,7 +2,7 @@
 # registering itself through tools/lfsim/command.hpp.
 file(GLOB LFSIM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lfsim/*.cpp)
 add_executable(lfsim ${LFSIM_CLI_SOURCES})
-target_link_libraries(lfsim PRIVATE lfsim::vision lfsim::sim lfsim::control lfsim_options
+target_link_libraries(lfsim PRIVATE lfsim::harness lfsim::dataset lfsim_options
                       CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(lfsim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
 
@@ -11,7 +11,7 @@ if(LFSIM_BUILD_BENCH)
   file(GLOB LFSIM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.hpp)
   add_executable(lfsim_bench ${LFSIM_BENCH_SOURCES})
-  target_link_libraries(lfsim_bench PRIVATE lfsim::vision lfsim::sim lfsim::control lfsim_options
+  target_link_libraries(lfsim_bench PRIVATE lfsim::harness lfsim::dataset lfsim_options
                         benchmark::benchmark_main)
   target_compile_definitions(lfsim_bench PRIVATE LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

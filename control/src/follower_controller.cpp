@@ -44,7 +44,7 @@ const char* to_string(FollowState state) {
   return "?";
 }
 
-void validate(const sim::ControllerConfig& c) {
+void validate(const ControllerConfig& c) {
   auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
   auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
   require(pos(c.desired_range_m), "desired_range_m", c.desired_range_m, "> 0 m");
@@ -81,7 +81,7 @@ void validate(const sim::ControllerConfig& c) {
   }
 }
 
-TrackerConfig tracker_config(const sim::ControllerConfig& c, double pivot_to_front_m) {
+TrackerConfig tracker_config(const ControllerConfig& c, double pivot_to_front_m) {
   TrackerConfig t;
   t.sigma_a = c.sigma_a;
   t.pivot_to_front_m = pivot_to_front_m;
@@ -93,14 +93,11 @@ TrackerConfig tracker_config(const sim::ControllerConfig& c, double pivot_to_fro
   return t;
 }
 
-FollowerController::FollowerController(const sim::ControllerConfig& config, double pivot_to_front_m)
+FollowerController::FollowerController(const ControllerConfig& config, double pivot_to_front_m)
     : config_((validate(config), config)),
       pivot_to_front_m_(pivot_to_front_m),
       tracker_(tracker_config(config, pivot_to_front_m)) {}
 
-FollowerController::FollowerController(const sim::ControllerConfig& config,
-                                       const sim::RobotConfig& follower)
-    : FollowerController(config, 0.5 * follower.footprint[0]) {}
 
 void FollowerController::reset() {
   tracker_ = RelativeTracker(tracker_config(config_, pivot_to_front_m_));
@@ -114,6 +111,10 @@ void FollowerController::reset() {
   last_seen_static_.setZero();
   search_turned_ = 0.0;
   search_reversed_ = false;
+}
+
+ControllerStatus FollowerController::status() const {
+  return {to_string(status_.state), tracker_.position()};
 }
 
 void FollowerController::set_field_of_view(double half_fov_rad) {
@@ -147,13 +148,13 @@ int FollowerController::search_side() const {
 //   b' = (pperp.V - v X) / r^2 - omega (r^2 + d Y) / r^2,   pperp = (-Y, X).
 // Setting r' = -k_range e_r and b' = -k_bearing e_b gives two linear equations in
 // (v, omega); with both rows scaled by r the matrix's determinant is Y + d.
-sim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
+lfsim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
                                             const Eigen::Vector2d& V_in) const {
   const double X = p.x(), Y = p.y();
   const double r = p.norm();
   const double d = pivot_to_front_m_;
   const double e_r = r - config_.desired_range_m;
-  const double e_b = sim::wrap_angle(bearing_of(p) - config_.desired_bearing_deg * kDegToRad);
+  const double e_b = lfsim::wrap_angle(bearing_of(p) - config_.desired_bearing_deg * kDegToRad);
   if (r < 1e-6 || Y + d < kMinAheadOfPivotM) {
     // Beside or behind the pivot: no forward motion helps; turn toward it.
     return {0.0, config_.k_bearing * e_b};
@@ -165,20 +166,20 @@ sim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
   const double a = rdot - p.dot(V) / r;
   const double b = r * bdot - (-Y * V.x() + X * V.y()) / r;
   const double den = r * (Y + d);
-  sim::Twist2 out;
+  lfsim::Twist2 out;
   out.v = (-(r * r + d * Y) * a - d * X * b) / den;
   out.omega = (X * a - Y * b) / den;
   return out;
 }
 
-sim::Twist2 FollowerController::limit(sim::Twist2 target, double dt, bool allow_reverse) const {
+lfsim::Twist2 FollowerController::limit(lfsim::Twist2 target, double dt, bool allow_reverse) const {
   // Scale v and omega together so that saturation keeps the path's curvature.
   const double s = std::max(
       {1.0, std::abs(target.v) / config_.max_v, std::abs(target.omega) / config_.max_omega});
   target.v /= s;
   target.omega /= s;
   target.v = std::max(target.v, allow_reverse ? -config_.max_reverse_v : 0.0);
-  const sim::Twist2& prev = status_.command;
+  const lfsim::Twist2& prev = status_.command;
   const double dv = config_.max_accel * dt;
   const double dw = config_.max_angular_accel * dt;
   target.v = std::clamp(target.v, prev.v - dv, prev.v + dv);
@@ -186,8 +187,8 @@ sim::Twist2 FollowerController::limit(sim::Twist2 target, double dt, bool allow_
   return target;
 }
 
-sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasurement>& meas,
-                                     const sim::Twist2& odometry) {
+lfsim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasurement>& meas,
+                                     const lfsim::Twist2& odometry) {
   if (!std::isfinite(t)) throw std::invalid_argument("FollowerController::step: t is not finite");
   double dt = 1.0 / config_.rate_hz;
   if (started_) {
@@ -266,7 +267,7 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
     ++status_.reacquisitions;
   }
 
-  sim::Twist2 target{0.0, 0.0};
+  lfsim::Twist2 target{0.0, 0.0};
   bool allow_reverse = false;
   switch (state) {
     case FollowState::kWaiting:
@@ -291,7 +292,7 @@ sim::Twist2 FollowerController::step(double t, const std::optional<RelativeMeasu
       target.omega = status_.search_direction * config_.search_omega;
       break;
   }
-  const sim::Twist2 cmd = limit(target, dt, allow_reverse);
+  const lfsim::Twist2 cmd = limit(target, dt, allow_reverse);
 
   status_.state = state;
   status_.command = cmd;

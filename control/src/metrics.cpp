@@ -23,8 +23,6 @@ nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : 
 
 }  // namespace
 
-double range_of(double x, double y) { return std::hypot(x, y); }
-double bearing_of(double x, double y) { return std::atan2(-x, y); }
 
 Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOptions& opts,
                         double wall_seconds, int collisions) {
@@ -52,13 +50,13 @@ Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOpt
     if (f.measured) {
       ++n_pos;
       sq_pos += std::pow(f.meas_x - f.true_x, 2) + std::pow(f.meas_y - f.true_y, 2);
-      sq_range += std::pow(range_of(f.meas_x, f.meas_y) - range_of(f.true_x, f.true_y), 2);
-      const double db = sim::wrap_angle(bearing_of(f.meas_x, f.meas_y) - bearing_of(f.true_x, f.true_y));
+      sq_range += std::pow(std::hypot(f.meas_x, f.meas_y) - std::hypot(f.true_x, f.true_y), 2);
+      const double db = lfsim::wrap_angle(bearing_of({f.meas_x, f.meas_y}) - bearing_of({f.true_x, f.true_y}));
       sq_bearing += std::pow(db * 180.0 / M_PI, 2);
     }
     if (f.t >= opts.settle_s) {
       ++n_follow;
-      sq_follow += std::pow(range_of(f.true_x, f.true_y) - opts.desired_range_m, 2);
+      sq_follow += std::pow(std::hypot(f.true_x, f.true_y) - opts.desired_range_m, 2);
     }
     // Loss bookkeeping: a loss starts at the first frame without a detection and ends at
     // the next detection; its length is measured in frame time. Finding the leader for

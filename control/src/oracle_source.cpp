@@ -53,8 +53,8 @@ double OracleSource::gaussian() {
 }
 
 std::optional<RelativeMeasurement> OracleSource::measure(const CameraFrame& frame) {
-  const Eigen::Vector2d& p = frame.truth.p_follower;
-  if (!frame.truth.visible || !p.allFinite()) return std::nullopt;
+  const Eigen::Vector2d p = frame.truth.p_follower();
+  if (!frame.identifier_visible || !p.allFinite()) return std::nullopt;
   const double range = p.norm();
   if (config_.max_range_m > 0.0 && range > config_.max_range_m) return std::nullopt;
   if (config_.half_fov_deg > 0.0 && std::abs(bearing_of(p)) > config_.half_fov_deg * M_PI / 180.0) {

@@ -1,6 +1,7 @@
 #include "lfsim/control/tracker.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>  // determinant() is declared in Core and defined here
 
 #include <cmath>
 #include <stdexcept>
@@ -62,7 +63,7 @@ double chi2_2dof_threshold(double p) {
   return -2.0 * std::log1p(-p);
 }
 
-EgoMotion ego_motion(const sim::Twist2& twist, double dt, double d) {
+EgoMotion ego_motion(const lfsim::Twist2& twist, double dt, double d) {
   // In old-F coordinates (X right, Y forward) the pivot starts at (0, -d). A unicycle
   // with constant (v, omega) moves its pivot by s*S(phi) forward and s*C(phi) left,
   // s = v dt, phi = omega dt, and turns its axes by phi counter-clockwise; the new
@@ -83,7 +84,7 @@ EgoMotion ego_motion(const sim::Twist2& twist, double dt, double d) {
   return m;
 }
 
-Vector4d predict_state(const Vector4d& x, const sim::Twist2& twist, double dt, double d,
+Vector4d predict_state(const Vector4d& x, const lfsim::Twist2& twist, double dt, double d,
                        Matrix4d* F_x, Matrix42d* F_u) {
   const EgoMotion m = ego_motion(twist, dt, d);
   const Eigen::Vector2d p0 = x.head<2>(), V0 = x.tail<2>();
@@ -144,7 +145,7 @@ void RelativeTracker::initialize(double t, const Eigen::Vector2d& z, const Eigen
   consecutive_rejections_ = 0;
 }
 
-void RelativeTracker::predict(double t, const sim::Twist2& twist) {
+void RelativeTracker::predict(double t, const lfsim::Twist2& twist) {
   if (!std::isfinite(t) || !std::isfinite(twist.v) || !std::isfinite(twist.omega)) {
     throw std::invalid_argument("RelativeTracker::predict: time or twist is not finite");
   }

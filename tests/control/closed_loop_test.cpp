@@ -38,14 +38,14 @@ struct Steady {
   double mean_bearing_err = 0.0, rms_bearing_err = 0.0;  // rad
 };
 
-Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig& cfg,
+Steady steady_state(const std::vector<Record>& rec, const control::ControllerConfig& cfg,
                     double from_s) {
   Steady s;
   int n = 0;
   for (const Record& r : rec) {
     if (r.t < from_s) continue;
     const double er = r.range - cfg.desired_range_m;
-    const double eb = sim::wrap_angle(r.bearing - cfg.desired_bearing_deg * kDegToRad);
+    const double eb = lfsim::wrap_angle(r.bearing - cfg.desired_bearing_deg * kDegToRad);
     s.mean_range_err += er;
     s.rms_range_err += er * er;
     s.mean_bearing_err += eb;
@@ -60,10 +60,10 @@ Steady steady_state(const std::vector<Record>& rec, const sim::ControllerConfig&
 }
 
 // Every command within the configured limits, every step.
-void expect_within_limits(const std::vector<Record>& rec, const sim::ControllerConfig& cfg,
+void expect_within_limits(const std::vector<Record>& rec, const control::ControllerConfig& cfg,
                           double dt) {
   constexpr double kEps = 1e-12;
-  sim::Twist2 prev{0.0, 0.0};
+  lfsim::Twist2 prev{0.0, 0.0};
   for (const Record& r : rec) {
     ASSERT_LE(r.cmd.v, cfg.max_v + kEps) << "t = " << r.t;
     ASSERT_GE(r.cmd.v, -cfg.max_reverse_v - kEps) << "t = " << r.t;
@@ -97,12 +97,12 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
   constexpr double kRmsRangeTolM = 0.015;
   constexpr double kMeanBearingTolDeg = 0.5;
   constexpr double kRmsBearingTolDeg = 1.5;
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.leader_start = {1.3, 0.2, 0.0};
-  h.leader_twist = [](double) { return sim::Twist2{0.3, 0.0}; };
+  h.leader_twist = [](double) { return lfsim::Twist2{0.3, 0.0}; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
   const Steady s = steady_state(rec, cfg, 20.0);
   EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
@@ -124,13 +124,13 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
   constexpr double kRmsRangeTolM = 0.02;
   constexpr double kMeanBearingTolDeg = 1.5;
   constexpr double kRmsBearingTolDeg = 2.5;
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.duration_s = 40.0;
   h.leader_start = {0.9, 0.0, 0.0};
-  h.leader_twist = [](double) { return sim::Twist2{0.3, 0.3}; };
+  h.leader_twist = [](double) { return lfsim::Twist2{0.3, 0.3}; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
   const Steady s = steady_state(rec, cfg, 25.0);
   EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
@@ -147,14 +147,14 @@ TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
   // Camera at 10 Hz, control at 30 Hz: two steps in three run on the prediction alone.
   // Gaps of 0.1 s must stay within miss_tolerance_s (raised to 0.15 s: the gap must
   // exceed the camera period), so no coasting and no spurious re-acquisitions.
-  sim::ControllerConfig cfg;
+  control::ControllerConfig cfg;
   cfg.miss_tolerance_s = 0.15;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.camera_every = 3;
   h.leader_start = {1.3, 0.2, 0.0};
-  h.leader_twist = [](double t) { return sim::Twist2{0.3, 0.3 * std::sin(0.3 * t)}; };
+  h.leader_twist = [](double t) { return lfsim::Twist2{0.3, 0.3 * std::sin(0.3 * t)}; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
   EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
   EXPECT_EQ(rec.back().status.reacquisitions, 0);
@@ -169,12 +169,12 @@ TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
   // The leader drives 0.4 m/s for 3 s, stops dead for 2 s, repeatedly. The follower
   // must never close in below kMinRangeM (the stop range, 0.3 m, plus margin).
   constexpr double kMinRangeM = 0.4;
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.leader_twist = [](double t) {
-    return std::fmod(t, 5.0) < 3.0 ? sim::Twist2{0.4, 0.0} : sim::Twist2{0.0, 0.0};
+    return std::fmod(t, 5.0) < 3.0 ? lfsim::Twist2{0.4, 0.0} : lfsim::Twist2{0.0, 0.0};
   };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
   const double closest = min_range(rec);
@@ -193,7 +193,7 @@ TEST(ClosedLoop, StopAndGoLeaderCausesNoCollision) {
 TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires) {
   for (const int side : {-1, +1}) {
     SCOPED_TRACE(side < 0 ? "leader turns right" : "leader turns left");
-    const sim::ControllerConfig cfg;
+    const control::ControllerConfig cfg;
     FollowerController ctl(cfg, 0.15);
     OracleSource oracle(camera_like_oracle());
     HarnessConfig h;
@@ -201,9 +201,9 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
     // Straight, then a turn to `side` during which the view is cut: the leader leaves
     // the predicted straight-ahead path toward `side`.
     h.leader_twist = [side](double t) {
-      if (t < 8.0) return sim::Twist2{0.3, 0.0};
-      if (t < 11.0) return sim::Twist2{0.3, side * 0.8};
-      return sim::Twist2{0.3, 0.0};
+      if (t < 8.0) return lfsim::Twist2{0.3, 0.0};
+      if (t < 11.0) return lfsim::Twist2{0.3, side * 0.8};
+      return lfsim::Twist2{0.3, 0.0};
     };
     h.occluded = [&](double t) { return t >= kHideS && t < kShowS; };
     const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
@@ -272,7 +272,7 @@ TEST(ClosedLoop, LostLeaderCoastsThenSearchesTowardTheLastSeenSideAndReacquires)
 TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
   for (const int side : {-1, +1}) {
     SCOPED_TRACE(side < 0 ? "leader turns right" : "leader turns left");
-    const sim::ControllerConfig cfg;
+    const control::ControllerConfig cfg;
     FollowerController ctl(cfg, 0.15);
     ctl.set_field_of_view(30.0 * kDegToRad);
     OracleSource oracle(camera_like_oracle());
@@ -282,11 +282,11 @@ TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
     // the identifier is edge-on (hidden) from half-way through the first turn until
     // the leader faces away again.
     h.leader_twist = [side](double t) {
-      if (t < 8.0) return sim::Twist2{0.3, 0.0};
-      if (t < 8.6) return sim::Twist2{0.0, side * 2.618};
-      if (t < 9.6) return sim::Twist2{0.5, 0.0};
-      if (t < 10.2) return sim::Twist2{0.0, -side * 2.618};
-      return sim::Twist2{0.0, 0.0};
+      if (t < 8.0) return lfsim::Twist2{0.3, 0.0};
+      if (t < 8.6) return lfsim::Twist2{0.0, side * 2.618};
+      if (t < 9.6) return lfsim::Twist2{0.5, 0.0};
+      if (t < 10.2) return lfsim::Twist2{0.0, -side * 2.618};
+      return lfsim::Twist2{0.0, 0.0};
     };
     h.occluded = [](double t) { return t >= 8.3 && t < 10.2; };
     const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
@@ -309,17 +309,17 @@ TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
 // swings toward the turn): the first sweep goes the wrong way; after search_sweep_deg
 // the search turns back and finds it.
 TEST(ClosedLoop, WrongFirstGuessTurnsBackAfterTheSweep) {
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   ctl.set_field_of_view(30.0 * kDegToRad);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.duration_s = 25.0;
   h.leader_twist = [](double t) {
-    if (t < 8.0) return sim::Twist2{0.3, 0.0};
-    if (t < 11.0) return sim::Twist2{0.3, -0.8};  // a right turn, hidden half-way
-    if (t < 12.0) return sim::Twist2{0.3, 0.0};
-    return sim::Twist2{0.0, 0.0};
+    if (t < 8.0) return lfsim::Twist2{0.3, 0.0};
+    if (t < 11.0) return lfsim::Twist2{0.3, -0.8};  // a right turn, hidden half-way
+    if (t < 12.0) return lfsim::Twist2{0.3, 0.0};
+    return lfsim::Twist2{0.0, 0.0};
   };
   h.occluded = [](double t) { return t >= 9.2 && t < 10.8; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
@@ -348,14 +348,14 @@ TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
   // range. Tolerance: the 50 ms motor lag at 0.5 m/s carries it 2.5 cm further, and
   // one 33 ms control step at up to 0.5 m/s another 1.7 cm.
   constexpr double kLagAndStepM = 0.045;
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.duration_s = 14.0;
   constexpr double kStopS = 8.0;
   h.leader_twist = [](double t) {
-    return t < kStopS ? sim::Twist2{0.5, 0.0} : sim::Twist2{0.0, 0.0};
+    return t < kStopS ? lfsim::Twist2{0.5, 0.0} : lfsim::Twist2{0.0, 0.0};
   };
   h.occluded = [](double t) { return t >= kStopS; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
@@ -367,7 +367,7 @@ TEST(ClosedLoop, LeaderThatStopsUnseenIsNotRunInto) {
 }
 
 TEST(ClosedLoop, LeaderHiddenForGoodIsReportedLostAfterLostAfterS) {
-  const sim::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
@@ -388,12 +388,12 @@ TEST(ClosedLoop, SameSeedSameBytes) {
   // Repeated runs agree exactly; the stored hash pins the behaviour across changes
   // (values are rounded to 1e-9 before hashing, see hash_records).
   auto run = [] {
-    const sim::ControllerConfig cfg;
+    const control::ControllerConfig cfg;
     FollowerController ctl(cfg, 0.15);
     OracleSource oracle(camera_like_oracle());
     HarnessConfig h;
     h.duration_s = 10.0;
-    h.leader_twist = [](double t) { return sim::Twist2{0.3, 0.4 * std::sin(0.5 * t)}; };
+    h.leader_twist = [](double t) { return lfsim::Twist2{0.3, 0.4 * std::sin(0.5 * t)}; };
     return testing::hash_records(testing::run_loop(h, ctl, oracle));
   };
   // Update kStoredHash only for an intended change of behaviour, and say so.

@@ -5,7 +5,7 @@
 
 #include "lfsim/control/controller.hpp"
 #include "lfsim/control/measurement.hpp"
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -17,9 +17,9 @@
 namespace lfsim::control::testing {
 
 // Exact pose update of a unicycle with constant twist over dt.
-inline sim::Pose2 drive(const sim::Pose2& p, const sim::Twist2& u, double dt) {
+inline lfsim::Pose2 drive(const lfsim::Pose2& p, const lfsim::Twist2& u, double dt) {
   const double phi = u.omega * dt;
-  sim::Pose2 out = p;
+  lfsim::Pose2 out = p;
   if (std::abs(phi) < 1e-9) {
     out.x += u.v * dt * std::cos(p.theta + 0.5 * phi);
     out.y += u.v * dt * std::sin(p.theta + 0.5 * phi);
@@ -28,7 +28,7 @@ inline sim::Pose2 drive(const sim::Pose2& p, const sim::Twist2& u, double dt) {
     out.x += r * (std::sin(p.theta + phi) - std::sin(p.theta));
     out.y -= r * (std::cos(p.theta + phi) - std::cos(p.theta));
   }
-  out.theta = sim::wrap_angle(p.theta + phi);
+  out.theta = lfsim::wrap_angle(p.theta + phi);
   return out;
 }
 
@@ -39,9 +39,9 @@ struct HarnessConfig {
   int substeps = 8;                // kinematic substeps per control period
   double motor_tau_s = 0.05;       // s, first-order lag from command to twist
   double length_m = 0.30;          // m, both robots' footprint length
-  sim::Pose2 leader_start{0.9, 0.0, 0.0};
-  sim::Pose2 follower_start{0.0, 0.0, 0.0};
-  std::function<sim::Twist2(double)> leader_twist = [](double) { return sim::Twist2{0.3, 0.0}; };
+  lfsim::Pose2 leader_start{0.9, 0.0, 0.0};
+  lfsim::Pose2 follower_start{0.0, 0.0, 0.0};
+  std::function<lfsim::Twist2(double)> leader_twist = [](double) { return lfsim::Twist2{0.3, 0.0}; };
   std::function<bool(double)> occluded = [](double) { return false; };
 };
 
@@ -49,7 +49,7 @@ struct Record {
   double t = 0.0;
   Eigen::Vector2d p_true = Eigen::Vector2d::Zero();  // identifier in F
   double range = 0.0, bearing = 0.0;                 // m, rad (true)
-  sim::Twist2 cmd;
+  lfsim::Twist2 cmd;
   FollowState state = FollowState::kWaiting;
   bool measured = false;
   FollowStatus status;
@@ -58,7 +58,7 @@ struct Record {
 };
 
 // The identifier centre: the middle of the leader's rear edge.
-inline Eigen::Vector2d identifier_world(const sim::Pose2& leader, double length_m) {
+inline Eigen::Vector2d identifier_world(const lfsim::Pose2& leader, double length_m) {
   return {leader.x - 0.5 * length_m * std::cos(leader.theta),
           leader.y - 0.5 * length_m * std::sin(leader.theta)};
 }
@@ -66,10 +66,10 @@ inline Eigen::Vector2d identifier_world(const sim::Pose2& leader, double length_
 inline std::vector<Record> run_loop(const HarnessConfig& h, FollowerController& controller,
                                     MeasurementSource& source) {
   std::vector<Record> out;
-  sim::Pose2 leader = h.leader_start, follower = h.follower_start;
-  sim::Twist2 actual{0.0, 0.0};  // follower's current twist (after the motor lag)
-  sim::Twist2 odometry{0.0, 0.0};
-  sim::Twist2 cmd{0.0, 0.0};
+  lfsim::Pose2 leader = h.leader_start, follower = h.follower_start;
+  lfsim::Twist2 actual{0.0, 0.0};  // follower's current twist (after the motor lag)
+  lfsim::Twist2 odometry{0.0, 0.0};
+  lfsim::Twist2 cmd{0.0, 0.0};
   const double front = 0.5 * h.length_m;
   const int steps = static_cast<int>(std::lround(h.duration_s / h.control_dt));
   for (int k = 0; k <= steps; ++k) {
@@ -78,22 +78,23 @@ inline std::vector<Record> run_loop(const HarnessConfig& h, FollowerController& 
     frame.t = t;
     frame.truth.leader = leader;
     frame.truth.follower = follower;
-    frame.truth.p_follower =
-        sim::world_to_follower(follower, front, identifier_world(leader, h.length_m));
-    frame.truth.visible = !h.occluded(t);
+    const Eigen::Vector2d p_true =
+        lfsim::world_to_follower(follower, front, identifier_world(leader, h.length_m));
+    frame.truth.identifier_follower = {p_true.x(), p_true.y(), 0.0};
+    frame.identifier_visible = !h.occluded(t);
     std::optional<RelativeMeasurement> m;
     if (k % h.camera_every == 0) m = source.measure(frame);
     cmd = controller.step(t, m, odometry);
 
     Record r;
     r.t = t;
-    r.p_true = frame.truth.p_follower;
+    r.p_true = p_true;
     r.range = r.p_true.norm();
     r.bearing = bearing_of(r.p_true);
     r.cmd = cmd;
-    r.state = controller.status().state;
+    r.state = controller.follow_status().state;
     r.measured = m.has_value();
-    r.status = controller.status();
+    r.status = controller.follow_status();
     r.v_est = controller.tracker().velocity();
     r.vel_var = controller.tracker().covariance().block<2, 2>(2, 2).trace();
     out.push_back(r);

@@ -14,8 +14,8 @@ namespace {
 CameraFrame frame_at(const Eigen::Vector2d& p, bool visible = true) {
   CameraFrame f;
   f.t = 1.5;
-  f.truth.p_follower = p;
-  f.truth.visible = visible;
+  f.truth.identifier_follower = {p.x(), p.y(), 0.0};
+  f.identifier_visible = visible;
   return f;
 }
 

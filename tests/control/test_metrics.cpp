@@ -37,10 +37,9 @@ MetricsOptions options() {
   return o;
 }
 
-TEST(Metrics, RangeAndBearingConventions) {
-  EXPECT_DOUBLE_EQ(range_of(3.0, 4.0), 5.0);
-  EXPECT_NEAR(bearing_of(-1.0, 1.0), M_PI / 4, 1e-12);  // X < 0 is left: positive bearing
-  EXPECT_NEAR(bearing_of(1.0, 1.0), -M_PI / 4, 1e-12);
+TEST(Metrics, BearingConventions) {
+  EXPECT_NEAR(bearing_of({-1.0, 1.0}), M_PI / 4, 1e-12);  // X < 0 is left: positive bearing
+  EXPECT_NEAR(bearing_of({1.0, 1.0}), -M_PI / 4, 1e-12);
 }
 
 TEST(Metrics, ErrorsDetectionRateAndLosses) {

@@ -19,7 +19,7 @@ namespace {
 constexpr double kFront = 0.15;  // m, pivot to F origin used throughout
 
 // Fine RK4 integration of a unicycle: independent of the closed form under test.
-sim::Pose2 integrate_rk4(sim::Pose2 p, const sim::Twist2& u, double dt, int n) {
+lfsim::Pose2 integrate_rk4(lfsim::Pose2 p, const lfsim::Twist2& u, double dt, int n) {
   const double h = dt / n;
   auto f = [&](double th) {
     return Eigen::Vector3d(u.v * std::cos(th), u.v * std::sin(th), u.omega);
@@ -37,7 +37,7 @@ sim::Pose2 integrate_rk4(sim::Pose2 p, const sim::Twist2& u, double dt, int n) {
   return p;
 }
 
-Eigen::Vector2d world_vector_in_follower(const sim::Pose2& f, const Eigen::Vector2d& w) {
+Eigen::Vector2d world_vector_in_follower(const lfsim::Pose2& f, const Eigen::Vector2d& w) {
   const Eigen::Vector2d fwd(std::cos(f.theta), std::sin(f.theta));
   const Eigen::Vector2d right(fwd.y(), -fwd.x());
   return {w.dot(right), w.dot(fwd)};
@@ -45,7 +45,7 @@ Eigen::Vector2d world_vector_in_follower(const sim::Pose2& f, const Eigen::Vecto
 
 struct TwistCase {
   const char* name;
-  sim::Twist2 u;
+  lfsim::Twist2 u;
 };
 
 const std::vector<TwistCase> kTwists = {
@@ -71,18 +71,18 @@ TEST(EgoMotion, StaticLeaderMatchesExactGeometryWithoutMeasurements) {
     cfg.odom_sigma_omega = 0.0;
     cfg.pivot_to_front_m = kFront;
     RelativeTracker tr(cfg);
-    sim::Pose2 f{0.1, -0.2, 0.3};
+    lfsim::Pose2 f{0.1, -0.2, 0.3};
     const double dt = 1.0 / 30.0;
-    tr.initialize(0.0, sim::world_to_follower(f, kFront, leader_w),
+    tr.initialize(0.0, lfsim::world_to_follower(f, kFront, leader_w),
                   Eigen::Matrix2d::Identity() * 1e-6);
     // The initial velocity is exactly zero (a static leader), so the prior's spread is
     // irrelevant to the mean.
     for (int k = 1; k <= 45; ++k) {
       // Vary the twist a little each step: the model holds it constant per step only.
-      const sim::Twist2 u{c.u.v * (1.0 + 0.1 * std::sin(k)), c.u.omega * (1.0 + 0.1 * std::cos(k))};
+      const lfsim::Twist2 u{c.u.v * (1.0 + 0.1 * std::sin(k)), c.u.omega * (1.0 + 0.1 * std::cos(k))};
       f = integrate_rk4(f, u, dt, 2000);
       tr.predict(k * dt, u);
-      const Eigen::Vector2d expect = sim::world_to_follower(f, kFront, leader_w);
+      const Eigen::Vector2d expect = lfsim::world_to_follower(f, kFront, leader_w);
       ASSERT_NEAR(tr.position().x(), expect.x(), kTolM) << "step " << k;
       ASSERT_NEAR(tr.position().y(), expect.y(), kTolM) << "step " << k;
       ASSERT_NEAR(tr.velocity().norm(), 0.0, 1e-15);
@@ -95,16 +95,16 @@ TEST(EgoMotion, MovingLeaderPositionAndVelocityMatchExactGeometry) {
   const Eigen::Vector2d V_w(0.25, -0.15);  // leader ground velocity in W
   for (const TwistCase& c : kTwists) {
     SCOPED_TRACE(c.name);
-    sim::Pose2 f{0.0, 0.0, -0.4};
+    lfsim::Pose2 f{0.0, 0.0, -0.4};
     Eigen::Vector2d leader_w(0.5, 0.9);
     Vector4d x;
-    x << sim::world_to_follower(f, kFront, leader_w), world_vector_in_follower(f, V_w);
+    x << lfsim::world_to_follower(f, kFront, leader_w), world_vector_in_follower(f, V_w);
     const double dt = 0.05;
     for (int k = 1; k <= 40; ++k) {
       f = integrate_rk4(f, c.u, dt, 2000);
       leader_w += V_w * dt;
       x = predict_state(x, c.u, dt, kFront);
-      const Eigen::Vector2d p = sim::world_to_follower(f, kFront, leader_w);
+      const Eigen::Vector2d p = lfsim::world_to_follower(f, kFront, leader_w);
       const Eigen::Vector2d V = world_vector_in_follower(f, V_w);
       ASSERT_NEAR((x.head<2>() - p).norm(), 0.0, kTolM) << "step " << k;
       ASSERT_NEAR((x.tail<2>() - V).norm(), 0.0, kTolM) << "step " << k;
@@ -126,7 +126,7 @@ TEST(EgoMotion, JacobiansMatchCentralDifferences) {
       Matrix42d Fu;
       predict_state(x, c.u, dt, kFront, &Fx, &Fu);
       for (int j = 0; j < 2; ++j) {
-        sim::Twist2 up = c.u, um = c.u;
+        lfsim::Twist2 up = c.u, um = c.u;
         (j == 0 ? up.v : up.omega) += kH;
         (j == 0 ? um.v : um.omega) -= kH;
         const Vector4d fd =
@@ -195,19 +195,19 @@ Consistency monte_carlo(int runs, int steps, std::uint64_t seed) {
   Consistency out;
   for (int run = 0; run < runs; ++run) {
     RelativeTracker tr(cfg);
-    sim::Pose2 f{0.0, 0.0, 0.0};
-    Eigen::Vector2d L = sim::follower_to_world(
+    lfsim::Pose2 f{0.0, 0.0, 0.0};
+    Eigen::Vector2d L = lfsim::follower_to_world(
         f, kFront, Eigen::Vector2d(0.2 * n01(rng), 0.9 + 0.2 * n01(rng)));  // leader in W
     Eigen::Vector2d V(cfg.init_velocity_std * n01(rng), cfg.init_velocity_std * n01(rng));
     auto measure = [&] {
-      const Eigen::Vector2d p = sim::world_to_follower(f, kFront, L);
+      const Eigen::Vector2d p = lfsim::world_to_follower(f, kFront, L);
       return Eigen::Vector2d(p + LR * Eigen::Vector2d(n01(rng), n01(rng)));
     };
     tr.predict(0.0, {0.0, 0.0});
     tr.update(measure(), R);
     for (int k = 1; k <= steps; ++k) {
-      const sim::Twist2 reported{0.3 + 0.1 * std::sin(0.1 * k), 0.5 * std::cos(0.05 * k)};
-      const sim::Twist2 driven{reported.v + cfg.odom_sigma_v / std::sqrt(dt) * n01(rng),
+      const lfsim::Twist2 reported{0.3 + 0.1 * std::sin(0.1 * k), 0.5 * std::cos(0.05 * k)};
+      const lfsim::Twist2 driven{reported.v + cfg.odom_sigma_v / std::sqrt(dt) * n01(rng),
                                reported.omega + cfg.odom_sigma_omega / std::sqrt(dt) * n01(rng)};
       const Eigen::Vector2d a(cfg.sigma_a * n01(rng), cfg.sigma_a * n01(rng));
       L += V * dt + 0.5 * a * dt * dt;
@@ -219,7 +219,7 @@ Consistency monte_carlo(int runs, int steps, std::uint64_t seed) {
       ++out.nis_count;
     }
     Vector4d truth;
-    truth << sim::world_to_follower(f, kFront, L), world_vector_in_follower(f, V);
+    truth << lfsim::world_to_follower(f, kFront, L), world_vector_in_follower(f, V);
     const Vector4d e = truth - tr.state();
     out.nees_sum += e.dot(tr.covariance().llt().solve(e));
     out.err_sum += e;
@@ -264,20 +264,20 @@ TEST(RelativeTracker, ConvergesAndSmoothsBelowMeasurementNoise) {
   const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * sigma * sigma;
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n01(0.0, 1.0);
-  sim::Pose2 f{0, 0, 0};
+  lfsim::Pose2 f{0, 0, 0};
   Eigen::Vector2d L(1.0, 0.2);  // in W: ahead and to the left of the follower
   const Eigen::Vector2d V(0.3, 0.1);
   const double dt = 1.0 / 30.0;
   double sq_err = 0.0;
   int n = 0;
   for (int k = 0; k <= 300; ++k) {
-    const sim::Twist2 u{0.3, 0.2};
+    const lfsim::Twist2 u{0.3, 0.2};
     if (k > 0) {
       L += V * dt;
       f = testing::drive(f, u, dt);
     }
     tr.predict(k * dt, u);
-    const Eigen::Vector2d p = sim::world_to_follower(f, kFront, L);
+    const Eigen::Vector2d p = lfsim::world_to_follower(f, kFront, L);
     tr.update(p + sigma * Eigen::Vector2d(n01(rng), n01(rng)), R);
     if (k >= 150) {
       sq_err += (tr.position() - p).squaredNorm() / 2.0;

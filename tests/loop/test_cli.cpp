@@ -1,6 +1,7 @@
 // The CLI's closed-loop, calibration, dataset and stress commands end to end, at 160x120
 // or 320x240 so that each case takes seconds.
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/simulation.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

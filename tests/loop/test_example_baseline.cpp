@@ -1,17 +1,17 @@
 // The worked example of docs/harness.md, verbatim: keep the two in step.
-#include "lfsim/control/testing.hpp"
+#include "lfsim/harness/testing.hpp"
 #include "lfsim/vision/detector.hpp"
 
 TEST(Example, OpenCvBaselineFollowsAStraightLine) {
   // The shipped straight-line scene, 20 s, at 320x240 to keep the test quick.
-  lfsim::control::Simulation sim = lfsim::testing::simulation(
+  lfsim::harness::Simulation sim = lfsim::testing::simulation(
       "straight", {"duration=20", "camera.width=320", "camera.height=240"});
 
   // Swap in the detector a user would write with OpenCV (HSV thresholds, contours).
   // The calibration made in the sim beforehand is unchanged; only the loop's detector is.
   sim.set_detector(lfsim::vision::make_detector("opencv"));
 
-  const lfsim::control::RunResult result = sim.run();
+  const lfsim::harness::RunResult result = sim.run();
 
   // The baseline reports the midpoint of a red/green pair of blocks, half a block
   // (about 8 px here) from the identifier's centre: its position error is centimetres,

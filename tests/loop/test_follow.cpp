@@ -1,6 +1,7 @@
 // Closed-loop following: the real detector and calibration in the loop, against
 // ground truth. Each case runs some tens of simulated seconds at 320x240 to keep CI short.
-#include "lfsim/control/testing.hpp"
+#include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/testing.hpp"
 
 #include <gtest/gtest.h>
 
@@ -24,7 +25,7 @@ testing::FollowCriteria nominal() {
   return c;
 }
 
-control::RunResult run(const std::string& scene, std::initializer_list<std::string> extra = {}) {
+harness::RunResult run(const std::string& scene, std::initializer_list<std::string> extra = {}) {
   std::vector<std::string> sets{kWidth, kHeight};
   sets.insert(sets.end(), extra);
   std::vector<sim::Override> overrides;
@@ -32,7 +33,7 @@ control::RunResult run(const std::string& scene, std::initializer_list<std::stri
   sim::Scene sc = scene == "default" ? sim::default_scene(overrides)
                                      : sim::load_scene(std::string(LFSIM_SCENES_DIR) + "/" + scene + ".yaml",
                                                        overrides);
-  control::Simulation sim(std::move(sc));
+  harness::Simulation sim(std::move(sc));
   return sim.run();
 }
 
@@ -57,7 +58,7 @@ TEST(Follow, DefaultSceneWithLightingChangeAndGreenCast) {
 // to the left (against the swing: docs/control.md) and re-acquire it, then follow it
 // when it drives on; all without touching it.
 TEST(Follow, LeaderLeavesTheViewAndIsReacquired) {
-  const control::RunResult r = run("sidestep");
+  const harness::RunResult r = run("sidestep");
   const control::Metrics& m = r.metrics;
   const double coast_s = 1.0;  // the scene's controller.coast_s (default)
   EXPECT_GT(m.max_lost_seconds, coast_s + 0.5) << "the leader was never out of view long enough to search";
@@ -90,8 +91,8 @@ TEST(Follow, LeaderLeavesTheViewAndIsReacquired) {
 }
 
 TEST(Follow, OracleSourceFollowsTighterThanVision) {
-  const control::RunResult oracle = run("figure-eight", {"duration=20", "controller.source=oracle"});
-  const control::RunResult vision = run("figure-eight", {"duration=20"});
+  const harness::RunResult oracle = run("figure-eight", {"duration=20", "controller.source=oracle"});
+  const harness::RunResult vision = run("figure-eight", {"duration=20"});
   EXPECT_TRUE(testing::follows(oracle, nominal()));
   EXPECT_LT(oracle.metrics.position_error_m_rmse, vision.metrics.position_error_m_rmse);
 }
@@ -107,7 +108,7 @@ namespace {
 // `normal` camera the detected centres carry ~0.3 px of noise and pixel-quantised edges,
 // so the fit agrees with the truth to about a pixel over the calibrated area.
 TEST(CalibrateSim, TenPositionsReproduceTheTrueHomography) {
-  const control::CalibrateSimResult r = control::calibrate_in_sim(sim::default_scene());
+  const harness::CalibrateSimResult r = harness::calibrate_in_sim(sim::default_scene());
   EXPECT_EQ(r.calibration.residuals.size(), 10u);
   EXPECT_LT(r.true_max_px, 2.0);            // px, worst point of the area
   EXPECT_LT(r.true_rms_world_m, 0.01);      // m, RMS plane error over the area

@@ -1,13 +1,13 @@
 // The stress sweep reproduces the paper's known failures and the refined detector's
 // envelope contains the paper mode's.
-#include "lfsim/control/stress.hpp"
+#include "lfsim/harness/stress.hpp"
 
 #include <gtest/gtest.h>
 
 #include <set>
 #include <utility>
 
-namespace lfsim::control {
+namespace lfsim::harness {
 namespace {
 
 class StressSweep : public ::testing::Test {
@@ -85,4 +85,4 @@ TEST_F(StressSweep, RefinedEnvelopeContainsThePaperEnvelope) {
 }
 
 }  // namespace
-}  // namespace lfsim::control
+}  // namespace lfsim::harness

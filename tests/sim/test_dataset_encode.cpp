@@ -3,7 +3,7 @@
 #include "lfsim/sim/dataset/encode.hpp"
 #include "lfsim/sim/dataset/synthetic.hpp"
 
-#include "../../sim/src/dataset/huffman_deflate.hpp"
+#include "../../sim/dataset/src/huffman_deflate.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>

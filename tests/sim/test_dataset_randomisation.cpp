@@ -5,7 +5,7 @@
 #include "lfsim/sim/dataset/check.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/source.hpp"
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/scene.hpp"
 

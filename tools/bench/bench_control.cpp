@@ -34,7 +34,7 @@ void BM_Tracker_Step(benchmark::State& state) {
 BENCHMARK(BM_Tracker_Step);
 
 void BM_Controller_Step(benchmark::State& state) {
-  const lfsim::sim::ControllerConfig cfg;
+  const lfsim::control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   RelativeMeasurement m;
   m.covariance = Eigen::Matrix2d::Identity() * 1e-4;

@@ -7,7 +7,8 @@
 // wall milliseconds per frame of each stage. `process_cpu_ms` is the CPU time of the
 // whole process per frame (llvmpipe's rasteriser threads included); with LP_NUM_THREADS=0
 // the renderer draws on the calling thread and the loop runs on one core.
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <benchmark/benchmark.h>
@@ -28,17 +29,17 @@ double process_cpu_s() {
 void BM_EndToEnd(benchmark::State& state, int w, int h) {
   const lfsim::sim::Scene scene = lfsim::sim::default_scene(
       {{"camera.width", std::to_string(w)}, {"camera.height", std::to_string(h)}});
-  const lfsim::vision::PlaneHomography h_fit = lfsim::control::calibrate_in_sim(scene).calibration.lm;
+  const lfsim::vision::PlaneHomography h_fit = lfsim::harness::calibrate_in_sim(scene).calibration.lm;
   constexpr double kSeconds = 5.0;
-  lfsim::control::StageTimes total;
+  lfsim::harness::StageTimes total;
   double frames = 0.0, cpu = 0.0;
   for (auto _ : state) {
-    lfsim::control::Simulation sim(scene);
+    lfsim::harness::Simulation sim(scene);
     sim.set_calibration(h_fit);
-    lfsim::control::RunOptions opts;
+    lfsim::harness::RunOptions opts;
     opts.duration_s = kSeconds;
     const double cpu0 = process_cpu_s();
-    const lfsim::control::RunResult r = sim.run(opts);
+    const lfsim::harness::RunResult r = sim.run(opts);
     cpu += process_cpu_s() - cpu0;
     frames += r.metrics.frames;
     total.physics += r.times.physics;

@@ -39,7 +39,7 @@ struct Dressing {
 };
 std::array<Dressing, 2> dressings(const Scene& scene) {
   std::array<Dressing, 2> d;
-  const Pose2 f = scene.follower.start;
+  const lfsim::Pose2 f = scene.follower.start;
   for (std::size_t k = 0; k < 2; ++k) {
     d[k].floor = {k == 0 ? "wood" : "carpet", {0.5, 0.45, 0.4}, 0.2 + 0.1 * static_cast<double>(k)};
     for (int i = 0; i < 6; ++i) {

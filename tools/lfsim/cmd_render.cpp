@@ -3,7 +3,7 @@
 #include "command.hpp"
 #include "common.hpp"
 
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/simulation.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/render/renderer.hpp"
@@ -46,12 +46,12 @@ int run_render(const RenderOptions& o) {
       o.frame >= 0 ? o.frame : static_cast<long long>(std::floor(std::max(0.0, o.time) * rate + 1e-9));
   const double t = static_cast<double>(frame) / rate;
 
-  control::Simulation simulation(scene);
-  control::RunOptions run;
+  harness::Simulation simulation(scene);
+  harness::RunOptions run;
   run.duration_s = t + 0.5 / rate;
   cv::Mat image;
   nlohmann::json labels;
-  run.on_frame = [&](const control::FrameView& v) {
+  run.on_frame = [&](const harness::FrameView& v) {
     if (std::llround(v.record.t * rate) != frame) return;
     image = v.image.clone();
     labels = v.labels.to_json();

@@ -4,7 +4,8 @@
 #include "common.hpp"
 #include "plot.hpp"
 
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/calibration_file.hpp"
 
@@ -54,8 +55,8 @@ cv::Mat trajectory_plot(const std::vector<control::FrameRecord>& frames) {
     follower.x.push_back(f.follower.x), follower.y.push_back(f.follower.y);
     if (f.measured) {
       // The measured identifier position, mapped back into W with the true follower pose.
-      const Eigen::Vector2d p = sim::follower_to_world(f.follower, 0.0, {f.meas_x, f.meas_y}) -
-                                sim::follower_to_world(f.follower, 0.0, {f.true_x, f.true_y}) +
+      const Eigen::Vector2d p = lfsim::follower_to_world(f.follower, 0.0, {f.meas_x, f.meas_y}) -
+                                lfsim::follower_to_world(f.follower, 0.0, {f.true_x, f.true_y}) +
                                 Eigen::Vector2d(f.leader.x, f.leader.y);
       measured.x.push_back(p.x()), measured.y.push_back(p.y());
     }
@@ -85,7 +86,7 @@ class VideoComposer {
     scale_ = (size_ - 20) / (2.0 * half);
   }
 
-  cv::Mat compose(const control::FrameView& v) {
+  cv::Mat compose(const harness::FrameView& v) {
     cv::Mat cam = v.image.clone();
     const control::FrameRecord& r = v.record;
     if (std::isfinite(r.true_u))
@@ -116,7 +117,7 @@ class VideoComposer {
   cv::Point to_px(double x, double y) const {
     return {static_cast<int>(size_ / 2 + x * scale_), static_cast<int>(size_ / 2 - y * scale_)};
   }
-  void draw_robot(cv::Mat& img, const sim::Pose2& p, const sim::RobotConfig& cfg, cv::Scalar colour) const {
+  void draw_robot(cv::Mat& img, const lfsim::Pose2& p, const sim::RobotConfig& cfg, cv::Scalar colour) const {
     const double c = std::cos(p.theta), s = std::sin(p.theta);
     const double l = cfg.footprint[0] / 2, w = cfg.footprint[1] / 2;
     std::vector<cv::Point> poly;
@@ -147,10 +148,10 @@ int run(const RunArgs& a) {
   ensure_directory(a.out);
   const std::filesystem::path dir(a.out);
 
-  control::Simulation simulation(scene);
+  harness::Simulation simulation(scene);
   nlohmann::json calibration_summary;
   if (scene.controller.source == "vision") {
-    const control::CalibrateSimResult cal = control::calibrate_in_sim(scene);
+    const harness::CalibrateSimResult cal = harness::calibrate_in_sim(scene);
     simulation.set_calibration(cal.calibration.lm);
     calibration_summary = {{"points", cal.calibration.residuals.size()},
                            {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
@@ -158,14 +159,14 @@ int run(const RunArgs& a) {
                            {"true_max_px", cal.true_max_px}};
   }
 
-  control::RunOptions options;
+  harness::RunOptions options;
   options.duration_s = a.duration;
   std::unique_ptr<VideoComposer> composer;
   cv::VideoWriter video;
   const std::string video_tmp = (dir / "video.part.avi").string();
   if (a.video) {
     composer = std::make_unique<VideoComposer>(scene, scene.camera.height);
-    options.on_frame = [&](const control::FrameView& v) {
+    options.on_frame = [&](const harness::FrameView& v) {
       const cv::Mat f = composer->compose(v);
       if (!video.isOpened() &&
           !video.open(video_tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), scene.camera.rate_hz, f.size()))
@@ -174,7 +175,7 @@ int run(const RunArgs& a) {
     };
   }
 
-  const control::RunResult result = simulation.run(options);
+  const harness::RunResult result = simulation.run(options);
   nlohmann::json metrics = control::to_json(result.metrics);
   metrics["scene"] = scene.name;
   metrics["source"] = scene.controller.source;
@@ -233,11 +234,11 @@ struct CalibrateSimArgs {
   bool json = false;
 };
 
-cv::Mat calibration_plot(const control::CalibrateSimResult& r) {
+cv::Mat calibration_plot(const harness::CalibrateSimResult& r) {
   Series actual{"actual", {}, {}, {30, 30, 30}, true};
   Series ls{"measured (LS)", {}, {}, {40, 40, 220}, true};
   Series lm{"measured (LS + LM)", {}, {}, {40, 160, 40}, true};
-  for (const control::CalibrationPoint& p : r.points) {
+  for (const harness::CalibrationPoint& p : r.points) {
     actual.x.push_back(p.x), actual.y.push_back(p.y);
     ls.x.push_back(p.meas_ls_x), ls.y.push_back(p.meas_ls_y);
     lm.x.push_back(p.meas_lm_x), lm.y.push_back(p.meas_lm_y);
@@ -249,10 +250,10 @@ cv::Mat calibration_plot(const control::CalibrateSimResult& r) {
 int calibrate_sim(const CalibrateSimArgs& a) {
   if (a.out.empty()) throw UsageError("--out: required (the calibration file to write)");
   const sim::Scene scene = load_scene(a.scene);
-  control::CalibrateSimOptions opts;
+  harness::CalibrateSimOptions opts;
   opts.points = a.points;
   if (a.points < 4 || a.points > 1000) throw UsageError("--points " + std::to_string(a.points) + ": allowed 4 .. 1000");
-  const control::CalibrateSimResult r = control::calibrate_in_sim(scene, opts);
+  const harness::CalibrateSimResult r = harness::calibrate_in_sim(scene, opts);
 
   vision::CalibrationFile file = vision::make_calibration_file(r.calibration);
   file.image_width = r.width;
@@ -262,7 +263,7 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   if (!a.plot.empty()) write_image_atomic(a.plot, calibration_plot(r));
 
   nlohmann::json points = nlohmann::json::array();
-  for (const control::CalibrationPoint& p : r.points) {
+  for (const harness::CalibrationPoint& p : r.points) {
     auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
     points.push_back({{"x", p.x}, {"y", p.y}, {"found", p.found}, {"u", num(p.u)}, {"v", num(p.v)},
                       {"true_u", num(p.true_u)}, {"true_v", num(p.true_v)},
@@ -285,7 +286,7 @@ int calibrate_sim(const CalibrateSimArgs& a) {
     return kExitOk;
   }
   std::printf("%8s %8s %6s %9s %9s %9s %9s\n", "X (m)", "Y (m)", "found", "LS X", "LS Y", "LM X", "LM Y");
-  for (const control::CalibrationPoint& p : r.points)
+  for (const harness::CalibrationPoint& p : r.points)
     std::printf("%8.3f %8.3f %6s %9.4f %9.4f %9.4f %9.4f\n", p.x, p.y, p.found ? "yes" : "no", p.meas_ls_x,
                 p.meas_ls_y, p.meas_lm_x, p.meas_lm_y);
   std::printf("RMS world error: %.5f m (least squares), %.5f m (after LM, %d iterations); RMS %.3f px\n",

@@ -52,7 +52,7 @@ int run_sim(const SimOptions& o) {
   for (long long k = 0; k <= frames; ++k) {
     world.advance_to(static_cast<double>(k) / scene.camera.rate_hz);
     if (o.out.empty()) continue;
-    const sim::GroundTruth g = world.truth();
+    const lfsim::GroundTruth g = world.truth();
     std::string line;
     for (double x : {g.t, g.leader.x, g.leader.y, g.leader.theta, g.follower.x, g.follower.y,
                      g.follower.theta, g.identifier_follower.x(), g.identifier_follower.y()}) {

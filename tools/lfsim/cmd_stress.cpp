@@ -3,7 +3,7 @@
 #include "common.hpp"
 #include "plot.hpp"
 
-#include "lfsim/control/stress.hpp"
+#include "lfsim/harness/stress.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -32,7 +32,7 @@ std::string describe(const nlohmann::json& interval, const char* unit) {
   return s.str();
 }
 
-std::string report(const control::StressResult& r, const control::StressOptions& o, double seconds) {
+std::string report(const harness::StressResult& r, const harness::StressOptions& o, double seconds) {
   std::ostringstream md;
   md << "# Colour-robustness stress report\n\n"
      << "Images " << r.width << "x" << r.height << ", " << (o.quick ? "quick" : "full") << " grid, "
@@ -88,18 +88,18 @@ int stress(const StressArgs& a) {
   const sim::Scene scene = load_scene(a.scene);
   ensure_directory(a.out);
   const std::filesystem::path dir(a.out);
-  control::StressOptions opts;
+  harness::StressOptions opts;
   opts.quick = a.quick;
   opts.samples = a.samples;
 
   const auto t0 = std::chrono::steady_clock::now();
-  const control::StressResult r = control::run_stress(scene, opts);
+  const harness::StressResult r = harness::run_stress(scene, opts);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::ostringstream csv;
   csv << "sweep,a,b,detector,samples,found,correct,detection_rate,negatives,false_positives,false_positive_rate,"
          "centre_error_median_px\n";
-  for (const control::StressCell& c : r.cells)
+  for (const harness::StressCell& c : r.cells)
     csv << c.sweep << ',' << num(c.a) << ',' << num(c.b) << ',' << c.detector << ',' << c.samples << ',' << c.found
         << ',' << c.correct << ',' << num(c.detection_rate()) << ',' << c.negatives << ',' << c.false_positives << ','
         << num(c.false_positive_rate()) << ',' << num(c.centre_error_median_px) << '\n';
@@ -107,7 +107,7 @@ int stress(const StressArgs& a) {
 
   for (const std::string& d : opts.detectors) {
     std::vector<std::vector<double>> values;
-    const auto cells = control::cells_of(r, "cast_illumination", d);
+    const auto cells = harness::cells_of(r, "cast_illumination", d);
     const std::size_t ni = r.illuminations.size();
     for (std::size_t ci = 0; ci < r.casts.size(); ++ci) {
       values.emplace_back();

@@ -1,5 +1,5 @@
 // Scene section read by `lfsim dataset`: the domain-randomisation ranges
-// (lfsim/sim/dataset/randomisation.hpp, docs/scenes.md "dataset").
+// (lfsim/sim/dataset_randomisation.hpp, docs/scenes.md "dataset").
 //
 //   dataset:
 //     range_m: [0.3, 2.5]

@@ -171,7 +171,7 @@ void parse_motion(const yaml::Reader& r, MotionConfig& out) {
   r.finish();
 }
 
-void parse_controller(const yaml::Reader& r, ControllerConfig& out) {
+void parse_controller(const yaml::Reader& r, ControllerSetup& out) {
   out.type = r.get_enum("type", out.type, {"follow", "script", "parked"});
   out.source = r.get_enum("source", out.source, {"vision", "oracle"});
   out.desired_range_m = r.get("desired_range_m", out.desired_range_m, Range::closed(0.05, 10.0));

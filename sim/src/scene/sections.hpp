@@ -12,7 +12,7 @@ namespace lfsim::sim::scene_parse {
 void parse_world(const yaml::Reader& r, WorldConfig& out);
 void parse_robot(const yaml::Reader& r, RobotConfig& out);
 void parse_motion(const yaml::Reader& r, MotionConfig& out);
-void parse_controller(const yaml::Reader& r, ControllerConfig& out);
+void parse_controller(const yaml::Reader& r, ControllerSetup& out);
 
 // parse_render.cpp
 void parse_camera_optics(const yaml::Reader& r, CameraOptics& out);

@@ -2,15 +2,24 @@
 // (docs/control.md: control law, limits, lost-leader state machine).
 #pragma once
 
+#include "lfsim/control/controller_config.hpp"
 #include "lfsim/control/measurement.hpp"
 #include "lfsim/control/tracker.hpp"
-#include "lfsim/sim/frames.hpp"
-#include "lfsim/sim/world_config.hpp"
+#include "lfsim/core/frames.hpp"
 
 #include <optional>
 #include <string>
 
 namespace lfsim::control {
+
+// What any controller can tell about itself after a step; the closed loop records it in
+// every frame record (frames.csv: controller_state, est_x, est_y).
+struct ControllerStatus {
+  std::string state;                         // e.g. tracking | coasting | searching; empty
+                                             //   for a controller without states
+  std::optional<Eigen::Vector2d> estimate;   // m, its estimate of the identifier centre
+                                             //   in F, if it keeps one
+};
 
 // Called at the control rate. `measurement` is the newest measurement not yet given to
 // the controller (none when the source found nothing or no frame arrived since the last
@@ -18,10 +27,18 @@ namespace lfsim::control {
 class Controller {
  public:
   virtual ~Controller() = default;
-  virtual sim::Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
-                           const sim::Twist2& odometry) = 0;
+  virtual Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
+                      const Twist2& odometry) = 0;
   virtual void reset() = 0;
   virtual std::string name() const = 0;
+  // The state after the last step (nothing known by default).
+  virtual ControllerStatus status() const { return {}; }
+  // The camera's horizontal half field of view as a bearing (rad, > 0), for controllers
+  // that reason about where the leader can be seen. The loop calls it before a run when
+  // the camera looks straight ahead; ignored by default.
+  virtual void set_field_of_view(double /*half_fov_rad*/) {}
+  // The value set_field_of_view last stored (0 = unknown or not used).
+  virtual double field_of_view() const { return 0.0; }
 };
 
 enum class FollowState {
@@ -43,7 +60,7 @@ struct FollowStatus {
                                  //   last seen leaving toward (docs/control.md)
   double range_m = 0.0;          // m, estimated range (filter position norm), 0 while waiting
   double bearing_rad = 0.0;      // rad, estimated bearing, positive to the left
-  sim::Twist2 command;           // the last command
+  Twist2 command;           // the last command
 };
 
 // Keeps the leader's identifier at desired_range_m and desired_bearing_deg in F.
@@ -51,36 +68,36 @@ class FollowerController final : public Controller {
  public:
   // `pivot_to_front_m`: from the follower's pivot (the midpoint of its driven wheels,
   // which is its body centre) to F's origin, i.e. half the footprint length.
-  FollowerController(const sim::ControllerConfig& config, double pivot_to_front_m);
-  // Takes pivot_to_front_m from the follower's footprint.
-  FollowerController(const sim::ControllerConfig& config, const sim::RobotConfig& follower);
+  FollowerController(const ControllerConfig& config, double pivot_to_front_m);
 
-  sim::Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
-                   const sim::Twist2& odometry) override;
+  Twist2 step(double t, const std::optional<RelativeMeasurement>& measurement,
+              const Twist2& odometry) override;
   void reset() override;
   std::string name() const override { return "follow"; }
+  // The state's name and the filter's position.
+  ControllerStatus status() const override;
 
-  // The camera's horizontal half field of view as a bearing (rad; 0 = unknown, the
-  // default). Known, it tells a leader that left the view at its edge from one whose
-  // identifier turned away inside it, which decides the side to search
-  // (docs/control.md). control::Simulation sets it from the scene's camera.
-  void set_field_of_view(double half_fov_rad);
-  double field_of_view() const { return half_fov_rad_; }
+  // Known (rad, > 0; 0 = unknown, the default), the field of view tells a leader that
+  // left the view at its edge from one whose identifier turned away inside it, which
+  // decides the side to search (docs/control.md). harness::Simulation sets it from the
+  // scene's camera.
+  void set_field_of_view(double half_fov_rad) override;
+  double field_of_view() const override { return half_fov_rad_; }
 
-  const FollowStatus& status() const { return status_; }
+  const FollowStatus& follow_status() const { return status_; }
   const RelativeTracker& tracker() const { return tracker_; }
-  const sim::ControllerConfig& config() const { return config_; }
+  const ControllerConfig& config() const { return config_; }
 
   // The unsaturated control law on an estimate (position p in F, leader ground velocity
   // V in F's axes): the (v, omega) that make range and bearing errors decay as
   // exp(-k_range t) and exp(-k_bearing t). Exposed for tests.
-  sim::Twist2 control_law(const Eigen::Vector2d& p, const Eigen::Vector2d& V) const;
+  Twist2 control_law(const Eigen::Vector2d& p, const Eigen::Vector2d& V) const;
 
  private:
-  sim::Twist2 limit(sim::Twist2 target, double dt, bool allow_reverse) const;
+  Twist2 limit(Twist2 target, double dt, bool allow_reverse) const;
   int search_side() const;
 
-  sim::ControllerConfig config_;
+  ControllerConfig config_;
   double pivot_to_front_m_;
   RelativeTracker tracker_;
   FollowStatus status_;
@@ -97,9 +114,9 @@ class FollowerController final : public Controller {
 };
 
 // The filter settings a ControllerConfig implies.
-TrackerConfig tracker_config(const sim::ControllerConfig& config, double pivot_to_front_m);
+TrackerConfig tracker_config(const ControllerConfig& config, double pivot_to_front_m);
 
 // Throws std::invalid_argument naming the first `controller.` key out of range.
-void validate(const sim::ControllerConfig& config);
+void validate(const ControllerConfig& config);
 
 }  // namespace lfsim::control

@@ -2,7 +2,8 @@
 // that turn it into a relative-position measurement (docs/control.md, "Interfaces").
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
+#include "lfsim/core/ground_truth.hpp"
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
@@ -22,21 +23,16 @@ struct RelativeMeasurement {
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity() * 1e-4;  // m^2, symmetric PD
 };
 
-// Exact state of the world at a camera frame, from the simulator. Sources that model a
-// real sensor must not read it; the oracle reads nothing else.
-struct GroundTruth {
-  sim::Pose2 leader;                                     // leader body centre in W
-  sim::Pose2 follower;                                   // follower body centre in W
-  Eigen::Vector2d p_follower = Eigen::Vector2d::Zero();  // m, true identifier centre in F
-  bool visible = true;  // the identifier is in the image and unoccluded (the loop decides)
-};
-
 // One camera frame as the loop provides it.
 struct CameraFrame {
   double t = 0.0;     // s, frame time
   cv::Mat image;      // the camera model's 8-bit output (CV_8UC3, B,G,R); may be empty
                       //   for sources that do not look at it
-  GroundTruth truth;  // for the oracle and for scoring only
+  // The exact state at the frame's time, for the oracle and for scoring only: sources
+  // that model a real sensor must not read it (nor identifier_visible).
+  GroundTruth truth;
+  bool identifier_visible = true;  // the identifier is in the image and unoccluded (the
+                                   //   loop decides, from the render)
 };
 
 // Turns a camera frame into at most one relative-position measurement.
@@ -67,7 +63,7 @@ struct OracleConfig {
 void validate(const OracleConfig& config);
 
 // Ground truth, optionally with seeded Gaussian noise: tells vision error from control
-// error. Reports nothing when truth.visible is false or the leader lies outside the
+// error. Reports nothing when identifier_visible is false or the leader lies outside the
 // configured field of view or range. Reported covariance: sigma^2 I with
 // sigma = max(noise_std_m + noise_per_m * range, min_reported_std_m).
 class OracleSource final : public MeasurementSource {
@@ -85,10 +81,5 @@ class OracleSource final : public MeasurementSource {
   bool has_spare_ = false;
   double spare_ = 0.0;
 };
-
-// Bearing of a point in F, rad: positive to the left, 0 straight ahead.
-inline double bearing_of(const Eigen::Vector2d& p_follower) {
-  return std::atan2(-p_follower.x(), p_follower.y());
-}
 
 }  // namespace lfsim::control

@@ -2,7 +2,7 @@
 // Every metric is defined here once; docs/running.md repeats the definitions.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -27,7 +27,7 @@ struct FrameRecord {
   double est_x = 0.0, est_y = 0.0;       // m, the controller's filtered estimate in F
   double cmd_v = 0.0, cmd_omega = 0.0;   // m/s, rad/s, the command in force after this frame
   std::string controller_state;          // e.g. tracking | coasting | searching
-  sim::Pose2 leader, follower;           // ground-truth poses in W
+  lfsim::Pose2 leader, follower;           // ground-truth poses in W
   int collisions = 0;                    // collisions so far
 };
 
@@ -57,11 +57,6 @@ struct MetricsOptions {
   double reacquire_min_s = 0.5;  // s, a loss at least this long counts for re-acquisition
   double frame_period_s = 1.0 / 30.0;  // s, camera period (length of one frame)
 };
-
-// Range and bearing of a point in F: range = |p|, bearing = atan2(-X, Y), positive
-// when the leader is to the left.
-double range_of(double x, double y);
-double bearing_of(double x, double y);
 
 Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOptions& opts,
                         double wall_seconds, int collisions);

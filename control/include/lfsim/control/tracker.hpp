@@ -1,5 +1,5 @@
 // RelativeTracker: a constant-velocity Kalman filter on the leader's position relative
-// to the follower, in the follower frame F (sim/include/lfsim/sim/frames.hpp: origin at
+// to the follower, in the follower frame F (control/core/include/lfsim/core/frames.hpp: origin at
 // the follower's front centre, X right, Y forward). Model and derivations: docs/control.md.
 //
 // State x = (X, Y, VX, VY): the identifier centre in F, and the leader's velocity over
@@ -8,7 +8,7 @@
 // unicycle driving a constant twist about its pivot (the midpoint of the driven wheels).
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 
 #include <Eigen/Core>
 
@@ -48,14 +48,14 @@ struct EgoMotion {
   Eigen::Matrix2d dR_new_old_d_omega;            // 1/(rad/s)
 };
 
-EgoMotion ego_motion(const sim::Twist2& twist, double dt, double pivot_to_front_m);
+EgoMotion ego_motion(const lfsim::Twist2& twist, double dt, double pivot_to_front_m);
 
 // The filter's state transition for one step: the leader moves at constant velocity
 // over the ground while F moves as `ego_motion` says,
 //   p1 = R (p0 + V0 dt - o),   V1 = R V0,   R = R_new_old, o = origin_old.
 // Linear in the state (the matrix is returned in F_x when non-null) and nonlinear in
 // the twist (its Jacobian in F_u when non-null).
-Vector4d predict_state(const Vector4d& x, const sim::Twist2& twist, double dt,
+Vector4d predict_state(const Vector4d& x, const lfsim::Twist2& twist, double dt,
                        double pivot_to_front_m, Matrix4d* F_x = nullptr, Matrix42d* F_u = nullptr);
 
 // Discrete white-noise acceleration covariance for one step (per axis
@@ -87,7 +87,7 @@ class RelativeTracker {
 
   // Advances to time t (s, >= time()) given the twist the follower drove since time().
   // Before the first measurement only the clock advances.
-  void predict(double t, const sim::Twist2& twist);
+  void predict(double t, const lfsim::Twist2& twist);
 
   // Updates at the current time with measurement z (m, in F) and covariance R (m^2).
   // Throws std::invalid_argument if z is not finite or R not symmetric positive definite.

@@ -1,9 +1,9 @@
 // Rigid-body geometry shared by the world, the renderer and the labels: where the
 // follower's camera is and where the leader's identifier is, from planar poses.
-// Frames: lfsim/sim/frames.hpp.
+// Frames: lfsim/core/frames.hpp.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 #include "lfsim/sim/world_config.hpp"
 
 #include <Eigen/Core>

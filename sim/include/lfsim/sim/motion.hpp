@@ -3,7 +3,7 @@
 // robot's frame; the world turns that into wheel speeds and its motors follow them.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 #include "lfsim/sim/world_config.hpp"
 
 #include <cstdint>

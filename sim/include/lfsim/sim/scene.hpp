@@ -3,7 +3,7 @@
 #pragma once
 
 #include "lfsim/sim/camera/cmos_config.hpp"
-#include "lfsim/sim/dataset/randomisation.hpp"
+#include "lfsim/sim/dataset_randomisation.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 #include "lfsim/sim/world_config.hpp"
 
@@ -22,7 +22,7 @@ struct Scene {
   RobotConfig leader;
   RobotConfig follower;
   MotionConfig leader_motion;
-  ControllerConfig controller;
+  ControllerSetup controller;
   CameraOptics camera;
   CmosConfig cmos;
   LightingConfig lighting;

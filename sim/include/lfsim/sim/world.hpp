@@ -15,10 +15,11 @@
 // s += (target - s)(1 - exp(-dt/tau))), and each step's change is clamped to
 // max_wheel_accel * dt.
 //
-// Frames: see lfsim/sim/frames.hpp. Box2D is private to the implementation.
+// Frames: see lfsim/core/frames.hpp. Box2D is private to the implementation.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
+#include "lfsim/core/ground_truth.hpp"
 #include "lfsim/sim/motion.hpp"
 #include "lfsim/sim/scene.hpp"
 
@@ -54,16 +55,6 @@ struct CollisionCounts {
 struct WheelSpeeds {
   double left = 0.0;
   double right = 0.0;
-};
-
-// Everything the world knows at one instant.
-struct GroundTruth {
-  double t = 0.0;                 // s
-  Pose2 leader, follower;         // body centres in W
-  Twist2 leader_twist, follower_twist;  // measured body twist (v forward, omega), robot frame
-  Eigen::Vector2d leader_velocity_world{0, 0}, follower_velocity_world{0, 0};  // m/s in W
-  Eigen::Vector3d identifier_world{0, 0, 0};     // m, identifier centre in W (z up)
-  Eigen::Vector3d identifier_follower{0, 0, 0};  // m, the same point in F (X right, Y fwd, Z up)
 };
 
 class World {

@@ -2,7 +2,8 @@
 // follower controller. Plain structs with defaults; the YAML schema is docs/scenes.md.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/control/controller_config.hpp"
+#include "lfsim/core/frames.hpp"
 
 #include <array>
 #include <cstdint>
@@ -46,7 +47,7 @@ struct WorldConfig {
 };
 
 // The identifier plate on the leader's back: a 2x2 checker, seen from behind as
-// top row green | red, bottom row red | green (../shared/paper-notes.md).
+// top row green | red, bottom row red | green (docs/paper.md).
 struct IdentifierConfig {
   double block_size_m = 0.04;   // m, side of one of the four square blocks
   double centre_height_m = 0.15;  // m, height of the checker centre above the floor
@@ -112,37 +113,13 @@ struct MotionConfig {
   double start_delay_s = 0.0;   // s, leader waits before moving
 };
 
-// The follower's controller (control/ reads this).
-struct ControllerConfig {
-  std::string type = "follow";       // follow | script | parked
-  std::string source = "vision";     // vision | oracle
-  double desired_range_m = 0.6;      // m, identifier distance ahead of the follower front
-  double desired_bearing_deg = 0.0;  // deg, positive = leader to the left
-  double rate_hz = 30.0;             // Hz, control rate
-  double k_range = 1.2;              // 1/s, range gain
-  double k_bearing = 2.5;            // 1/s, bearing gain
-  double max_v = 0.6;                // m/s
-  double max_omega = 2.5;            // rad/s
-  double max_accel = 1.5;            // m/s^2
-  double coast_s = 1.0;              // s, coast on the prediction before searching
-  double lost_after_s = 5.0;         // s, out of sight this long = leader lost
-  MotionConfig script;               // follower motion when type == script
-
-  // Filter, limits and lost-leader behaviour of control::FollowerController
-  // (docs/control.md). Scene keys under `controller:` carry the same names.
-  double max_angular_accel = 8.0;    // rad/s^2, rate limit on omega commands
-  double max_reverse_v = 0.15;       // m/s, largest backward speed (only while tracking)
-  double stop_range_m = 0.3;         // m, no forward motion while the leader is closer
-  double feedforward = 1.0;          // 0..1, weight of the leader-velocity feed-forward
-  double search_omega = 1.0;         // rad/s, turn rate while searching
-  double search_sweep_deg = 90.0;    // deg, the search turns back after this much in vain
-  double miss_tolerance_s = 0.1;     // s, gap without a measurement still counted as tracking
-  double sigma_a = 1.0;              // m/s^2, std of the leader's unknown acceleration (filter)
-  double odom_sigma_v = 0.01;        // m/sqrt(s), random-walk density of odometry speed error
-  double odom_sigma_omega = 0.02;    // rad/sqrt(s), random-walk density of odometry turn error
-  double init_velocity_std = 0.5;    // m/s, prior std of the leader velocity on (re)initialisation
-  double gate_probability = 0.999;   // chi-square (2 dof) gate; a true measurement passes this often
-  int max_gate_rejections = 5;       // consecutive rejections that re-initialise the filter
+// A scene's `controller:` section: the follower controller's settings, plus the
+// harness's choice of controller and measurement source and, for a scripted follower,
+// its motion. The keys are flat in the file (controller.k_range, controller.type).
+struct ControllerSetup : control::ControllerConfig {
+  std::string type = "follow";    // follow | script | parked
+  std::string source = "vision";  // vision | oracle
+  MotionConfig script;            // follower motion when type == script
 };
 
 }  // namespace lfsim::sim

@@ -1,6 +1,6 @@
 // Finding the red/green identifier's centre in an image.
 //
-// Conventions (docs/vision-detection.md; sim/include/lfsim/sim/frames.hpp for the rest):
+// Conventions (docs/vision-detection.md; control/core/include/lfsim/core/frames.hpp for the rest):
 //  - Input: 8-bit, 3-channel BGR image (OpenCV order).
 //  - Image coordinates: u = column (right), v = row (down); (0, 0) is the centre of the
 //    top-left pixel, so a pixel covers [u - 0.5, u + 0.5] x [v - 0.5, v + 0.5].

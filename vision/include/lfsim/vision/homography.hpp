@@ -1,7 +1,7 @@
 // The identifier-plane homography of the paper's Section III and the closed-form
 // measurement that inverts it (eqs. (1)-(8)).
 //
-// Conventions (see docs/vision-calibration.md and sim/include/lfsim/sim/frames.hpp):
+// Conventions (see docs/vision-calibration.md and control/core/include/lfsim/core/frames.hpp):
 //   plane point (x, y): metres, on the horizontal plane through the identifier's centre,
 //     in the follower frame (X right, Y forward; origin at the follower's front centre);
 //   image point (u, v): pixels, u = column (right), v = row (down), (0, 0) the centre of

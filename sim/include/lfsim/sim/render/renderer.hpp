@@ -3,7 +3,7 @@
 // Design, projection derivation and label definitions: docs/rendering.md.
 #pragma once
 
-#include "lfsim/sim/frames.hpp"
+#include "lfsim/core/frames.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 #include "lfsim/sim/scene.hpp"
 

@@ -1,5 +1,5 @@
 #include "lfsim/sim/dataset/synthetic.hpp"
-#include "dataset/splitmix.hpp"
+#include "splitmix.hpp"
 
 #include <algorithm>
 #include <cmath>

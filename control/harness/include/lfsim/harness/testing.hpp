@@ -8,7 +8,7 @@
 //   }
 #pragma once
 
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <gtest/gtest.h>
@@ -36,8 +36,8 @@ inline sim::Scene scene(const std::string& name, std::initializer_list<std::stri
   return sim::load_scene(p.string(), overrides);
 }
 
-inline control::Simulation simulation(const std::string& name, std::initializer_list<std::string> sets = {}) {
-  return control::Simulation(scene(name, sets));
+inline harness::Simulation simulation(const std::string& name, std::initializer_list<std::string> sets = {}) {
+  return harness::Simulation(scene(name, sets));
 }
 
 // What "it follows" means for a test; every bound is checked and all failures reported.
@@ -49,7 +49,7 @@ struct FollowCriteria {
   bool allow_leader_lost = false;
 };
 
-inline ::testing::AssertionResult follows(const control::RunResult& r, const FollowCriteria& c) {
+inline ::testing::AssertionResult follows(const harness::RunResult& r, const FollowCriteria& c) {
   const control::Metrics& m = r.metrics;
   std::string why;
   auto check = [&](bool ok, const std::string& what) {

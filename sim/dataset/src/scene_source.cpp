@@ -5,7 +5,7 @@
 // thread, in any run shard. What is drawn and how: docs/datasets.md, "Randomisation".
 //
 #include "lfsim/sim/dataset/source.hpp"
-#include "dataset/splitmix.hpp"
+#include "splitmix.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"

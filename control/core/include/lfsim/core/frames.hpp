@@ -1,6 +1,6 @@
-// Frame conventions for all of lfsim (see also docs/frames.md).
+// Frame conventions for all of lfsim (docs/frames.md says the same with figures).
 //
-// World frame W: the Box2D plane, x and y in metres, z up; angles counter-clockwise
+// World frame W: the simulator's plane, x and y in metres, z up; angles counter-clockwise
 //   from +x, radians.
 // Robot pose (x, y, theta): the robot's body centre in W and its heading; the robot
 //   drives forward along (cos theta, sin theta).
@@ -12,12 +12,13 @@
 // The "relative position of the leader" is the identifier centre in F.
 #pragma once
 
+#include "lfsim/core/angles.hpp"
+
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include <cmath>
 
-namespace lfsim::sim {
+namespace lfsim {
 
 // A planar pose in the world frame W.
 struct Pose2 {
@@ -34,8 +35,13 @@ struct Twist2 {
 
 // Wraps an angle to (-pi, pi].
 inline double wrap_angle(double a) {
-  a = std::remainder(a, 2.0 * M_PI);
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
+  a = std::remainder(a, 2.0 * kPi);
+  return a <= -kPi ? a + 2.0 * kPi : a;
+}
+
+// Bearing of a point in F, rad: atan2(-X, Y), positive to the left, 0 straight ahead.
+inline double bearing_of(const Eigen::Vector2d& p_follower) {
+  return std::atan2(-p_follower.x(), p_follower.y());
 }
 
 // Maps a point given in W to the follower frame F of a follower whose body centre
@@ -57,4 +63,4 @@ inline Eigen::Vector2d follower_to_world(const Pose2& follower, double front_off
          p_follower.x() * right + p_follower.y() * fwd;
 }
 
-}  // namespace lfsim::sim
+}  // namespace lfsim

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace lfsim::control {
+namespace lfsim::harness {
 
 struct StressOptions {
   bool quick = false;           // a small grid (under a minute at 640x480)
@@ -55,4 +55,4 @@ StressResult run_stress(const sim::Scene& scene, const StressOptions& options);
 std::vector<const StressCell*> cells_of(const StressResult& r, const std::string& sweep,
                                         const std::string& detector);
 
-}  // namespace lfsim::control
+}  // namespace lfsim::harness

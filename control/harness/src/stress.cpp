@@ -1,6 +1,6 @@
-#include "lfsim/control/stress.hpp"
+#include "lfsim/harness/stress.hpp"
 
-#include "lfsim/control/simulation.hpp"
+#include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
@@ -12,7 +12,7 @@
 #include <memory>
 #include <stdexcept>
 
-namespace lfsim::control {
+namespace lfsim::harness {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -50,8 +50,8 @@ double median(std::vector<double> v) {
 
 // Leader pose with the identifier centre at p (in F) and the plate turned by `yaw`
 // (positive = the leader's heading turned left of the follower's).
-sim::Pose2 leader_at(const sim::Scene& scene, const sim::Pose2& follower, const Eigen::Vector2d& p, double yaw) {
-  sim::Pose2 pose = leader_pose_for(scene, follower, p);
+lfsim::Pose2 leader_at(const sim::Scene& scene, const lfsim::Pose2& follower, const Eigen::Vector2d& p, double yaw) {
+  lfsim::Pose2 pose = leader_pose_for(scene, follower, p);
   const Eigen::Vector3d id = sim::identifier_centre_world(pose, scene.leader);
   pose.theta += yaw;
   const Eigen::Vector3d moved = sim::identifier_centre_world(pose, scene.leader);
@@ -95,9 +95,9 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
   // (a red box, a green box, and a red|green pair of plates that is not a 2x2 checker),
   // placed beyond the farthest sample so it never hides the identifier.
   sim::Scene scene = input;
-  const sim::Pose2 follower = scene.follower.start;
+  const lfsim::Pose2 follower = scene.follower.start;
   const double front = sim::half_length(scene.follower);
-  auto world_at = [&](double x, double y) { return sim::follower_to_world(follower, front, {x, y}); };
+  auto world_at = [&](double x, double y) { return lfsim::follower_to_world(follower, front, {x, y}); };
   {
     const Eigen::Vector2d a = world_at(-0.7, 2.3), b = world_at(0.75, 2.4), c = world_at(0.15, 2.6);
     const Eigen::Vector2d d = world_at(0.25, 2.6);
@@ -120,7 +120,7 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
   result.width = in.width;
   result.height = in.height;
 
-  auto render = [&](const sim::Pose2& leader, const sim::Pose2& f, bool positive) -> std::optional<Shot> {
+  auto render = [&](const lfsim::Pose2& leader, const lfsim::Pose2& f, bool positive) -> std::optional<Shot> {
     const sim::RenderOutput& out = renderer.render({0.0, leader, f});
     // The label's occlusion comes from a depth pass whose precision leaves a few percent
     // "hidden" at 3 m and beyond; a tenth is clearly an object in the way.
@@ -156,9 +156,9 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
       n_pos);
   std::vector<Shot> negatives;
   for (int i = 0; i < n_neg; ++i) {
-    sim::Pose2 f = follower;
+    lfsim::Pose2 f = follower;
     f.theta += (i - (n_neg - 1) / 2.0) * 6 * kDeg;
-    const sim::Pose2 leader = leader_at(scene, f, {0.0, -3.0}, 0.0);  // behind the follower
+    const lfsim::Pose2 leader = leader_at(scene, f, {0.0, -3.0}, 0.0);  // behind the follower
     negatives.push_back(*render(leader, f, false));
   }
 
@@ -326,4 +326,4 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
   return result;
 }
 
-}  // namespace lfsim::control
+}  // namespace lfsim::harness

@@ -1,6 +1,6 @@
 // Validation of DatasetRandomisation built in code; scene files are checked by the
 // `dataset:` section parser (scene/parse_dataset.cpp) with the same ranges.
-#include "lfsim/sim/dataset/randomisation.hpp"
+#include "lfsim/sim/dataset_randomisation.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 

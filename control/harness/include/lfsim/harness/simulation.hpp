@@ -1,0 +1,90 @@
+// The closed loop and the harness users build their following tests on
+// (docs/harness.md). Physics runs at its fixed step, the camera at its frame rate,
+// control at its rate: each camera frame is rendered at the camera's time and passed
+// through the CMOS model; the measurement source sees only the 8-bit image (the oracle
+// excepted); the controller sees only the source's output.
+#pragma once
+
+#include "lfsim/control/controller.hpp"
+#include "lfsim/control/measurement.hpp"
+#include "lfsim/control/metrics.hpp"
+#include "lfsim/sim/scene.hpp"
+#include "lfsim/vision/detector.hpp"
+#include "lfsim/vision/homography.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lfsim::sim {
+struct FrameLabels;
+}
+
+namespace lfsim::harness {
+
+using control::Controller;
+using control::FrameRecord;
+using control::MeasurementSource;
+using control::Metrics;
+
+// Wall-clock time spent in each stage over a run, seconds.
+struct StageTimes {
+  double physics = 0, render = 0, camera = 0, vision = 0, control = 0;
+  double total() const { return physics + render + camera + vision + control; }
+};
+
+// A finished run.
+struct RunResult {
+  Metrics metrics;
+  std::vector<FrameRecord> frames;
+  StageTimes times;
+};
+
+// What the loop gives a per-frame observer (video writers, user checks).
+struct FrameView {
+  const FrameRecord& record;
+  const cv::Mat& image;               // the camera model's 8-bit B,G,R output
+  const sim::FrameLabels& labels;     // ground truth of the frame
+};
+
+struct RunOptions {
+  double duration_s = 0.0;  // s, 0 = the scene's duration
+  // Stops the run after the frame for which it returns true (e.g. a user's condition).
+  std::function<bool(const FrameRecord&)> stop_when;
+  // Called after every camera frame.
+  std::function<void(const FrameView&)> on_frame;
+};
+
+// One closed-loop run of a scene. Measurement source and controller default to the
+// shipped ones (vision with the `refined` detector on a calibration made in the sim,
+// and FollowerController); either can be replaced by a user's implementation.
+class Simulation {
+ public:
+  explicit Simulation(sim::Scene scene);
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+
+  // Plug-ins. set_detector keeps the calibration and swaps the detector of the vision
+  // source; set_source replaces the whole source (e.g. an OracleSource).
+  void set_detector(std::unique_ptr<vision::IdentifierDetector> detector);
+  void set_calibration(const vision::PlaneHomography& h);
+  void set_source(std::unique_ptr<MeasurementSource> source);
+  void set_controller(std::unique_ptr<Controller> controller);
+
+  // Runs from the scene's start. The default vision source calibrates in the sim first
+  // (calibrate_in_sim with default options) unless set_calibration was called.
+  RunResult run(const RunOptions& options = {});
+
+  const sim::Scene& scene() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lfsim::harness

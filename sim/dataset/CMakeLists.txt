@@ -1,0 +1,12 @@
+# lfsim::dataset: labelled image datasets (lfsim dataset, dataset-check): the sample
+# sources that interpret a scene's `dataset:` section, the encoders, the folder, COCO and
+# webdataset writers, and the checker.
+file(GLOB LFSIM_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(lfsim_dataset ${LFSIM_DATASET_SOURCES})
+add_library(lfsim::dataset ALIAS lfsim_dataset)
+target_include_directories(lfsim_dataset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(lfsim_dataset
+  PUBLIC lfsim::sim Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  PRIVATE lfsim_options PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB Threads::Threads)
+target_compile_definitions(lfsim_dataset PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
