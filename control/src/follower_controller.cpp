@@ -1,4 +1,5 @@
 #include "lfsim/control/controller.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,6 @@
 namespace lfsim::control {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 // The control law's matrix has determinant (Y + d): it is singular with the leader
 // abeam the pivot. Closer than this to that line the law rotates in place instead.
@@ -118,7 +118,7 @@ ControllerStatus FollowerController::status() const {
 }
 
 void FollowerController::set_field_of_view(double half_fov_rad) {
-  if (!std::isfinite(half_fov_rad) || half_fov_rad < 0.0 || half_fov_rad >= M_PI) {
+  if (!std::isfinite(half_fov_rad) || half_fov_rad < 0.0 || half_fov_rad >= kPi) {
     throw std::invalid_argument("FollowerController::set_field_of_view: " + std::to_string(half_fov_rad) +
                                 " rad (allowed 0 <= half angle < pi)");
   }
@@ -154,7 +154,7 @@ lfsim::Twist2 FollowerController::control_law(const Eigen::Vector2d& p,
   const double r = p.norm();
   const double d = pivot_to_front_m_;
   const double e_r = r - config_.desired_range_m;
-  const double e_b = lfsim::wrap_angle(bearing_of(p) - config_.desired_bearing_deg * kDegToRad);
+  const double e_b = lfsim::wrap_angle(bearing_of(p) - radians(config_.desired_bearing_deg));
   if (r < 1e-6 || Y + d < kMinAheadOfPivotM) {
     // Beside or behind the pivot: no forward motion helps; turn toward it.
     return {0.0, config_.k_bearing * e_b};
@@ -254,7 +254,7 @@ lfsim::Twist2 FollowerController::step(double t, const std::optional<RelativeMea
       } else if (!search_reversed_) {
         // The side was a guess (search_side): after search_sweep_deg in vain, the other way.
         search_turned_ += odometry.omega * dt;
-        if (status_.search_direction * search_turned_ >= config_.search_sweep_deg * kDegToRad) {
+        if (status_.search_direction * search_turned_ >= radians(config_.search_sweep_deg)) {
           status_.search_direction = -status_.search_direction;
           search_reversed_ = true;
         }

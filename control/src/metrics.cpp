@@ -1,4 +1,5 @@
 #include "lfsim/control/metrics.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -52,7 +53,7 @@ Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOpt
       sq_pos += std::pow(f.meas_x - f.true_x, 2) + std::pow(f.meas_y - f.true_y, 2);
       sq_range += std::pow(std::hypot(f.meas_x, f.meas_y) - std::hypot(f.true_x, f.true_y), 2);
       const double db = lfsim::wrap_angle(bearing_of({f.meas_x, f.meas_y}) - bearing_of({f.true_x, f.true_y}));
-      sq_bearing += std::pow(db * 180.0 / M_PI, 2);
+      sq_bearing += std::pow(db * 180.0 / kPi, 2);
     }
     if (f.t >= opts.settle_s) {
       ++n_follow;

@@ -1,4 +1,5 @@
 #include "lfsim/control/measurement.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -47,9 +48,9 @@ double OracleSource::gaussian() {
   const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * k2p53;  // (0, 1]
   const double u2 = static_cast<double>(rng_() >> 11) * k2p53;          // [0, 1)
   const double r = std::sqrt(-2.0 * std::log(u1));
-  spare_ = r * std::sin(2.0 * M_PI * u2);
+  spare_ = r * std::sin(2.0 * kPi * u2);
   has_spare_ = true;
-  return r * std::cos(2.0 * M_PI * u2);
+  return r * std::cos(2.0 * kPi * u2);
 }
 
 std::optional<RelativeMeasurement> OracleSource::measure(const CameraFrame& frame) {
@@ -57,7 +58,7 @@ std::optional<RelativeMeasurement> OracleSource::measure(const CameraFrame& fram
   if (!frame.identifier_visible || !p.allFinite()) return std::nullopt;
   const double range = p.norm();
   if (config_.max_range_m > 0.0 && range > config_.max_range_m) return std::nullopt;
-  if (config_.half_fov_deg > 0.0 && std::abs(bearing_of(p)) > config_.half_fov_deg * M_PI / 180.0) {
+  if (config_.half_fov_deg > 0.0 && std::abs(bearing_of(p)) > config_.half_fov_deg * kPi / 180.0) {
     return std::nullopt;
   }
   const double sigma = config_.noise_std_m + config_.noise_per_m * range;

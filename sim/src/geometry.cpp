@@ -1,4 +1,5 @@
 #include "lfsim/sim/geometry.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <cmath>
 
@@ -19,7 +20,7 @@ Eigen::Isometry3d follower_frame_world(const Pose2& follower, const RobotConfig&
 
 Eigen::Isometry3d camera_pose_world(const Pose2& follower, const RobotConfig& follower_cfg) {
   const CameraMount& m = follower_cfg.camera;
-  const double yaw = m.yaw_deg * M_PI / 180.0, tilt = m.tilt_deg * M_PI / 180.0;
+  const double yaw = m.yaw_deg * kPi / 180.0, tilt = m.tilt_deg * kPi / 180.0;
   // Camera axes in F. Optical axis d: +Y yawed left by `yaw`, then pitched down by
   // `tilt`; x_c = the yawed right vector (pitch is about x_c, so it stays horizontal);
   // y_c = z_c x x_c completes a right-handed frame and points down-ish.

@@ -1,5 +1,6 @@
 // The stages of the CMOS model one by one, the presets, determinism and golden hashes.
 #include "camera/pipeline.hpp"
+#include "lfsim/core/angles.hpp"
 #include "camera_test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -82,7 +83,7 @@ TEST(Stages, DisabledStagesIgnoreTheirInputs) {
 TEST(Vignetting, Cos4AndPolyMatchTheirFormulasAtTheCorners) {
   const int w = 640, h = 480;
   const double cx = 319.5, cy = 239.5, r2 = cx * cx + cy * cy;
-  const double f = 640 / (2 * std::tan(M_PI / 6));
+  const double f = 640 / (2 * std::tan(kPi / 6));
   const cv::Mat cos4 = vignetting_map({true, "cos4", 0.0, {}}, w, h);
   const double expect = 1.0 / std::pow(1 + r2 / (f * f), 2);
   for (auto [x, y] : {std::pair{0, 0}, {w - 1, 0}, {0, h - 1}, {w - 1, h - 1}}) {

@@ -2,6 +2,7 @@
 // convergence on a straight line and a circle, limits, stop-and-go without collision,
 // losing the leader (coast, then search toward the side last seen) and re-acquiring it.
 #include "lfsim/control/controller.hpp"
+#include "lfsim/core/angles.hpp"
 #include "lfsim/control/measurement.hpp"
 
 #include "control/kinematic_harness.hpp"
@@ -20,7 +21,6 @@ namespace {
 using testing::HarnessConfig;
 using testing::Record;
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 // A camera-like oracle: 1 cm noise plus 1 cm per metre, a 60 deg field of view, 4 m.
 OracleConfig camera_like_oracle() {
@@ -45,7 +45,7 @@ Steady steady_state(const std::vector<Record>& rec, const control::ControllerCon
   for (const Record& r : rec) {
     if (r.t < from_s) continue;
     const double er = r.range - cfg.desired_range_m;
-    const double eb = lfsim::wrap_angle(r.bearing - cfg.desired_bearing_deg * kDegToRad);
+    const double eb = lfsim::wrap_angle(r.bearing - radians(cfg.desired_bearing_deg));
     s.mean_range_err += er;
     s.rms_range_err += er * er;
     s.mean_bearing_err += eb;
@@ -107,13 +107,13 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
   const Steady s = steady_state(rec, cfg, 20.0);
   EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
   EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
-  EXPECT_NEAR(s.mean_bearing_err / kDegToRad, 0.0, kMeanBearingTolDeg);
-  EXPECT_LT(s.rms_bearing_err / kDegToRad, kRmsBearingTolDeg);
+  EXPECT_NEAR(degrees(s.mean_bearing_err), 0.0, kMeanBearingTolDeg);
+  EXPECT_LT(degrees(s.rms_bearing_err), kRmsBearingTolDeg);
   expect_within_limits(rec, cfg, h.control_dt);
   EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
   RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
   RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
-  RecordProperty("rms_bearing_err_deg", std::to_string(s.rms_bearing_err / kDegToRad));
+  RecordProperty("rms_bearing_err_deg", std::to_string(degrees(s.rms_bearing_err)));
 }
 
 TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
@@ -135,12 +135,12 @@ TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
   const Steady s = steady_state(rec, cfg, 25.0);
   EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
   EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
-  EXPECT_NEAR(s.mean_bearing_err / kDegToRad, 0.0, kMeanBearingTolDeg);
-  EXPECT_LT(s.rms_bearing_err / kDegToRad, kRmsBearingTolDeg);
+  EXPECT_NEAR(degrees(s.mean_bearing_err), 0.0, kMeanBearingTolDeg);
+  EXPECT_LT(degrees(s.rms_bearing_err), kRmsBearingTolDeg);
   expect_within_limits(rec, cfg, h.control_dt);
   EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
   RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
-  RecordProperty("mean_bearing_err_deg", std::to_string(s.mean_bearing_err / kDegToRad));
+  RecordProperty("mean_bearing_err_deg", std::to_string(degrees(s.mean_bearing_err)));
 }
 
 TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
@@ -160,7 +160,7 @@ TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
   EXPECT_EQ(rec.back().status.reacquisitions, 0);
   const Steady s = steady_state(rec, cfg, 20.0);
   EXPECT_LT(s.rms_range_err, 0.02);
-  EXPECT_LT(s.rms_bearing_err / kDegToRad, 3.0);
+  EXPECT_LT(degrees(s.rms_bearing_err), 3.0);
   expect_within_limits(rec, cfg, h.control_dt);
   RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
 }
@@ -274,7 +274,7 @@ TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
     SCOPED_TRACE(side < 0 ? "leader turns right" : "leader turns left");
     const control::ControllerConfig cfg;
     FollowerController ctl(cfg, 0.15);
-    ctl.set_field_of_view(30.0 * kDegToRad);
+    ctl.set_field_of_view(radians(30.0));
     OracleSource oracle(camera_like_oracle());
     HarnessConfig h;
     h.duration_s = 20.0;
@@ -311,7 +311,7 @@ TEST(ClosedLoop, TurnedAwayInsideTheViewIsSearchedTowardTheTurn) {
 TEST(ClosedLoop, WrongFirstGuessTurnsBackAfterTheSweep) {
   const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
-  ctl.set_field_of_view(30.0 * kDegToRad);
+  ctl.set_field_of_view(radians(30.0));
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
   h.duration_s = 25.0;
@@ -335,7 +335,7 @@ TEST(ClosedLoop, WrongFirstGuessTurnsBackAfterTheSweep) {
   }
   ASSERT_EQ(directions.size(), 2u) << "one sweep each way; first " << directions.at(0) << ", turned " << turned;
   EXPECT_EQ(directions[0], +1);  // against the right swing: wrong here
-  EXPECT_NEAR(std::abs(turned), cfg.search_sweep_deg * kDegToRad, 0.1);
+  EXPECT_NEAR(std::abs(turned), radians(cfg.search_sweep_deg), 0.1);
   EXPECT_EQ(rec.back().status.reacquisitions, 1);
   EXPECT_EQ(rec.back().state, FollowState::kTracking);
   EXPECT_NEAR(rec.back().range, cfg.desired_range_m, 0.05);

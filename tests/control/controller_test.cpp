@@ -1,6 +1,7 @@
 // FollowerController in isolation: the control law against finite differences of the
 // true geometry, saturation, rate limits, reverse policy, configuration errors.
 #include "lfsim/control/controller.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "control/kinematic_harness.hpp"
 
@@ -55,7 +56,7 @@ TEST(ControlLaw, ImposesExponentialRangeAndBearingDecay) {
     const double rdot = (pp.norm() - pm.norm()) / (2 * kH);
     const double bdot = lfsim::wrap_angle(bearing_of(pp) - bearing_of(pm)) / (2 * kH);
     const double e_r = p.norm() - cfg.desired_range_m;
-    const double e_b = lfsim::wrap_angle(bearing_of(p) - cfg.desired_bearing_deg * M_PI / 180.0);
+    const double e_b = lfsim::wrap_angle(bearing_of(p) - cfg.desired_bearing_deg * kPi / 180.0);
     EXPECT_NEAR(rdot, -cfg.k_range * e_r, kTol);
     EXPECT_NEAR(bdot, -cfg.k_bearing * e_b, kTol);
   }

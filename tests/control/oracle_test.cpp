@@ -1,6 +1,7 @@
 // OracleSource: exact truth without noise, seeded Gaussian noise with the stated
 // statistics, visibility / field-of-view / range limits, determinism.
 #include "lfsim/control/measurement.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <gtest/gtest.h>
 
@@ -74,11 +75,11 @@ TEST(OracleSource, ReportsNothingWhenHiddenOrOutsideFieldOfViewOrRange) {
   EXPECT_TRUE(src.measure(frame_at({0.0, 1.0})).has_value());
   // Bearing 29 and 31 deg, to either side.
   for (const double deg : {29.0, -29.0}) {
-    const double b = deg * M_PI / 180.0;
+    const double b = deg * kPi / 180.0;
     EXPECT_TRUE(src.measure(frame_at({-std::sin(b), std::cos(b)})).has_value()) << deg;
   }
   for (const double deg : {31.0, -31.0, 150.0}) {
-    const double b = deg * M_PI / 180.0;
+    const double b = deg * kPi / 180.0;
     EXPECT_FALSE(src.measure(frame_at({-std::sin(b), std::cos(b)})).has_value()) << deg;
   }
   EXPECT_TRUE(src.measure(frame_at({0.0, 2.99})).has_value());

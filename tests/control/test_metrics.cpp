@@ -1,4 +1,5 @@
 #include "lfsim/control/metrics.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -38,8 +39,8 @@ MetricsOptions options() {
 }
 
 TEST(Metrics, BearingConventions) {
-  EXPECT_NEAR(bearing_of({-1.0, 1.0}), M_PI / 4, 1e-12);  // X < 0 is left: positive bearing
-  EXPECT_NEAR(bearing_of({1.0, 1.0}), -M_PI / 4, 1e-12);
+  EXPECT_NEAR(bearing_of({-1.0, 1.0}), kPi / 4, 1e-12);  // X < 0 is left: positive bearing
+  EXPECT_NEAR(bearing_of({1.0, 1.0}), -kPi / 4, 1e-12);
 }
 
 TEST(Metrics, ErrorsDetectionRateAndLosses) {

@@ -1,6 +1,7 @@
 // Camera mount and identifier geometry (lfsim/sim/geometry.hpp) against independent
 // constructions.
 #include "lfsim/sim/geometry.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <gtest/gtest.h>
 
@@ -23,7 +24,7 @@ TEST(Geometry, CameraAtMountPointLookingForwardAndDown) {
     // Optical centre: front edge (centre + L/2 forward), then the mount offsets.
     const Eigen::Vector3d expected = Eigen::Vector3d(1.0, -2.0, 0.25) + (0.15 + 0.02) * fwd - 0.03 * right;
     EXPECT_LT((T.translation() - expected).norm(), kTol);
-    const double tilt = 10.0 * M_PI / 180.0;
+    const double tilt = 10.0 * kPi / 180.0;
     const Eigen::Vector3d axis = std::cos(tilt) * fwd - std::sin(tilt) * Eigen::Vector3d::UnitZ();
     EXPECT_LT((T.linear().col(2) - axis).norm(), kTol);      // z_c = optical axis
     EXPECT_LT((T.linear().col(0) - right).norm(), kTol);     // x_c = right
@@ -38,8 +39,8 @@ TEST(Geometry, PositiveYawTurnsTheCameraLeft) {
   f.camera.yaw_deg = 30.0;
   const Eigen::Isometry3d T = camera_pose_world({0, 0, 0}, f);
   // Heading +x: left is +y.
-  EXPECT_NEAR(T.linear().col(2).x(), std::cos(M_PI / 6), kTol);
-  EXPECT_NEAR(T.linear().col(2).y(), std::sin(M_PI / 6), kTol);
+  EXPECT_NEAR(T.linear().col(2).x(), std::cos(kPi / 6), kTol);
+  EXPECT_NEAR(T.linear().col(2).y(), std::sin(kPi / 6), kTol);
   EXPECT_NEAR(T.linear().col(2).z(), 0.0, kTol);
 }
 
@@ -49,7 +50,7 @@ TEST(Geometry, IdentifierOnTheLeadersBackFacingBackward) {
   l.identifier.back_offset_m = 0.01;
   l.identifier.centre_height_m = 0.15;
   l.identifier.block_size_m = 0.04;
-  const Pose2 pose{2.0, 1.0, M_PI / 2};  // heading +y
+  const Pose2 pose{2.0, 1.0, kPi / 2};  // heading +y
   const IdentifierGeometry g = identifier_geometry(pose, l);
   EXPECT_LT((g.centre - Eigen::Vector3d(2.0, 1.0 - 0.16 - 0.01, 0.15)).norm(), kTol);
   EXPECT_LT((g.normal - Eigen::Vector3d(0, -1, 0)).norm(), kTol);

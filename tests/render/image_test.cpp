@@ -1,6 +1,7 @@
 // The rendered image against its labels: the identifier's saddle point, the pinhole
 // projection of markers, occlusion, lighting, determinism.
 #include "render_test_util.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/geometry.hpp"
 
@@ -173,7 +174,7 @@ TEST(Image, OutOfViewIsNotVisible) {
   EXPECT_FALSE(L.visible);
   EXPECT_DOUBLE_EQ(L.occluded_fraction, 1.0);
   // Leader turned round: the plate faces away from the camera.
-  const FrameLabels back = r.render({0.0, {1.0, 0.0, M_PI}, {0.0, 0.0, 0.0}}).labels;
+  const FrameLabels back = r.render({0.0, {1.0, 0.0, kPi}, {0.0, 0.0, 0.0}}).labels;
   EXPECT_FALSE(back.visible);
 }
 

@@ -2,6 +2,7 @@
 // the renderer's maths that needs no drawing (distortion inverse, colour temperature,
 // lighting schedule).
 #include "render_test_util.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/geometry.hpp"
 
@@ -19,7 +20,7 @@ constexpr double kProjectTolPx = 0.02;  // brief: label vs cv::projectPoints
 // camera_pose_world's rotation algebra.
 Eigen::Matrix4d look_at(const Pose2& f, const RobotConfig& cfg) {
   const Eigen::Vector3d fwd(std::cos(f.theta), std::sin(f.theta), 0);
-  const double tilt = cfg.camera.tilt_deg * M_PI / 180.0;
+  const double tilt = cfg.camera.tilt_deg * kPi / 180.0;
   const Eigen::Vector3d eye = Eigen::Vector3d(f.x, f.y, cfg.camera.height_m) +
                               (0.5 * cfg.footprint[0] + cfg.camera.forward_m) * fwd +
                               cfg.camera.lateral_m * Eigen::Vector3d(fwd.y(), -fwd.x(), 0);

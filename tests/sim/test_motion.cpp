@@ -1,5 +1,6 @@
 // Motion sources: each primitive behaves as documented, in the world with its motors.
 #include "lfsim/sim/motion.hpp"
+#include "lfsim/core/angles.hpp"
 #include "lfsim/sim/world.hpp"
 
 #include "sim_test_util.hpp"
@@ -33,7 +34,7 @@ TEST(Motion, FigureEightReturnsNearTheStart) {
   const Scene s = with_motion("{type: figure-eight, v: 0.3, radius_m: 0.8, start_delay_s: 1.0}");
   World w(s);
   const double period = figure_eight_period(s.leader_motion);
-  EXPECT_NEAR(period, 4.0 * M_PI * 0.8 / 0.3, 1e-12);
+  EXPECT_NEAR(period, 4.0 * kPi * 0.8 / 0.3, 1e-12);
   w.advance_to(1.0 + 0.5 * period);
   const Pose2 half = w.pose(RobotId::leader);
   EXPECT_NEAR(half.x, 0.0, 0.05);  // back at the crossing after the first lobe
@@ -42,7 +43,7 @@ TEST(Motion, FigureEightReturnsNearTheStart) {
   constexpr double kPosTol = 0.05;  // m, the start-up lag above plus margin
   EXPECT_NEAR(p.x, 0.0, kPosTol);
   EXPECT_NEAR(p.y, 0.0, kPosTol);
-  EXPECT_NEAR(wrap_angle(p.theta - M_PI / 2), 0.0, 3.0 * M_PI / 180.0);
+  EXPECT_NEAR(wrap_angle(p.theta - kPi / 2), 0.0, 3.0 * kPi / 180.0);
   EXPECT_EQ(w.collision_counts().total(), 0);
 }
 

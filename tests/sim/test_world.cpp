@@ -1,5 +1,6 @@
 // The world's physics against the analytic models it should reproduce.
 #include "lfsim/sim/world.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "sim_test_util.hpp"
 
@@ -150,7 +151,7 @@ TEST(World, ObstacleAndRobotContactsAreClassified) {
   ASSERT_EQ(w.collision_counts().robot_obstacle, 1);
   EXPECT_EQ(w.collisions().front().obstacle, 0);
   // Back the leader into the parked follower.
-  w.teleport(RobotId::leader, {0.0, -0.3, M_PI / 2});
+  w.teleport(RobotId::leader, {0.0, -0.3, kPi / 2});
   w.set_command(RobotId::leader, {-0.3, 0.0});
   w.advance_to(5.0);
   EXPECT_EQ(w.collision_counts().robot_robot, 1);
@@ -210,7 +211,7 @@ TEST(World, GroundTruthGeometryAtTheStart) {
   EXPECT_NEAR(Tc.linear().determinant(), 1.0, 1e-9);
   EXPECT_NEAR(Tc.translation().y(), -0.75, 1e-6);  // on the front edge
   EXPECT_DOUBLE_EQ(Tc.translation().z(), 0.25);
-  const double tilt = 10.0 * M_PI / 180.0;
+  const double tilt = 10.0 * kPi / 180.0;
   EXPECT_NEAR(Tc.linear().col(2).y(), std::cos(tilt), 1e-6);   // optical axis forward
   EXPECT_NEAR(Tc.linear().col(2).z(), -std::sin(tilt), 1e-6);  // and down
   EXPECT_NEAR(Tc.linear().col(0).x(), 1.0, 1e-6);              // image x = right

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "lfsim/vision/calibration.hpp"
+#include "lfsim/core/angles.hpp"
 #include "lfsim/vision/homography.hpp"
 
 #include <Eigen/Core>
@@ -18,7 +19,7 @@ namespace lfsim::vision::testing {
 
 inline constexpr double kCameraHeightM = 0.25;
 inline constexpr double kPlaneHeightM = 0.15;
-inline constexpr double kPitchDownRad = 10.0 * M_PI / 180.0;
+inline constexpr double kPitchDownRad = 10.0 * kPi / 180.0;
 inline constexpr int kImageWidth = 640;
 inline constexpr int kImageHeight = 480;
 

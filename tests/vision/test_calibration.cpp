@@ -1,6 +1,7 @@
 // Calibration (paper Section III-A, III-C): the linear stage, Levenberg-Marquardt on F,
 // the derivatives of eqs. (10)-(11), and the refusal of degenerate point sets.
 #include "calib_test_camera.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/homography.hpp"
@@ -36,8 +37,8 @@ double row_relative_error(const PlaneHomography& a, const PlaneHomography& b) {
 
 // A camera with nothing symmetric about it, so that no entry of m is zero.
 PlaneHomography generic_homography() {
-  PinholeCamera cam = follower_camera(12.0 * M_PI / 180.0, {0.04, -0.06, 0.27});
-  const double yaw = 6.0 * M_PI / 180.0, roll = 3.0 * M_PI / 180.0;
+  PinholeCamera cam = follower_camera(12.0 * kPi / 180.0, {0.04, -0.06, 0.27});
+  const double yaw = 6.0 * kPi / 180.0, roll = 3.0 * kPi / 180.0;
   const Eigen::Matrix3d Rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::Matrix3d Rroll = Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   cam.R_camera_follower = Rroll * cam.R_camera_follower * Rz.transpose();

@@ -2,6 +2,7 @@
 // beside cv::findHomography (method 0: least squares on all points, then LM on the
 // reprojection error), on the same points. Table: docs/performance.md, "Calibration".
 #include "lfsim/vision/calibration.hpp"
+#include "lfsim/core/angles.hpp"
 #include "lfsim/vision/homography.hpp"
 
 #include <benchmark/benchmark.h>
@@ -20,7 +21,7 @@ namespace lv = lfsim::vision;
 // 0.5 px noise, so that both refinements have work to do.
 std::vector<lv::Correspondence> bench_points(int n) {
   lv::PinholeCamera cam;
-  const double p = 10.0 * M_PI / 180.0;
+  const double p = lfsim::radians(10.0);
   cam.R_camera_follower << 1, 0, 0, 0, -std::sin(p), -std::cos(p), 0, std::cos(p), -std::sin(p);
   cam.p_follower_camera = {0.0, 0.0, 0.25};
   const lv::PlaneHomography h = lv::plane_homography_from_pinhole(cam, 0.15);

@@ -1,4 +1,5 @@
 #include "lfsim/harness/stress.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
@@ -16,7 +17,7 @@ namespace lfsim::harness {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = kPi / 180.0;
 
 // Uniform in [0, 1) from the top 53 bits: the same sequence on every platform, unlike
 // std::uniform_real_distribution.

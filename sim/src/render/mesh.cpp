@@ -1,4 +1,5 @@
 #include "render/mesh.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <cmath>
 
@@ -58,7 +59,7 @@ void Mesh::cylinder(const Eigen::Vector3d& base, const Eigen::Vector3d& axis, do
   const Eigen::Vector3d u = axis.unitOrthogonal(), w = axis.cross(u);
   const Eigen::Vector3d top = base + length * axis;
   for (int i = 0; i < segments; ++i) {
-    const double a0 = 2.0 * M_PI * i / segments, a1 = 2.0 * M_PI * (i + 1) / segments;
+    const double a0 = 2.0 * kPi * i / segments, a1 = 2.0 * kPi * (i + 1) / segments;
     const Eigen::Vector3d r0 = radius * (std::cos(a0) * u + std::sin(a0) * w);
     const Eigen::Vector3d r1 = radius * (std::cos(a1) * u + std::sin(a1) * w);
     const Eigen::Vector3d n0 = r0.normalized(), n1 = r1.normalized();
@@ -83,7 +84,7 @@ void Mesh::cylinder(const Eigen::Vector3d& base, const Eigen::Vector3d& axis, do
 void Mesh::ellipsoid(const Eigen::Vector3d& c, const Eigen::Vector3d& semi, int slices, int stacks,
                      const Surface& m) {
   auto point = [&](int i, int j, Eigen::Vector3d& p, Eigen::Vector3d& n) {
-    const double phi = M_PI * j / stacks - M_PI / 2, lam = 2.0 * M_PI * i / slices;
+    const double phi = kPi * j / stacks - kPi / 2, lam = 2.0 * kPi * i / slices;
     const Eigen::Vector3d s(std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi));
     p = c + semi.cwiseProduct(s);
     n = s.cwiseQuotient(semi).normalized();  // gradient of the implicit surface

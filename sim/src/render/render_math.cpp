@@ -1,6 +1,7 @@
 // Intrinsics, distortion, colour temperature, lighting schedule and label JSON:
 // the renderer's maths that needs no GL context.
 #include "lfsim/sim/render/renderer.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -27,7 +28,7 @@ Intrinsics resolve_intrinsics(const CameraOptics& optics) {
     in.fy = optics.fy > 0.0 ? optics.fy : optics.fx;
   } else {
     // The horizontal field of view spans the outer edges of the outer pixels: width px.
-    in.fx = 0.5 * optics.width / std::tan(0.5 * optics.hfov_deg * M_PI / 180.0);
+    in.fx = 0.5 * optics.width / std::tan(0.5 * optics.hfov_deg * kPi / 180.0);
     in.fy = optics.fy > 0.0 ? optics.fy : in.fx;
   }
   in.cx = optics.cx >= 0.0 ? optics.cx : 0.5 * (optics.width - 1);

@@ -2,6 +2,7 @@
 // sections (docs/scenes.md). Camera, lighting, distractor, CMOS and dataset sections are
 // parsed beside the code that uses them (parse_render.cpp, parse_cmos.cpp, parse_dataset.cpp).
 #include "lfsim/sim/scene.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/motion.hpp"
 #include "scene/sections.hpp"
@@ -22,7 +23,6 @@ extern const char* const kDefaultSceneYaml;
 namespace scene_parse {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 using yaml::Range;
 
@@ -30,7 +30,7 @@ using yaml::Range;
 Pose2 parse_pose(const yaml::Reader& r, Pose2 pose) {
   pose.x = r.get("x", pose.x);
   pose.y = r.get("y", pose.y);
-  pose.theta = r.get("theta_deg", pose.theta / kDegToRad, Range::closed(-360.0, 360.0)) * kDegToRad;
+  pose.theta = radians(r.get("theta_deg", pose.theta / radians(1.0), Range::closed(-360.0, 360.0)));
   r.finish();
   return pose;
 }
@@ -239,8 +239,8 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   sp::parse_world(r.child("world"), s.world);
   // Default start: both heading +y, the leader's identifier 0.6 m ahead of the follower.
   const yaml::Reader leader = r.child("leader"), follower = r.child("follower");
-  s.leader.start = Pose2{0.0, 0.0, M_PI / 2.0};
-  s.follower.start = Pose2{0.0, -0.9, M_PI / 2.0};  // front edge 0.6 m behind the identifier
+  s.leader.start = Pose2{0.0, 0.0, kPi / 2.0};
+  s.follower.start = Pose2{0.0, -0.9, kPi / 2.0};  // front edge 0.6 m behind the identifier
   sp::parse_robot(leader, s.leader);
   sp::parse_robot(follower, s.follower);
   check_inside(leader, s.world, s.leader);

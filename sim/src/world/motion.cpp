@@ -1,5 +1,6 @@
 // Leader (and scripted follower) motion sources.
 #include "lfsim/sim/motion.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -28,7 +29,7 @@ class FigureEight final : public MotionSource {
   FigureEight(double v, double radius, double delay) : v_(v), r_(radius), delay_(delay) {}
   Twist2 command(double t, const Pose2&, const Twist2&) override {
     if (t < delay_ || v_ == 0.0) return {};
-    const double lobe = 2.0 * M_PI * r_ / std::abs(v_);
+    const double lobe = 2.0 * kPi * r_ / std::abs(v_);
     const auto k = static_cast<long long>(std::floor((t - delay_) / lobe));
     return {v_, (k % 2 == 0 ? 1.0 : -1.0) * v_ / r_};
   }
@@ -75,7 +76,7 @@ class RandomWalk final : public MotionSource {
     if (near_wall) {
       const double to_centre = std::atan2(-pose.y, -pose.x);
       const double err = wrap_angle(to_centre - pose.theta);
-      if (std::abs(err) > 0.5 * M_PI / 3.0) return {v_, std::clamp(3.0 * err, -2.0, 2.0)};
+      if (std::abs(err) > 0.5 * kPi / 3.0) return {v_, std::clamp(3.0 * err, -2.0, 2.0)};
     }
     return {v_, target_};
   }
@@ -86,7 +87,7 @@ class RandomWalk final : public MotionSource {
   }
   double normal() {
     const double u1 = uniform(), u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
   }
   double v_, std_, every_, delay_;
   double hx_ = 0, hy_ = 0, margin_ = 0;
@@ -119,7 +120,7 @@ class Waypoints final : public MotionSource {
     double v = wps_[i_].speed;
     if (!loop_ && i_ + 1 == wps_.size()) v = std::min(v, 0.05 + dist);
     // Turn on the spot towards a target behind the robot rather than loop round it.
-    if (std::abs(alpha) > 0.5 * M_PI) return {0.0, std::copysign(std::max(1.0, v / look_), alpha)};
+    if (std::abs(alpha) > 0.5 * kPi) return {0.0, std::copysign(std::max(1.0, v / look_), alpha)};
     const double kappa = 2.0 * std::sin(alpha) / std::max(dist, look_);
     return {v, v * kappa};
   }
@@ -187,7 +188,7 @@ std::unique_ptr<MotionSource> make_motion_source(const MotionConfig& c, std::uin
   throw std::invalid_argument("motion type '" + c.type + "' is unknown");
 }
 
-double figure_eight_period(const MotionConfig& c) { return 4.0 * M_PI * c.radius_m / std::abs(c.v); }
+double figure_eight_period(const MotionConfig& c) { return 4.0 * kPi * c.radius_m / std::abs(c.v); }
 
 std::vector<OperatorSample> load_operator_csv(const std::string& path) {
   std::ifstream in(path);

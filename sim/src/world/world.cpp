@@ -1,5 +1,6 @@
 // The Box2D world behind lfsim::sim::World (see world.hpp for the robot model).
 #include "lfsim/sim/world.hpp"
+#include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/geometry.hpp"
 
@@ -15,7 +16,6 @@
 namespace lfsim::sim {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 // Sequential-impulse sweeps over the wheel constraints per step. The two wheels couple
 // only through the yaw rate, so a few sweeps converge to well below 1e-6 m/s.
 constexpr int kWheelIterations = 6;
@@ -75,7 +75,7 @@ const char* to_string(CollisionKind k) {
 }
 
 Eigen::Isometry3d camera_in_follower(const CameraMount& m) {
-  const double yaw = m.yaw_deg * kDegToRad, tilt = m.tilt_deg * kDegToRad;
+  const double yaw = radians(m.yaw_deg), tilt = radians(m.tilt_deg);
   // F: X right, Y forward, Z up. Yaw turns the viewing direction to the left.
   const Eigen::Vector3d heading(-std::sin(yaw), std::cos(yaw), 0.0);
   const Eigen::Vector3d right(std::cos(yaw), std::sin(yaw), 0.0);
