@@ -33,9 +33,11 @@ struct RenderOptions {
   std::string labels;
 };
 
-// Frame N of a scene is frame N of `lfsim run` on it: the closed loop (or, for a parked
-// or scripted follower, the physics alone) runs up to that frame, so the poses, the
-// auto-exposure history and the motion blur are the ones the loop would see.
+// Frame N of a scene is frame N of `lfsim run` on it: the closed loop runs up to that
+// frame, so the poses, the auto-exposure history and the motion blur are the ones the
+// loop would see. What cannot reach frame N is skipped (RunOptions::only_frame): for a
+// parked or scripted follower the calibration and the detection, and without
+// auto-exposure the earlier frames' images too.
 int run_render(const RenderOptions& o) {
   const std::string ext = std::filesystem::path(o.out).extension().string();
   if (ext != ".png") throw UsageError("--out " + o.out + ": must end in .png");
@@ -45,14 +47,20 @@ int run_render(const RenderOptions& o) {
   const long long frame =
       o.frame >= 0 ? o.frame : static_cast<long long>(std::floor(std::max(0.0, o.time) * rate + 1e-9));
   const double t = static_cast<double>(frame) / rate;
+  // The loop's frames are those with N / rate_hz before the scene's end.
+  const long long last = static_cast<long long>(std::ceil(scene.duration_s * rate)) - 1;
+  if (frame > last)
+    throw UsageError((o.frame >= 0 ? "--frame " + std::to_string(o.frame) : "--time " + format_double(o.time)) +
+                     ": past the end of scene " + scene.name + " (duration " + format_double(scene.duration_s) +
+                     " s: frames 0.." + std::to_string(last) + " at " + format_double(rate) + " Hz)");
 
   harness::Simulation simulation(scene);
   harness::RunOptions run;
   run.duration_s = t + 0.5 / rate;
+  run.only_frame = frame;
   cv::Mat image;
   nlohmann::json labels;
   run.on_frame = [&](const harness::FrameView& v) {
-    if (std::llround(v.record.t * rate) != frame) return;
     image = v.image.clone();
     labels = v.labels.to_json();
   };

@@ -71,7 +71,12 @@ RunResult Simulation::run(const RunOptions& options) {
   const auto wall0 = Clock::now();
   RunResult result;
 
-  if (!s.source) {
+  // A run for one frame skips what cannot reach it (RunOptions::only_frame).
+  const bool one_frame = options.only_frame >= 0;
+  const bool drive_follower = scene.controller.type == "follow";
+  const bool measure = !(one_frame && !drive_follower);
+
+  if (measure && !s.source) {
     if (scene.controller.source == "oracle") {
       OracleConfig oc;
       oc.seed = scene.seed + 17;
@@ -83,7 +88,7 @@ RunResult Simulation::run(const RunOptions& options) {
     }
   }
   if (!s.controller) s.controller = std::make_unique<FollowerController>(scene.controller, sim::half_length(scene.follower));
-  s.source->reset();
+  if (measure) s.source->reset();
   s.controller->reset();
 
   sim::World world(scene);
@@ -95,7 +100,7 @@ RunResult Simulation::run(const RunOptions& options) {
     const sim::Intrinsics& in = renderer.intrinsics();
     s.controller->set_field_of_view(std::atan(std::min(in.cx + 0.5, in.width - 0.5 - in.cx) / in.fx));
   }
-  const bool drive_follower = scene.controller.type == "follow";
+  const bool images_before = !one_frame || measure || camera.has_temporal_state();
 
   const double duration = options.duration_s > 0.0 ? options.duration_s : scene.duration_s;
   const double frame_period = 1.0 / scene.camera.rate_hz;
@@ -116,52 +121,56 @@ RunResult Simulation::run(const RunOptions& options) {
 
     if (t >= static_cast<double>(frame) * frame_period - half_step) {
       const lfsim::GroundTruth truth = world.truth();
-      sim::RenderState state{t, truth.leader, truth.follower};
-      auto t0 = Clock::now();
-      const sim::RenderOutput& rendered = renderer.render(state);
-      result.times.render += seconds_since(t0);
-
-      t0 = Clock::now();
-      const cv::Mat image = camera.capture(rendered.radiance, t, frame,
-                                           yaw_motion(fx, truth.follower_twist.omega, scene.camera.exposure_s));
-      result.times.camera += seconds_since(t0);
-
-      sim::FrameLabels labels = rendered.labels;
-      labels.frame = static_cast<std::int64_t>(frame);
-      labels.camera_effects = camera.last_parameters();
-
-      CameraFrame cf;
-      cf.t = t;
-      cf.image = image;
-      cf.truth = truth;
-      cf.identifier_visible = labels.visible && labels.occluded_fraction <= kMaxScoredOcclusion;
-
-      t0 = Clock::now();
-      pending = s.source->measure(cf);
-      result.times.vision += seconds_since(t0);
-
       FrameRecord rec;
       rec.t = t;
-      rec.visible = cf.identifier_visible;
-      rec.occluded_fraction = labels.occluded_fraction;
-      rec.true_u = labels.centre_px && labels.visible ? labels.centre_px->x() : kNaN;
-      rec.true_v = labels.centre_px && labels.visible ? labels.centre_px->y() : kNaN;
-      // A source that reports no pixel (the oracle) has "found" the leader when it
-      // measured it.
-      const std::optional<Eigen::Vector2d> px = s.source->last_pixel();
-      rec.found = px.has_value() || pending.has_value();
-      rec.det_u = px ? px->x() : kNaN;
-      rec.det_v = px ? px->y() : kNaN;
       rec.true_x = truth.identifier_follower.x();
       rec.true_y = truth.identifier_follower.y();
-      rec.measured = pending.has_value();
-      rec.meas_x = pending ? pending->p_follower.x() : kNaN;
-      rec.meas_y = pending ? pending->p_follower.y() : kNaN;
       rec.leader = truth.leader;
       rec.follower = truth.follower;
+      rec.true_u = rec.true_v = rec.det_u = rec.det_v = rec.meas_x = rec.meas_y = kNaN;
+      if (images_before || static_cast<std::int64_t>(frame) == options.only_frame) {
+        sim::RenderState state{t, truth.leader, truth.follower};
+        auto t0 = Clock::now();
+        const sim::RenderOutput& rendered = renderer.render(state);
+        result.times.render += seconds_since(t0);
+
+        t0 = Clock::now();
+        const cv::Mat image = camera.capture(rendered.radiance, t, frame,
+                                             yaw_motion(fx, truth.follower_twist.omega, scene.camera.exposure_s));
+        result.times.camera += seconds_since(t0);
+
+        sim::FrameLabels labels = rendered.labels;
+        labels.frame = static_cast<std::int64_t>(frame);
+        labels.camera_effects = camera.last_parameters();
+
+        CameraFrame cf;
+        cf.t = t;
+        cf.image = image;
+        cf.truth = truth;
+        cf.identifier_visible = labels.visible && labels.occluded_fraction <= kMaxScoredOcclusion;
+
+        rec.visible = cf.identifier_visible;
+        rec.occluded_fraction = labels.occluded_fraction;
+        rec.true_u = labels.centre_px && labels.visible ? labels.centre_px->x() : kNaN;
+        rec.true_v = labels.centre_px && labels.visible ? labels.centre_px->y() : kNaN;
+        if (measure) {
+          t0 = Clock::now();
+          pending = s.source->measure(cf);
+          result.times.vision += seconds_since(t0);
+          // A source that reports no pixel (the oracle) has "found" the leader when it
+          // measured it.
+          const std::optional<Eigen::Vector2d> px = s.source->last_pixel();
+          rec.found = px.has_value() || pending.has_value();
+          rec.det_u = px ? px->x() : kNaN;
+          rec.det_v = px ? px->y() : kNaN;
+          rec.measured = pending.has_value();
+          rec.meas_x = pending ? pending->p_follower.x() : kNaN;
+          rec.meas_y = pending ? pending->p_follower.y() : kNaN;
+        }
+        last_image = image;
+        last_labels = std::move(labels);
+      }
       result.frames.push_back(rec);
-      last_image = image;
-      last_labels = std::move(labels);
       ++frame;
     }
 
@@ -188,7 +197,8 @@ RunResult Simulation::run(const RunOptions& options) {
     // Observers and stop conditions see a frame once its command is known.
     if (result.frames.size() > observed) {
       observed = result.frames.size();
-      if (options.on_frame) options.on_frame(FrameView{result.frames.back(), last_image, last_labels});
+      const bool wanted = !one_frame || static_cast<std::int64_t>(observed - 1) == options.only_frame;
+      if (options.on_frame && wanted) options.on_frame(FrameView{result.frames.back(), last_image, last_labels});
       if (options.stop_when && options.stop_when(result.frames.back())) break;
     }
 

@@ -211,6 +211,11 @@ CmosCamera::CmosCamera(CmosConfig config, std::uint64_t seed) : state_(std::make
   state_->log_exposure = std::log(state_->config.exposure.time_scale * state_->config.exposure.gain);
 }
 
+bool CmosCamera::has_temporal_state() const {
+  const CmosConfig& c = state_->config;
+  return c.exposure.enabled && c.auto_exposure.enabled;
+}
+
 CmosCamera::~CmosCamera() = default;
 CmosCamera::CmosCamera(CmosCamera&&) noexcept = default;
 CmosCamera& CmosCamera::operator=(CmosCamera&&) noexcept = default;

@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -57,6 +58,13 @@ struct RunOptions {
   std::function<bool(const FrameRecord&)> stop_when;
   // Called after every camera frame.
   std::function<void(const FrameView&)> on_frame;
+  // >= 0: the run exists to produce this one frame (lfsim render --frame N), identical to
+  // the same frame of a full run. Work that cannot reach it is skipped: with a follower
+  // that does not follow (parked or scripted), no calibration and no detection; and when
+  // the camera also has no memory of earlier frames (no auto-exposure), no render and no
+  // camera model for the frames before it. Skipped work leaves its columns of the records
+  // empty (found false, NaN), and on_frame is called for the wanted frame alone.
+  std::int64_t only_frame = -1;
 };
 
 // One closed-loop run of a scene. Measurement source and controller default to the

@@ -54,6 +54,9 @@ class CmosCamera {
   cv::Mat capture(const cv::Mat& radiance, double t, std::uint64_t frame_index,
                   const ImageMotion& motion = {});
 
+  // Whether a capture depends on the frames captured before it (auto-exposure meters the
+  // previous frame). Without it frame N can be captured alone.
+  bool has_temporal_state() const;
   // The effect parameters used for the most recent capture (for the frame's labels).
   nlohmann::json last_parameters() const;
 
