@@ -1,7 +1,9 @@
 // Camera mount and identifier geometry (lfsim/sim/geometry.hpp) against independent
 // constructions.
-#include "lfsim/sim/geometry.hpp"
 #include "lfsim/core/angles.hpp"
+#include "lfsim/sim/geometry.hpp"
+#include "lfsim/sim/render/pinhole.hpp"
+#include "lfsim/sim/scene.hpp"
 
 #include <gtest/gtest.h>
 
@@ -71,6 +73,33 @@ TEST(Geometry, FollowerFrameMatchesFramesHeader) {
   const Eigen::Vector2d expected = world_to_follower(pose, half_length(f), p.head<2>());
   EXPECT_NEAR(pf.x(), expected.x(), kTol);
   EXPECT_NEAR(pf.y(), expected.y(), kTol);
+}
+
+// pinhole_camera() against an independent path: the renderer's own projection of the
+// same F-plane point (project_camera_point, the cv::projectPoints math) with the mount's
+// pose built by camera_pose_world / follower_frame_world.
+TEST(Geometry, PinholeCameraProjectsLikeTheRenderer) {
+  constexpr double kTolPx = 1e-9;  // the two paths differ only in rounding
+  const Scene scene = default_scene();
+  const Intrinsics in = resolve_intrinsics(scene.camera);
+  const Pose2 follower = scene.follower.start;
+  const Eigen::Isometry3d T_cf = camera_pose_world(follower, scene.follower).inverse() *
+                                 follower_frame_world(follower, scene.follower);
+  const vision::PinholeCamera pin = pinhole_camera(in, T_cf);
+  EXPECT_EQ(pin.fx, in.fx);
+  EXPECT_EQ(pin.fy, in.fy);
+  EXPECT_EQ(pin.cx, in.cx);
+  EXPECT_EQ(pin.cy, in.cy);
+  const double h = scene.leader.identifier.centre_height_m;
+  const vision::PlaneHomography H = vision::plane_homography_from_pinhole(pin, h);
+  Intrinsics undistorted = in;
+  undistorted.dist = {0, 0, 0, 0, 0};
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.0, 0.6), Eigen::Vector2d(-0.3, 1.2), Eigen::Vector2d(0.4, 2.5)}) {
+    SCOPED_TRACE(::testing::Message() << "p_follower = " << p.transpose());
+    const std::optional<Eigen::Vector2d> uv = project_camera_point(undistorted, T_cf * Eigen::Vector3d(p.x(), p.y(), h));
+    ASSERT_TRUE(uv.has_value());
+    EXPECT_NEAR((H.project(p.x(), p.y()) - *uv).norm(), 0.0, kTolPx);
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
+#include "lfsim/sim/render/pinhole.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/detector.hpp"
 
@@ -54,11 +55,7 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
   const Eigen::Isometry3d T_wc = sim::camera_pose_world(follower, scene.follower);
   const Eigen::Isometry3d T_wf = sim::follower_frame_world(follower, scene.follower);
   const Eigen::Isometry3d T_cf = T_wc.inverse() * T_wf;
-  vision::PinholeCamera pin;
-  pin.fx = in.fx, pin.fy = in.fy, pin.cx = in.cx, pin.cy = in.cy;
-  pin.R_camera_follower = T_cf.linear();
-  pin.p_follower_camera = T_cf.inverse().translation();
-  out.true_homography = vision::plane_homography_from_pinhole(pin, out.plane_height_m);
+  out.true_homography = vision::plane_homography_from_pinhole(sim::pinhole_camera(in, T_cf), out.plane_height_m);
 
   // Positions: rows of increasing range, each row spread across the field of view at
   // that range (the paper's ten shots "in front of the follower").
