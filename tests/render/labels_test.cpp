@@ -14,7 +14,9 @@
 namespace lfsim::sim {
 namespace {
 
-constexpr double kProjectTolPx = 0.02;  // brief: label vs cv::projectPoints
+// Label vs cv::projectPoints: both project the same points with the same model; 0.02 px
+// leaves room for the float rounding of the render path's poses.
+constexpr double kProjectTolPx = 0.02;
 
 // T_camera_world from a look-at construction for a camera with no yaw: independent of
 // camera_pose_world's rotation algebra.

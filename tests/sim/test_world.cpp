@@ -45,7 +45,7 @@ Circle fit_circle(const std::vector<Eigen::Vector2d>& pts) {
 // Constant (v, omega) must give the unicycle's circle of radius v / omega at speed v.
 TEST(World, ConstantTwistMatchesUnicycleArc) {
   constexpr double kV = 0.3, kOmega = 0.5;
-  constexpr double kRelTol = 0.01;  // the 1 %
+  constexpr double kRelTol = 0.01;  // 1 %: the motor lag and Box2D's integration
   World w(scene_from(open_arena("", "{type: twist, v: 0.3, omega: 0.5}")));
   w.advance_to(1.0);  // past the motor lag
   std::vector<Eigen::Vector2d> pts;

@@ -65,7 +65,7 @@ void print_header() {
   std::printf("|---------|-------|------|-------|---------|--------|--------|--------|\n");
 }
 
-// Refined: the target, median error <= 0.1 px on clean images over offsets,
+// Refined: its documented target (docs/vision-detection.md), median error <= 0.1 px on clean images over offsets,
 // rotations up to 30 degrees and perspective. Per case, the median must meet it and
 // every offset must be found.
 constexpr double kRefinedMedianTolPx = 0.1;
@@ -113,7 +113,7 @@ TEST(DetectAccuracy, RefinedFindsFourPixelBlocks) {
 
 // Paper mode: Algorithm 1's mean of fine marks. Axis-aligned blocks >= k_i are found and
 // the mean sits within a pixel; under rotation and tilt it is biased by up to a few
-// pixels (paper-notes), which is what `refined` removes.
+// pixels (docs/paper.md), which is what `refined` removes.
 constexpr double kPaperAlignedTolPx = 1.0;
 constexpr double kPaperSkewedTolPx = 4.0;
 

@@ -124,7 +124,7 @@ TEST(ColourRefined, ClassifiesIdentifierColoursUnderGreenCast) {
 
 // P_mark on an axis-aligned checker whose blocks are whole pixels: red at bottom-left
 // columns [c-b, c-1], rows [c, c+b-1], etc. With b >= k, the test passes exactly for
-// i in [c-k, c-1], j in [c, c+k-1] (a k x k square of grid points), see paper-notes.
+// i in [c-k, c-1], j in [c, c+k-1] (a k x k square of grid points), see docs/paper.md.
 TEST(PMark, PassRegionIsExactlyKByK) {
   const int c = 30, b = 12;
   cv::Mat img = test::grey_image(64, 64);
