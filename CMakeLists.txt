@@ -89,6 +89,9 @@ endfunction()
 add_subdirectory(vision)
 add_subdirectory(control)  # core, control and harness
 add_subdirectory(sim)      # sim and dataset
+if(LFSIM_BUILD_TESTS OR LFSIM_BUILD_BENCH)
+  add_subdirectory(tests/support)  # lfsim_test_support, shared by the tests and lfsim_bench
+endif()
 add_subdirectory(tools)
 
 # What runs on a robot never needs the simulator.
@@ -96,6 +99,11 @@ lfsim_forbid_dependencies(lfsim_control lfsim_sim lfsim_harness lfsim_dataset bo
                           PkgConfig::OSMESA)
 lfsim_forbid_dependencies(lfsim_vision lfsim_control lfsim_sim lfsim_harness lfsim_dataset
                           box2d::box2d yaml-cpp PkgConfig::OSMESA)
+if(TARGET lfsim_test_support)
+  # tests/deploy links it: it must not bring the simulator with it.
+  lfsim_forbid_dependencies(lfsim_test_support lfsim_sim lfsim_harness lfsim_dataset box2d::box2d
+                            yaml-cpp PkgConfig::OSMESA)
+endif()
 
 if(LFSIM_BUILD_TESTS)
   enable_testing()

@@ -31,3 +31,10 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/camera/pipeline.cpp
 
 # Datasets are a target of their own: sim/dataset/.
 add_subdirectory(dataset)
+
+# lfsim_sim_internals: the one way into the private headers of src/ (scene reader pieces,
+# single camera stages), for white-box tests only; tests/CMakeLists.txt names the test
+# executables that link it. yaml-cpp comes with it because those headers show its types.
+add_library(lfsim_sim_internals INTERFACE)
+target_include_directories(lfsim_sim_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(lfsim_sim_internals INTERFACE lfsim::sim yaml-cpp)

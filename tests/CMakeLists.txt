@@ -4,9 +4,9 @@ include(GoogleTest)
 # The deployable follower: lfsim::control and lfsim::vision, and nothing else. It fails to
 # build or link as soon as either needs the simulator.
 add_executable(lfsim_deploy_tests ${CMAKE_CURRENT_SOURCE_DIR}/deploy/follower_without_sim_test.cpp)
-target_link_libraries(lfsim_deploy_tests PRIVATE lfsim::control lfsim::vision lfsim_options
-                      GTest::gtest GTest::gtest_main)
-target_include_directories(lfsim_deploy_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# lfsim_test_support is checked at configure time to bring no simulator with it.
+target_link_libraries(lfsim_deploy_tests PRIVATE lfsim::control lfsim::vision lfsim::test_support
+                      lfsim_options GTest::gtest GTest::gtest_main)
 gtest_discover_tests(lfsim_deploy_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS deploy)
 
 foreach(area vision sim render camera control loop)
@@ -15,24 +15,18 @@ foreach(area vision sim render camera control loop)
     continue()
   endif()
   add_executable(lfsim_${area}_tests ${sources})
-  target_link_libraries(lfsim_${area}_tests PRIVATE lfsim::harness lfsim::dataset
+  target_link_libraries(lfsim_${area}_tests PRIVATE lfsim::harness lfsim::dataset lfsim::test_support
                         lfsim_options GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(lfsim_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(lfsim_${area}_tests PRIVATE
     LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LFSIM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     LFSIM_CLI="$<TARGET_FILE:lfsim>" LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
   add_dependencies(lfsim_${area}_tests lfsim)
-  if(area STREQUAL "sim" OR area STREQUAL "camera")
-    # The scene reader's unit tests reach into the library's private headers.
-    target_include_directories(lfsim_${area}_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
-    target_link_libraries(lfsim_${area}_tests PRIVATE yaml-cpp)
-  endif()
   gtest_discover_tests(lfsim_${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
 endforeach()
 
-# The camera tests also reach single pipeline stages and the `cmos:` section parser,
-# whose headers are private to sim (sim/src), and parse YAML text themselves.
-if(TARGET lfsim_camera_tests)
-  target_include_directories(lfsim_camera_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
-  target_link_libraries(lfsim_camera_tests PRIVATE yaml-cpp)
-endif()
+# White-box tests, through the internals targets (never by relative paths): the scene
+# reader's pieces (sim), single camera stages and the `cmos:` section parser (camera), the
+# DEFLATE Huffman coder (sim, dataset encoders).
+target_link_libraries(lfsim_sim_tests PRIVATE lfsim_sim_internals lfsim_dataset_internals)
+target_link_libraries(lfsim_camera_tests PRIVATE lfsim_sim_internals)

@@ -10,3 +10,9 @@ target_link_libraries(lfsim_dataset
   PUBLIC lfsim::sim Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   PRIVATE lfsim_options PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB Threads::Threads)
 target_compile_definitions(lfsim_dataset PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
+
+# lfsim_dataset_internals: the private headers of src/ (the encoders' pieces), for
+# white-box tests only, as lfsim_sim_internals is for sim/src.
+add_library(lfsim_dataset_internals INTERFACE)
+target_include_directories(lfsim_dataset_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(lfsim_dataset_internals INTERFACE lfsim::dataset)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "lfsim/sim/camera/cmos.hpp"
+#include "lfsim/test/hash.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -45,17 +46,7 @@ inline CmosConfig all_off() {
   return c;
 }
 
-// FNV-1a 64 of the bytes of a continuous matrix.
-inline std::uint64_t fnv1a(const cv::Mat& m) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  const cv::Mat c = m.isContinuous() ? m : m.clone();
-  const auto* p = c.ptr<std::uint8_t>();
-  for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) {
-    h ^= p[i];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
+using lfsim::test::fnv1a;
 
 // Mean of the channels (B, G, R order of the output) over a rectangle.
 inline cv::Scalar mean_bgr(const cv::Mat& out, cv::Rect r) { return cv::mean(out(r)); }

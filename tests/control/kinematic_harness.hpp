@@ -6,6 +6,7 @@
 #include "lfsim/control/controller.hpp"
 #include "lfsim/control/measurement.hpp"
 #include "lfsim/core/frames.hpp"
+#include "lfsim/test/hash.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -120,15 +121,10 @@ inline std::vector<Record> run_loop(const HarnessConfig& h, FollowerController& 
 // FNV-1a over values rounded to 1e-9, so that a last-bit difference in a libm
 // function does not flip the hash but any real change does.
 inline std::uint64_t hash_records(const std::vector<Record>& records) {
-  std::uint64_t hsh = 1469598103934665603ull;
+  lfsim::test::Fnv1a hsh;
   auto mix = [&](double x) {
     const auto q = static_cast<std::int64_t>(std::llround(x * 1e9));
-    unsigned char b[sizeof q];
-    std::memcpy(b, &q, sizeof q);
-    for (unsigned char c : b) {
-      hsh ^= c;
-      hsh *= 1099511628211ull;
-    }
+    hsh.add(&q, sizeof q);
   };
   for (const Record& r : records) {
     mix(r.p_true.x());
@@ -137,7 +133,7 @@ inline std::uint64_t hash_records(const std::vector<Record>& records) {
     mix(r.cmd.omega);
     mix(static_cast<double>(r.state));
   }
-  return hsh;
+  return hsh.h;
 }
 
 }  // namespace lfsim::control::testing

@@ -10,7 +10,7 @@
 #include "lfsim/vision/detector.hpp"
 #include "lfsim/vision/homography.hpp"
 
-#include "vision/synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include <gtest/gtest.h>
 

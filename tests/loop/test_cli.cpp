@@ -2,11 +2,11 @@
 // or 320x240 so that each case takes seconds.
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/harness/simulation.hpp"
+#include "lfsim/test/cli.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -17,23 +17,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
+using lfsim::test::CliResult;
+using lfsim::test::Stderr;
 
-// `with_stderr` merges stderr into `out`; JSON output is read from stdout alone
-// (sanitizer builds print their own statistics on stderr at exit).
-Result lfsim(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(LFSIM_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  Result r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+// JSON output is read from stdout alone (sanitizer builds print their own statistics on
+// stderr at exit).
+CliResult lfsim(const std::string& args, Stderr stderr_to = Stderr::kMerged) {
+  return lfsim::test::run_cli(args, stderr_to);
 }
 
 constexpr const char* kSmall = " --set camera.width=320 --set camera.height=240 ";
@@ -52,7 +42,7 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, RunWritesEveryOutputAndPrintsMetrics) {
-  const Result r = lfsim("run --duration 4 --json --video --out " + path("out") + kSmall, false);
+  const CliResult r = lfsim("run --duration 4 --json --video --out " + path("out") + kSmall, Stderr::kDiscarded);
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json m = nlohmann::json::parse(r.out);
   for (const char* key : {"frames", "sim_seconds", "wall_seconds", "realtime_factor", "detection_rate",
@@ -96,7 +86,7 @@ TEST_F(Cli, BadInputIsOneLineAndExitTwo) {
                                   std::string("calibrate-sim --out ") + path("c.json") + " --points 3",
                                   std::string("stress --out ") + path("s") + " --set leader.identifier=3"}) {
     SCOPED_TRACE(args);
-    const Result r = lfsim(args);
+    const CliResult r = lfsim(args);
     EXPECT_EQ(r.code, 2) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   }
@@ -104,14 +94,14 @@ TEST_F(Cli, BadInputIsOneLineAndExitTwo) {
 }
 
 TEST_F(Cli, CalibrateSimWritesALoadableCalibration) {
-  const Result r =
-      lfsim("calibrate-sim --json --out " + path("cal.json") + " --plot " + path("fig.png") + kSmall, false);
+  const CliResult r =
+      lfsim("calibrate-sim --json --out " + path("cal.json") + " --plot " + path("fig.png") + kSmall, Stderr::kDiscarded);
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["points"].size(), 10u);
   EXPECT_LT(j["rms_world_lm_m"].get<double>(), 0.02);
   EXPECT_GT(fs::file_size(dir_ / "fig.png"), 0u);
-  const Result m = lfsim("measure --calibration " + path("cal.json") + " 160 150");
+  const CliResult m = lfsim("measure --calibration " + path("cal.json") + " 160 150");
   EXPECT_EQ(m.code, 0) << m.out;
 }
 
@@ -119,16 +109,16 @@ TEST_F(Cli, DatasetThenCheck) {
   for (const char* format : {"folder", "coco", "webdataset"}) {
     SCOPED_TRACE(format);
     const std::string out = path(format);
-    const Result d = lfsim(std::string("dataset --count 12 --jobs 2 --quiet --format ") + format + " --out " + out +
+    const CliResult d = lfsim(std::string("dataset --count 12 --jobs 2 --quiet --format ") + format + " --out " + out +
                            " --set camera.width=160 --set camera.height=120");
     ASSERT_EQ(d.code, 0) << d.out;
-    const Result c = lfsim("dataset-check " + out);
+    const CliResult c = lfsim("dataset-check " + out);
     EXPECT_EQ(c.code, 0) << c.out;
   }
 }
 
 TEST_F(Cli, StressQuickWritesItsReport) {
-  const Result r = lfsim("stress --quick --samples 2 --out " + path("s") + " --set camera.width=160 --set camera.height=120");
+  const CliResult r = lfsim("stress --quick --samples 2 --out " + path("s") + " --set camera.width=160 --set camera.height=120");
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* f : {"results.csv", "summary.json", "report.md", "heatmap-paper.png", "heatmap-refined.png",
                         "heatmap-opencv.png"}) {

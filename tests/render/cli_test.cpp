@@ -1,29 +1,24 @@
 // `lfsim render` end to end: files, labels, determinism, errors.
+#include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 namespace {
 
 namespace fs = std::filesystem;
 
+// `lfsim render ARGS`, output discarded; the exit code.
 int run(const std::string& args) {
-  const std::string cmd = std::string(LFSIM_CLI) + " render " + args + " >/dev/null 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return lfsim::test::run_cli("render " + args, lfsim::test::Stderr::kDiscarded).code;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using lfsim::test::read_text;
 
 class RenderCli : public ::testing::Test {
  protected:
@@ -38,10 +33,10 @@ class RenderCli : public ::testing::Test {
 
 TEST_F(RenderCli, WritesImageAndLabels) {
   ASSERT_EQ(run("--frame 2 --camera ideal --out " + path("a.png") + " --labels " + path("a.json")), 0);
-  const std::string png = slurp(path("a.png"));
+  const std::string png = read_text(path("a.png"));
   ASSERT_GT(png.size(), 8u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
-  const nlohmann::json j = nlohmann::json::parse(slurp(path("a.json")));
+  const nlohmann::json j = nlohmann::json::parse(read_text(path("a.json")));
   EXPECT_EQ(j["frame"].get<int>(), 2);
   EXPECT_EQ(j["camera"]["width"].get<int>(), 640);
   EXPECT_TRUE(j["identifier"]["visible"].get<bool>());
@@ -57,9 +52,9 @@ TEST_F(RenderCli, SameFrameSameBytes) {
   ASSERT_EQ(run("--frame 5 --out " + path("a.png")), 0);
   ASSERT_EQ(run("--frame 5 --out " + path("b.png")), 0);
   ASSERT_EQ(run("--frame 6 --out " + path("c.png")), 0);
-  EXPECT_EQ(slurp(path("a.png")), slurp(path("b.png")));
+  EXPECT_EQ(read_text(path("a.png")), read_text(path("b.png")));
   // The default `normal` preset draws fresh noise per frame.
-  EXPECT_NE(slurp(path("a.png")), slurp(path("c.png")));
+  EXPECT_NE(read_text(path("a.png")), read_text(path("c.png")));
 }
 
 TEST_F(RenderCli, BadInputExitsTwoAndWritesNothing) {

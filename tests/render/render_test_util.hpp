@@ -3,6 +3,7 @@
 
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
+#include "lfsim/test/hash.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -46,16 +47,6 @@ inline cv::Mat srgb8(const cv::Mat& radiance) {
   return out;
 }
 
-// FNV-1a over a matrix's bytes.
-inline std::uint64_t fnv1a(const cv::Mat& m) {
-  std::uint64_t h = 1469598103934665603ull;
-  const cv::Mat c = m.isContinuous() ? m : m.clone();
-  const auto* p = c.ptr<unsigned char>();
-  for (std::size_t i = 0; i < c.total() * c.elemSize(); ++i) {
-    h ^= p[i];
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+using lfsim::test::fnv1a;
 
 }  // namespace lfsim::sim::test

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "lfsim/sim/scene.hpp"
+#include "lfsim/test/hash.hpp"
 
 #include <gtest/gtest.h>
 
@@ -19,18 +20,7 @@ inline std::string scene_path(const std::string& name) {
   return std::string(LFSIM_SOURCE_DIR) + "/scenes/" + name;
 }
 
-// FNV-1a, 64 bit, over raw bytes.
-struct Fnv1a {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  void add(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= p[i];
-      h *= 0x100000001b3ull;
-    }
-  }
-  void add(double x) { add(&x, sizeof x); }
-};
+using lfsim::test::Fnv1a;
 
 // Runs `f`, expects std::invalid_argument, returns its message.
 template <class F>

@@ -5,6 +5,7 @@
 #include "lfsim/sim/dataset/check.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 namespace {
@@ -25,15 +26,15 @@ fs::path make(const ScratchDir& dir, DatasetFormat format) {
 
 CliResult check(const fs::path& dir) { return run_cli("dataset-check " + dir.string()); }
 
-bool mentions(const CliResult& r, const std::string& text) { return r.output.find(text) != std::string::npos; }
+bool mentions(const CliResult& r, const std::string& text) { return r.out.find(text) != std::string::npos; }
 
 TEST(DatasetCheck, AcceptsSoundDatasetsOfEveryFormat) {
   for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset}) {
     SCOPED_TRACE(ds::to_string(format));
     ScratchDir dir;
     const auto r = check(make(dir, format));
-    EXPECT_EQ(r.exit_code, 0) << r.output;
-    EXPECT_TRUE(mentions(r, ds::to_string(format) + ", 6 samples, sound")) << r.output;
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(mentions(r, ds::to_string(format) + ", 6 samples, sound")) << r.out;
   }
 }
 
@@ -62,10 +63,10 @@ TEST(DatasetCheck, FindsACorruptImage) {
       write_text(d / "shard-000000.tar", tar);
     }
     const auto r = check(d);
-    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_EQ(r.code, 1) << r.out;
     EXPECT_TRUE(mentions(r, format == DatasetFormat::folder ? "images/000000002.png: image does not decode"
                                                             : "shard-000000.tar:000000000.png: image does not decode"))
-        << r.output;
+        << r.out;
   }
 }
 
@@ -74,10 +75,10 @@ TEST(DatasetCheck, FindsAMissingLabel) {
   const fs::path d = make(dir, DatasetFormat::folder);
   fs::remove(d / "labels/000000004.json");
   const auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "images/000000004.png: has no label file labels/000000004.json")) << r.output;
-  EXPECT_TRUE(mentions(r, "sample 000000004 missing")) << r.output;
-  EXPECT_TRUE(mentions(r, "index.jsonl:5: sample 000000004 is not on disk")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "images/000000004.png: has no label file labels/000000004.json")) << r.out;
+  EXPECT_TRUE(mentions(r, "sample 000000004 missing")) << r.out;
+  EXPECT_TRUE(mentions(r, "index.jsonl:5: sample 000000004 is not on disk")) << r.out;
 }
 
 TEST(DatasetCheck, FindsABadLabelField) {
@@ -89,9 +90,9 @@ TEST(DatasetCheck, FindsABadLabelField) {
   l["camera"]["K"] = {1, 2, 3};
   write_text(label, l.dump());
   const auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "labels/000000001.json: identifier.visible: must be true or false")) << r.output;
-  EXPECT_TRUE(mentions(r, "labels/000000001.json: camera.K: must be a 3x3 matrix")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "labels/000000001.json: identifier.visible: must be true or false")) << r.out;
+  EXPECT_TRUE(mentions(r, "labels/000000001.json: camera.K: must be a 3x3 matrix")) << r.out;
 }
 
 TEST(DatasetCheck, FindsAStaleCocoFile) {
@@ -101,8 +102,8 @@ TEST(DatasetCheck, FindsAStaleCocoFile) {
   coco["annotations"][0]["bbox"][0] = 1234.0;
   write_text(d / "annotations.json", coco.dump());
   const auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "annotations.json: does not match the label files")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "annotations.json: does not match the label files")) << r.out;
 }
 
 TEST(DatasetCheck, FindsDuplicates) {
@@ -112,8 +113,8 @@ TEST(DatasetCheck, FindsDuplicates) {
     const fs::path d = make(dir, DatasetFormat::folder);
     fs::copy_file(d / "images/000000001.png", d / "images/000000001.jpg");
     const auto r = check(d);
-    EXPECT_EQ(r.exit_code, 1);
-    EXPECT_TRUE(mentions(r, "duplicate sample 000000001")) << r.output;
+    EXPECT_EQ(r.code, 1);
+    EXPECT_TRUE(mentions(r, "duplicate sample 000000001")) << r.out;
   }
   {
     SCOPED_TRACE("webdataset: one shard copied under another number");
@@ -121,9 +122,9 @@ TEST(DatasetCheck, FindsDuplicates) {
     const fs::path d = make(dir, DatasetFormat::webdataset);
     fs::copy_file(d / "shard-000000.tar", d / "shard-000007.tar");
     const auto r = check(d);
-    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.code, 1);
     EXPECT_TRUE(mentions(r, "shard-000007.tar:000000000.png: duplicate key 000000000 (also in shard-000000.tar)"))
-        << r.output;
+        << r.out;
   }
   {
     SCOPED_TRACE("folder: index.jsonl lists a sample twice");
@@ -133,8 +134,8 @@ TEST(DatasetCheck, FindsDuplicates) {
     index += index.substr(0, index.find('\n') + 1);
     write_text(d / "index.jsonl", index);
     const auto r = check(d);
-    EXPECT_EQ(r.exit_code, 1);
-    EXPECT_TRUE(mentions(r, "index.jsonl:7: duplicate index 000000000")) << r.output;
+    EXPECT_EQ(r.code, 1);
+    EXPECT_TRUE(mentions(r, "index.jsonl:7: duplicate index 000000000")) << r.out;
   }
 }
 
@@ -143,15 +144,15 @@ TEST(DatasetCheck, FindsLeftoverTemporariesAndTruncatedShards) {
   const fs::path d = make(dir, DatasetFormat::webdataset);
   write_text(d / "shard-000001.tar.part", "partial");
   auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "shard-000001.tar.part: leftover temporary file")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "shard-000001.tar.part: leftover temporary file")) << r.out;
 
   fs::remove(d / "shard-000001.tar.part");
   fs::resize_file(d / "shard-000001.tar", 1024 + 100);
   r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "shard-000001.tar: member 000000003.png: data runs past the end of the file")) << r.output;
-  EXPECT_TRUE(mentions(r, "sample 000000005 missing")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "shard-000001.tar: member 000000003.png: data runs past the end of the file")) << r.out;
+  EXPECT_TRUE(mentions(r, "sample 000000005 missing")) << r.out;
 }
 
 TEST(DatasetCheck, FindsABadTarHeader) {
@@ -161,17 +162,17 @@ TEST(DatasetCheck, FindsABadTarHeader) {
   tar[3] = 'X';  // inside the first member's name: the checksum no longer matches
   write_text(d / "shard-000000.tar", tar);
   const auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(mentions(r, "shard-000000.tar: header at byte 0: bad checksum")) << r.output;
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(mentions(r, "shard-000000.tar: header at byte 0: bad checksum")) << r.out;
 }
 
 TEST(DatasetCheck, BadUsageExitsTwo) {
-  EXPECT_EQ(run_cli("dataset-check").exit_code, 2);
+  EXPECT_EQ(run_cli("dataset-check").code, 2);
   const auto r = run_cli("dataset-check /nonexistent/lfsim-dataset");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(mentions(r, "not a directory")) << r.output;
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(mentions(r, "not a directory")) << r.out;
   ScratchDir empty;
-  EXPECT_EQ(check(empty.path()).exit_code, 2);
+  EXPECT_EQ(check(empty.path()).code, 2);
 }
 
 TEST(DatasetCheck, DatasetCommandRejectsBadArgumentsWithExitTwo) {
@@ -179,7 +180,7 @@ TEST(DatasetCheck, DatasetCommandRejectsBadArgumentsWithExitTwo) {
   const std::string out = " --out " + (dir / "d").string();
   for (const std::string& args : {"--count 0" + out, "--count 5 --format zip" + out, "--count 5 --shard 2/2" + out}) {
     SCOPED_TRACE(args);
-    EXPECT_EQ(run_cli("dataset " + args).exit_code, 2);
+    EXPECT_EQ(run_cli("dataset " + args).code, 2);
   }
 }
 

@@ -3,7 +3,8 @@
 #include "lfsim/sim/dataset/encode.hpp"
 #include "lfsim/sim/dataset/synthetic.hpp"
 
-#include "../../sim/dataset/src/huffman_deflate.hpp"
+// Private to lfsim::dataset: reached through lfsim_dataset_internals.
+#include "huffman_deflate.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>

@@ -427,14 +427,14 @@ TEST(DatasetSource, CliRoundTripsASceneWithADatasetSection) {
   const std::string out = (dir / "ds").string();
   const auto made = lfsim::test::run_cli("dataset " + kRandomisedScene + " --count 20 --format webdataset --jobs 2 --quiet" +
                                   " --set camera.width=160 --set camera.height=120 --out " + out);
-  ASSERT_EQ(made.exit_code, 0) << made.output;
+  ASSERT_EQ(made.code, 0) << made.out;
   const auto checked = lfsim::test::run_cli("dataset-check " + out);
-  EXPECT_EQ(checked.exit_code, 0) << checked.output;
-  EXPECT_THAT(checked.output, HasSubstr("20 samples, sound"));
+  EXPECT_EQ(checked.code, 0) << checked.out;
+  EXPECT_THAT(checked.out, HasSubstr("20 samples, sound"));
   const auto bad = lfsim::test::run_cli("dataset " + kRandomisedScene + " --count 2 --quiet --out " + out +
                                  "-bad --set dataset.occluded_share=0.95");
-  EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_THAT(bad.output, HasSubstr("--set: dataset.occluded_share: out_of_view_share + occluded_share = 1.05 > 1"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.out, HasSubstr("--set: dataset.occluded_share: out_of_view_share + occluded_share = 1.05 > 1"));
 }
 
 // dataset.json's lfsim_dataset says which label schema dataset-check applies: datasets
@@ -445,7 +445,7 @@ TEST(DatasetSource, CheckAppliesTheSchemaOfTheManifestsFormatVersion) {
   const std::filesystem::path out = dir / "ds";
   const auto made = lfsim::test::run_cli("dataset " + kRandomisedScene + " --count 3 --quiet" +
                                          " --set camera.width=64 --set camera.height=48 --out " + out.string());
-  ASSERT_EQ(made.exit_code, 0) << made.output;
+  ASSERT_EQ(made.code, 0) << made.out;
   auto rewrite = [](const std::filesystem::path& p, const std::function<void(json&)>& edit) {
     json j = json::parse(std::ifstream(p));
     edit(j);

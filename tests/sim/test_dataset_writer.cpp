@@ -7,6 +7,7 @@
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/tar.hpp"
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 

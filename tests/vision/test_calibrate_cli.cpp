@@ -3,13 +3,12 @@
 
 #include "lfsim/vision/calibration_file.hpp"
 
+#include "lfsim/test/cli.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,30 +21,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-// Runs the CLI with `args` (already shell-quoted where needed), capturing stdout and
-// stderr (stderr through a temporary file).
-CliRun run_cli(const std::string& args, const fs::path& dir) {
-  const std::string err_path = (dir / "stderr.txt").string();
-  const std::string cmd = std::string("'") + LFSIM_CLI + "' " + args + " 2>'" + err_path + "'";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
-}
+using lfsim::test::CliResult;
 
 class CalibrateCli : public ::testing::Test {
  protected:
@@ -73,13 +49,16 @@ class CalibrateCli : public ::testing::Test {
     return out;
   }
   void write(const std::string& name, const std::string& text) const { std::ofstream(file(name)) << text; }
-  CliRun run(const std::string& args) const { return run_cli(args, dir_); }
+  // stdout in `out`, stderr in `err`.
+  CliResult run(const std::string& args) const {
+    return lfsim::test::run_cli(args, lfsim::test::Stderr::kSeparate);
+  }
 
   fs::path dir_;
 };
 
 TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
-  const CliRun r = run("calibrate " + q("pts.csv") + " --json");
+  const CliResult r = run("calibrate " + q("pts.csv") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j.at("m").size(), 8u);
@@ -92,14 +71,14 @@ TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
   EXPECT_NEAR(j.at("m")[0].get<double>(), truth.m[0], 1e-6 * truth.m[0]);
   EXPECT_EQ(j.at("lm").at("objective").get<std::string>(), "plane");
 
-  const CliRun img = run("calibrate " + q("pts.csv") + " --json --objective image");
+  const CliResult img = run("calibrate " + q("pts.csv") + " --json --objective image");
   ASSERT_EQ(img.code, 0) << img.err;
   EXPECT_EQ(nlohmann::json::parse(img.out).at("lm").at("objective").get<std::string>(), "image");
   EXPECT_EQ(run("calibrate " + q("pts.csv") + " --objective sky").code, 2);
 }
 
 TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {
-  const CliRun r = run("calibrate " + q("pts.csv") + " --out " + q("calib.json") +
+  const CliResult r = run("calibrate " + q("pts.csv") + " --out " + q("calib.json") +
                     " --width 640 --height 480 --plane-height 0.15");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("RMS plane error"));
@@ -113,14 +92,14 @@ TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {
   const Eigen::Vector2d uv = truth.project(0.2, 1.1);
   char args[256];
   std::snprintf(args, sizeof args, " %.17g %.17g", uv.x(), uv.y());
-  const CliRun m = run("measure --calibration " + q("calib.json") + args);
+  const CliResult m = run("measure --calibration " + q("calib.json") + args);
   ASSERT_EQ(m.code, 0) << m.err;
   double x = 0, y = 0;
   ASSERT_EQ(std::sscanf(m.out.c_str(), "%lf %lf", &x, &y), 2) << m.out;
   EXPECT_NEAR(x, 0.2, 1e-6);  // printed to the micrometre
   EXPECT_NEAR(y, 1.1, 1e-6);
 
-  const CliRun mj = run("measure --json --sigma-px 1 --calibration " + q("calib.json") + args);
+  const CliResult mj = run("measure --json --sigma-px 1 --calibration " + q("calib.json") + args);
   ASSERT_EQ(mj.code, 0) << mj.err;
   const nlohmann::json j = nlohmann::json::parse(mj.out);
   EXPECT_TRUE(j.at("ok").get<bool>());
@@ -136,12 +115,12 @@ TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {
 
 TEST_F(CalibrateCli, NoPositionExitsOneWithTheReason) {
   ASSERT_EQ(run("calibrate " + q("pts.csv") + " --out " + q("calib.json")).code, 0);
-  const CliRun r = run("measure --calibration " + q("calib.json") + " 320 20");
+  const CliResult r = run("measure --calibration " + q("calib.json") + " 320 20");
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.err, HasSubstr("no position"));
   EXPECT_THAT(r.err, HasSubstr(kNoPositionBehind));
   EXPECT_TRUE(r.out.empty());
-  const CliRun h = run("measure --json --calibration " + q("calib.json") + " 320 151.3");
+  const CliResult h = run("measure --json --calibration " + q("calib.json") + " 320 151.3");
   EXPECT_EQ(h.code, 1);
   const nlohmann::json j = nlohmann::json::parse(h.out);
   EXPECT_FALSE(j.at("ok").get<bool>());
@@ -170,7 +149,7 @@ TEST_F(CalibrateCli, BadInputExitsTwoWithOneLine) {
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);
-    const CliRun r = run(c.args);
+    const CliResult r = run(c.args);
     EXPECT_EQ(r.code, 2);
     EXPECT_THAT(r.err, HasSubstr(c.expect));
     EXPECT_TRUE(r.out.empty()) << r.out;

@@ -2,7 +2,7 @@
 // offsets, block sizes, rotations and perspective tilts. The test prints the table quoted
 // in docs/vision-detection.md:
 //   build/tests/lfsim_vision_tests --gtest_filter='DetectAccuracy.*'
-#include "synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 

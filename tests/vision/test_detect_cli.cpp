@@ -1,13 +1,12 @@
 // `lfsim detect` end to end: the binary (LFSIM_CLI) run on files in a temporary directory.
-#include "synth_checker.hpp"
+#include "lfsim/test/cli.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,32 +17,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
+using lfsim::test::CliResult;
+using lfsim::test::quote;
 
-// Single-quoted for the shell (built with append: GCC 12 misreports operator+ chains
-// starting from a one-character literal under -Wrestrict).
-std::string quote(const std::string& s) {
-  std::string q;
-  q.append(1, '\'').append(s).append(1, '\'');
-  return q;
-}
-
-// Runs the CLI with stderr discarded; returns exit code and stdout.
-CliRun run_cli(const std::string& args) {
-  std::string cmd = quote(LFSIM_CLI);
-  cmd.append(" ").append(args).append(" 2>/dev/null");
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+// stderr discarded: `out` is stdout alone.
+CliResult run_cli(const std::string& args) { return lfsim::test::run_cli(args, lfsim::test::Stderr::kDiscarded); }
 
 std::vector<nlohmann::json> json_lines(const std::string& s) {
   std::vector<nlohmann::json> out;
@@ -81,7 +59,7 @@ class DetectCli : public testing::Test {
 constexpr double kCliTolPx = 0.35;
 
 TEST_F(DetectCli, JsonOneLinePerImageAllFormats) {
-  const CliRun r = run_cli("detect --json " + p("frame.png") + " " + p("frame.jpg") + " " +
+  const CliResult r = run_cli("detect --json " + p("frame.png") + " " + p("frame.jpg") + " " +
                         p("frame.ppm") + " " + p("empty.png"));
   EXPECT_EQ(r.code, 0);
   const auto lines = json_lines(r.out);
@@ -100,7 +78,7 @@ TEST_F(DetectCli, JsonOneLinePerImageAllFormats) {
 }
 
 TEST_F(DetectCli, UnreadableImagesGetAnErrorAndExitOne) {
-  const CliRun r = run_cli("detect --json " + p("missing.png") + " " + p("broken.png") + " " +
+  const CliResult r = run_cli("detect --json " + p("missing.png") + " " + p("broken.png") + " " +
                         p("frame.png"));
   EXPECT_EQ(r.code, 1);
   const auto lines = json_lines(r.out);
@@ -114,7 +92,7 @@ TEST_F(DetectCli, UnreadableImagesGetAnErrorAndExitOne) {
 TEST_F(DetectCli, ModesAndTable) {
   for (const std::string mode : {"paper", "refined", "opencv"}) {
     SCOPED_TRACE(mode);
-    const CliRun r = run_cli("detect --mode " + mode + " " + p("frame.png"));
+    const CliResult r = run_cli("detect --mode " + mode + " " + p("frame.png"));
     EXPECT_EQ(r.code, 0);
     EXPECT_NE(r.out.find("frame.png"), std::string::npos);
     EXPECT_NE(r.out.find("yes"), std::string::npos);
@@ -129,7 +107,7 @@ TEST_F(DetectCli, BadUsageExitsTwo) {
 
 TEST_F(DetectCli, DrawWritesAnnotatedCopies) {
   const fs::path out = dir_ / "drawn" / "nested";
-  const CliRun r = run_cli("detect --draw " + quote(out.string()) + " " + p("frame.png") + " " + p("empty.png"));
+  const CliResult r = run_cli("detect --draw " + quote(out.string()) + " " + p("frame.png") + " " + p("empty.png"));
   EXPECT_EQ(r.code, 0);
   const cv::Mat a = cv::imread((out / "frame.detect.png").string());
   ASSERT_FALSE(a.empty());
@@ -139,7 +117,7 @@ TEST_F(DetectCli, DrawWritesAnnotatedCopies) {
 
 TEST_F(DetectCli, DrawIntoUncreatableDirectoryIsBadInput) {
   // A path below a regular file cannot be a directory.
-  const CliRun r = run_cli("detect --draw " + p("broken.png/sub") + " " + p("frame.png"));
+  const CliResult r = run_cli("detect --draw " + p("broken.png/sub") + " " + p("frame.png"));
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(r.out.empty());  // nothing half-done
 }

@@ -1,6 +1,6 @@
 // The paper's colour test (Section II), P_mark, the refined chroma test and the detector
 // API's error handling.
-#include "synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/colour.hpp"
 #include "lfsim/vision/detector.hpp"

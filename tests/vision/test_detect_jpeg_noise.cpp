@@ -1,7 +1,7 @@
 // Refined mode under heavy JPEG compression (4:2:0 chroma) and on dark, noisy frames
 // without the identifier. The JPEG table in docs/vision-detection.md is printed by
 //   build/tests/lfsim_vision_tests --gtest_filter='DetectJpegNoise.*'
-#include "synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 

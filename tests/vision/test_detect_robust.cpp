@@ -1,7 +1,7 @@
 // Refined mode under image degradations, and both modes on scenes without the identifier.
 // The robustness table in docs/vision-detection.md is printed by
 //   build/tests/lfsim_vision_tests --gtest_filter='DetectRobust.*'
-#include "synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 

@@ -1,9 +1,9 @@
 // Golden case: the bundled sample frame tests/data/sample.png and its expected centre in
 // tests/data/sample.expected ("u v tolerance_px", the truth from the generator).
 //
-// Both files come from test::make_sample_frame (synth_checker.hpp). To regenerate them:
+// Both files come from test::make_sample_frame (lfsim/test/synth_checker.hpp). To regenerate them:
 //   LFSIM_REGENERATE_SAMPLE=1 build/tests/lfsim_vision_tests --gtest_filter='SampleImage.*'
-#include "synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 

@@ -5,7 +5,7 @@
 // Each iteration detects in one frame; the frames are cycled. Counter `found` is the
 // fraction of iterations with a detection (all BM_Detect frames contain the identifier;
 // BM_DetectNoIdentifier runs the same clutter without it).
-#include "../../tests/vision/synth_checker.hpp"
+#include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 

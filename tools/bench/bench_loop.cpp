@@ -11,20 +11,13 @@
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/scene.hpp"
 
-#include <benchmark/benchmark.h>
+#include "lfsim/test/cpu_timer.hpp"
 
-#include <sys/resource.h>
+#include <benchmark/benchmark.h>
 
 #include <string>
 
 namespace {
-
-double process_cpu_s() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 void BM_EndToEnd(benchmark::State& state, int w, int h) {
   const lfsim::sim::Scene scene = lfsim::sim::default_scene(
@@ -38,9 +31,9 @@ void BM_EndToEnd(benchmark::State& state, int w, int h) {
     sim.set_calibration(h_fit);
     lfsim::harness::RunOptions opts;
     opts.duration_s = kSeconds;
-    const double cpu0 = process_cpu_s();
+    const double cpu0 = lfsim::test::process_cpu_seconds();
     const lfsim::harness::RunResult r = sim.run(opts);
-    cpu += process_cpu_s() - cpu0;
+    cpu += lfsim::test::process_cpu_seconds() - cpu0;
     frames += r.metrics.frames;
     total.physics += r.times.physics;
     total.render += r.times.render;

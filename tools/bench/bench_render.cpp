@@ -13,9 +13,9 @@
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 
-#include <benchmark/benchmark.h>
+#include "lfsim/test/cpu_timer.hpp"
 
-#include <sys/resource.h>
+#include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <array>
@@ -24,13 +24,6 @@
 namespace {
 
 using namespace lfsim::sim;
-
-double process_cpu_s() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 // Two dressings to alternate between: a different floor pattern and six distractors.
 struct Dressing {
@@ -63,7 +56,7 @@ void run(benchmark::State& state, int w, int h, int msaa, bool distorted, bool r
   RenderState st{0.0, scene.leader.start, scene.follower.start};
   std::int64_t frame = 0;
   renderer.render(st);  // first frame compiles the shader variants
-  const double cpu0 = process_cpu_s();
+  const double cpu0 = lfsim::test::process_cpu_seconds();
   for (auto _ : state) {
     // A small sway of the leader so every frame differs.
     st.t = static_cast<double>(frame) / 30.0;
@@ -76,7 +69,7 @@ void run(benchmark::State& state, int w, int h, int msaa, bool distorted, bool r
     benchmark::DoNotOptimize(out.radiance.data);
     ++frame;
   }
-  state.counters["process_cpu_ms"] = 1e3 * (process_cpu_s() - cpu0) / static_cast<double>(std::max<std::int64_t>(frame, 1));
+  state.counters["process_cpu_ms"] = 1e3 * (lfsim::test::process_cpu_seconds() - cpu0) / static_cast<double>(std::max<std::int64_t>(frame, 1));
   state.SetItemsProcessed(frame);
   state.counters["fps"] = benchmark::Counter(static_cast<double>(frame), benchmark::Counter::kIsRate);
   state.SetLabel(renderer.gl_description());

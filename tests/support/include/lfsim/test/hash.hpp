@@ -1,0 +1,32 @@
+// FNV-1a, 64 bit: the hash of the golden (determinism) tests. A regression guard, not a
+// correctness check: each hashed output is also checked against an independent reference.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lfsim::test {
+
+struct Fnv1a {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  void add(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 0x100000001b3ull;
+    }
+  }
+  void add(double x) { add(&x, sizeof x); }
+};
+
+// Over a matrix's bytes (row by row, whatever its step).
+inline std::uint64_t fnv1a(const cv::Mat& m) {
+  const cv::Mat c = m.isContinuous() ? m : m.clone();
+  Fnv1a f;
+  f.add(c.ptr<unsigned char>(), c.total() * c.elemSize());
+  return f.h;
+}
+
+}  // namespace lfsim::test
