@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
+#include <string>
 #include <utility>
 
 namespace lfsim::harness {
@@ -36,10 +38,45 @@ class StressSweep : public ::testing::Test {
 };
 StressResult* StressSweep::result_ = nullptr;
 
-TEST_F(StressSweep, EveryCellRanEverySample) {
+// One cell per grid point and detector, each in its sweep's axis order.
+TEST_F(StressSweep, EveryGridPointHasOneCellPerDetector) {
+  const StressResult& r = *result_;
+  const std::pair<const char*, std::size_t> sweeps[] = {
+      {"cast_illumination", r.casts.size() * r.illuminations.size()},
+      {"temperature", r.temperatures.size()},
+      {"noise", r.noises.size()},
+      {"blur", r.blurs.size()},
+      {"jpeg", r.jpegs.size()},
+      {"distance", r.distances.size()},
+      {"angle", r.angles.size()}};
+  std::size_t total = 0;
+  for (const char* det : {"paper", "refined"})
+    for (const auto& [sweep, points] : sweeps) {
+      SCOPED_TRACE(std::string(sweep) + " " + det);
+      EXPECT_GT(points, 0u);
+      EXPECT_EQ(cells_of(r, sweep, det).size(), points);
+      total += points;
+    }
+  EXPECT_EQ(r.cells.size(), total);
+  const std::vector<const StressCell*> temps = cells_of(r, "temperature", "refined");
+  for (std::size_t i = 0; i < temps.size() && i < r.temperatures.size(); ++i) EXPECT_EQ(temps[i]->a, r.temperatures[i]);
+}
+
+// The counts of each cell are consistent: correct <= found <= samples, false positives
+// <= negatives, and a median error exactly when something was found.
+TEST_F(StressSweep, EveryCellsCountsAreConsistent) {
   for (const StressCell& c : result_->cells) {
-    SCOPED_TRACE(c.sweep + " " + c.detector);
-    EXPECT_EQ(c.samples, 6);
+    SCOPED_TRACE(c.sweep + " " + c.detector + " " + std::to_string(c.a) + " " + std::to_string(c.b));
+    EXPECT_GT(c.samples, 0);
+    EXPECT_GE(c.correct, 0);
+    EXPECT_LE(c.correct, c.found);
+    EXPECT_LE(c.found, c.samples);
+    EXPECT_GE(c.false_positives, 0);
+    EXPECT_LE(c.false_positives, c.negatives);
+    EXPECT_EQ(std::isfinite(c.centre_error_median_px), c.found > 0);
+    if (c.found > 0) {
+      EXPECT_GE(c.centre_error_median_px, 0.0);
+    }
   }
 }
 

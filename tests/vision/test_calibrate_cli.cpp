@@ -1,6 +1,7 @@
 // `lfsim calibrate` and `lfsim measure` run as a user would: exit codes, output, files.
 #include "calib_test_camera.hpp"
 
+#include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/calibration_file.hpp"
 
 #include "lfsim/test/cli.hpp"
@@ -65,7 +66,11 @@ TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
   ASSERT_EQ(j.at("ls").at("m").size(), 8u);
   EXPECT_LT(j.at("ls").at("rms_world_m").get<double>(), 1e-9);
   EXPECT_LT(j.at("lm").at("rms_world_m").get<double>(), 1e-9);
-  EXPECT_GE(j.at("lm").at("iterations").get<int>(), 0);
+  // The file holds the points to 17 digits, so the CLI fits exactly the points the library
+  // fits here: the same LM run, iteration for iteration.
+  const CalibrationResult in_process =
+      calibrate(testing::make_points(testing::true_homography(), 20, 0.0, 21), CalibrationOptions{});
+  EXPECT_EQ(j.at("lm").at("iterations").get<int>(), in_process.iterations);
   EXPECT_LT(j.at("rms_px").get<double>(), 1e-6);
   const PlaneHomography truth = testing::true_homography();
   EXPECT_NEAR(j.at("m")[0].get<double>(), truth.m[0], 1e-6 * truth.m[0]);

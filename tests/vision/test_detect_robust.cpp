@@ -1,13 +1,13 @@
-// Refined mode under image degradations, and both modes on scenes without the identifier.
-// The robustness table in docs/vision-detection.md is printed by
-//   build/tests/lfsim_vision_tests --gtest_filter='DetectRobust.*'
+// Refined mode under image degradations, paper mode and the OpenCV baseline beside it, and
+// both modes on scenes without the identifier.
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <cmath>
+#include <utility>
 #include <functional>
 #include <string>
 #include <vector>
@@ -62,50 +62,98 @@ Scene identifier_scene(double block_px, double rot_deg, std::uint64_t seed) {
 // Refined: found within this of the truth under every condition. Noise, JPEG and blur
 // move a saddle fit on ~10-px blocks by a few hundredths to tenths of a pixel.
 constexpr double kRobustTolPx = 0.5;
+// Paper mode on 16-px blocks: found under every condition, within this. Its centre is the
+// corner of the coarse grid refined by the paper's block walk; measured 0.03-0.25 px
+// (docs/vision-detection.md), so 0.5 px leaves twice the worst case.
+constexpr double kPaperTolPx = 0.5;
+// Paper mode on 8-px blocks mostly misses (blocks between k_i / 2 and k_i pass its coarse
+// test only on a small region); when it does report, the centre is as good as on 16 px.
+// The OpenCV baseline's centre is the midpoint of two blob centroids: on a clean checker
+// within this (measured 0.95-1.98 px: its masks lose the anti-aliased edge pixels).
+constexpr double kBaselineCleanTolPx = 2.5;
+// Under a strong red or green cast the floor enters one of its masks and the midpoint
+// moves by more than this (measured 7.7-11.4 px): what the structure check buys.
+constexpr double kBaselineCastMinErrPx = 5.0;
 
+double error_px(const Detection& d, cv::Point2d truth) { return std::hypot(d.u - truth.x, d.v - truth.y); }
+
+// The error of each mode is also recorded as a test property ("<mode> err px", -1 for a
+// miss): build/tests/lfsim_vision_tests --gtest_filter='DetectRobust.*' --gtest_output=json
+// gives the table of docs/vision-detection.md.
 TEST(DetectRobust, RefinedUnderCastsIlluminationNoiseBlurJpeg) {
-  std::printf("| condition            | block px | paper err px | refined err px | opencv err px |\n");
-  std::printf("|----------------------|----------|--------------|----------------|---------------|\n");
   DetectorConfig paper_cfg;
   paper_cfg.mode = DetectMode::paper;
   for (const double block : {8.0, 16.0}) {
     const Scene base = identifier_scene(block, 12.0, 11);
     for (const Condition& c : conditions()) {
-      SCOPED_TRACE(c.name + " block " + std::to_string(block));
+      const std::string name = c.name + " block " + std::to_string(static_cast<int>(block));
+      SCOPED_TRACE(name);
       const cv::Mat img = c.apply(base.image);
       const Detection r = detect_identifier(img);
       const Detection p = detect_identifier(img, paper_cfg);
       const Detection o = detect_opencv_baseline(img);
-      auto err = [&](const Detection& d) {
-        return d.found ? std::hypot(d.u - base.centre.x, d.v - base.centre.y) : -1.0;
-      };
-      auto cell = [&](const Detection& d) {
-        return d.found ? std::to_string(err(d)).substr(0, 5) : std::string("miss");
-      };
-      std::printf("| %-20s | %8.0f | %12s | %14s | %13s |\n", c.name.c_str(), block,
-                  cell(p).c_str(), cell(r).c_str(), cell(o).c_str());
+      const std::pair<const char*, const Detection*> modes[] = {{"paper", &p}, {"refined", &r}, {"opencv", &o}};
+      for (const auto& [mode, d] : modes)
+        ::testing::Test::RecordProperty(name + ": " + mode + " err px",
+                                        std::to_string(d->found ? error_px(*d, base.centre) : -1.0));
+
       ASSERT_TRUE(r.found);
-      EXPECT_LE(err(r), kRobustTolPx);
+      EXPECT_LE(error_px(r, base.centre), kRobustTolPx);
+
+      if (block >= 16.0) {
+
+        EXPECT_TRUE(p.found);
+
+      }
+      if (p.found) {
+        EXPECT_LE(error_px(p, base.centre), kPaperTolPx);
+      }
+
+      if (c.name == "weak light") {
+        EXPECT_FALSE(o.found) << "its fixed V and S floors reject the dark blocks";
+      } else {
+        ASSERT_TRUE(o.found);
+        EXPECT_GT(error_px(o, base.centre), error_px(r, base.centre)) << "refined beats the baseline";
+        if (c.name == "clean" || c.name == "blue cast" || c.name == "bright light" || c.name == "noise s=8") {
+          EXPECT_LE(error_px(o, base.centre), kBaselineCleanTolPx);
+        }
+        if (c.name == "green cast" || c.name == "red cast") {
+          EXPECT_GT(error_px(o, base.centre), kBaselineCastMinErrPx);
+        }
+      }
     }
   }
 }
 
-// Beyond what is asserted: heavy JPEG compression of small, dim identifiers. JPEG keeps
-// chroma at half resolution and quantises it coarsely; printed, not asserted (see the
-// "Known limits" section of docs/vision-detection.md).
-TEST(DetectRobust, ReportHeavyJpeg) {
-  std::printf("| jpeg quality | dim | block px | refined err px |\n|---|---|---|---|\n");
+// Heavy JPEG compression of small, dim identifiers: JPEG keeps chroma at half resolution
+// and quantises it coarsely (the "Known limits" section of docs/vision-detection.md).
+// Well-exposed frames: found within this down to quality 40 (measured 0.015-0.57 px).
+constexpr double kHeavyJpegTolPx = 0.6;
+// Dim (x0.3, green-heavy) frames may be missed (8-px blocks at quality 60 are), but a
+// reported centre is within this (measured 0.22-0.79 px).
+constexpr double kHeavyJpegDimTolPx = 1.0;
+
+TEST(DetectRobust, HeavyJpeg) {
   for (const double block : {8.0, 16.0})
     for (const int q : {40, 60, 80})
       for (const bool dim : {false, true}) {
+        // Appended piecewise: GCC 12 warns falsely on "q" + std::string under -Wrestrict.
+        std::string name = "quality ";
+        name.append(std::to_string(q)).append(dim ? " dim" : "").append(" block ");
+        name.append(std::to_string(static_cast<int>(block)));
+        SCOPED_TRACE(name);
         const Scene base = identifier_scene(block, 12.0, 11);
         const cv::Mat img =
             test::jpeg(dim ? test::colour_cast(base.image, Rgb{0.3, 0.45, 0.28}) : base.image, q);
         const Detection r = detect_identifier(img);
-        const std::string cell =
-            r.found ? std::to_string(std::hypot(r.u - base.centre.x, r.v - base.centre.y)).substr(0, 5)
-                    : std::string("miss");
-        std::printf("| %d | %s | %.0f | %s |\n", q, dim ? "yes" : "no", block, cell.c_str());
+        ::testing::Test::RecordProperty(name + ": refined err px",
+                                        std::to_string(r.found ? error_px(r, base.centre) : -1.0));
+        if (!dim) {
+          ASSERT_TRUE(r.found);
+          EXPECT_LE(error_px(r, base.centre), kHeavyJpegTolPx);
+        } else if (r.found) {
+          EXPECT_LE(error_px(r, base.centre), kHeavyJpegDimTolPx);
+        }
       }
 }
 
