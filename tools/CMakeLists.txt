@@ -15,3 +15,9 @@ if(LFSIM_BUILD_BENCH)
                         benchmark::benchmark_main)
   target_compile_definitions(lfsim_bench PRIVATE LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# Regenerates the golden detection case in tests/data (see the file's header).
+if(TARGET lfsim_test_support)
+  add_executable(lfsim_make_sample_frame ${CMAKE_CURRENT_SOURCE_DIR}/testdata/make_sample_frame.cpp)
+  target_link_libraries(lfsim_make_sample_frame PRIVATE lfsim::test_support lfsim_options)
+endif()

@@ -1,15 +1,14 @@
 // Golden case: the bundled sample frame tests/data/sample.png and its expected centre in
 // tests/data/sample.expected ("u v tolerance_px", the truth from the generator).
 //
-// Both files come from test::make_sample_frame (lfsim/test/synth_checker.hpp). To regenerate them:
-//   LFSIM_REGENERATE_SAMPLE=1 build/tests/lfsim_vision_tests --gtest_filter='SampleImage.*'
+// Both files come from test::make_sample_frame (lfsim/test/synth_checker.hpp). To
+// regenerate them: build/tools/lfsim_make_sample_frame tests/data
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -18,18 +17,8 @@ namespace {
 
 const std::string kPng = std::string(LFSIM_TEST_DATA_DIR) + "/sample.png";
 const std::string kExpected = std::string(LFSIM_TEST_DATA_DIR) + "/sample.expected";
-// Light noise and blur in the frame move the saddle by a few hundredths; 0.25 px leaves
-// room for that and nothing more.
-constexpr double kSampleTolPx = 0.25;
-
-TEST(SampleImage, RegenerateWhenAsked) {
-  if (!std::getenv("LFSIM_REGENERATE_SAMPLE")) GTEST_SKIP() << "set LFSIM_REGENERATE_SAMPLE=1";
-  const test::SampleFrame f = test::make_sample_frame();
-  ASSERT_TRUE(cv::imwrite(kPng, f.image));
-  std::ofstream out(kExpected);
-  out.precision(6);
-  out << std::fixed << f.centre.x << ' ' << f.centre.y << ' ' << kSampleTolPx << '\n';
-}
+// The expected centre is the generator's truth, to the file's 6 decimals.
+constexpr double kExpectedDigitsPx = 1e-6;
 
 // The stored PNG is what the generator makes (lossless PNG, deterministic generator): the
 // file and its description cannot drift apart.
@@ -44,6 +33,17 @@ TEST(SampleImage, FileMatchesGenerator) {
   cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
   // A libm differing in the last bit may flip a rounding somewhere: at most one level.
   EXPECT_LE(max_diff, 1.0);
+}
+
+// The stored centre is the generator's: the description cannot drift from the image.
+TEST(SampleImage, ExpectedCentreMatchesGenerator) {
+  std::ifstream in(kExpected);
+  double u = 0, v = 0, tol = 0;
+  in >> u >> v >> tol;
+  ASSERT_TRUE(in) << kExpected << ": expected 'u v tolerance_px'";
+  const test::SampleFrame f = test::make_sample_frame();
+  EXPECT_NEAR(u, f.centre.x, kExpectedDigitsPx);
+  EXPECT_NEAR(v, f.centre.y, kExpectedDigitsPx);
 }
 
 TEST(SampleImage, RefinedFindsTheGoldenCentre) {
