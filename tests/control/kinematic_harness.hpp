@@ -121,7 +121,7 @@ inline std::vector<Record> run_loop(const HarnessConfig& h, FollowerController& 
 // FNV-1a over values rounded to 1e-9, so that a last-bit difference in a libm
 // function does not flip the hash but any real change does.
 inline std::uint64_t hash_records(const std::vector<Record>& records) {
-  lfsim::test::Fnv1a hsh;
+  lfsim::test::Fnv1a hsh{lfsim::test::kFnvOffsetBasisShort};  // the stored hashes' basis
   auto mix = [&](double x) {
     const auto q = static_cast<std::int64_t>(std::llround(x * 1e9));
     hsh.add(&q, sizeof q);

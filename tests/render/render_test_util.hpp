@@ -47,6 +47,7 @@ inline cv::Mat srgb8(const cv::Mat& radiance) {
   return out;
 }
 
-using lfsim::test::fnv1a;
+// FNV-1a over a matrix's bytes, with the offset basis the golden image hash was stored with.
+inline std::uint64_t fnv1a(const cv::Mat& m) { return lfsim::test::fnv1a(m, lfsim::test::kFnvOffsetBasisShort); }
 
 }  // namespace lfsim::sim::test
