@@ -89,59 +89,56 @@ int count_state(const std::vector<Record>& rec, FollowState s) {
       std::count_if(rec.begin(), rec.end(), [&](const Record& r) { return r.state == s; }));
 }
 
-TEST(ClosedLoop, ConvergesBehindALeaderOnAStraightLine) {
-  // Starts 1.0 m away, 11 deg to the left; steady state over the last 10 s of 30.
-  // Tolerances: the oracle's 1.6 cm noise at 0.6 m filtered by the tracker leaves a
-  // few mm of range jitter; the mean must be near zero (no lag on a straight line).
-  constexpr double kMeanRangeTolM = 0.005;
-  constexpr double kRmsRangeTolM = 0.015;
-  constexpr double kMeanBearingTolDeg = 0.5;
-  constexpr double kRmsBearingTolDeg = 1.5;
+// One steady-state case: a leader on a fixed path, the camera-like oracle, the default
+// controller; the steady state is averaged from `steady_from_s` to the end.
+struct SteadyCase {
+  std::string name;
+  lfsim::Pose2 leader_start;
+  lfsim::Twist2 leader_twist;
+  double duration_s = 30.0;
+  double steady_from_s = 20.0;
+  double mean_range_tol_m = 0.0, rms_range_tol_m = 0.0;
+  double mean_bearing_tol_deg = 0.0, rms_bearing_tol_deg = 0.0;
+};
+
+class ConvergesBehindALeader : public ::testing::TestWithParam<SteadyCase> {};
+
+TEST_P(ConvergesBehindALeader, SteadyStateAndLimits) {
+  const SteadyCase& c = GetParam();
   const control::ControllerConfig cfg;
   FollowerController ctl(cfg, 0.15);
   OracleSource oracle(camera_like_oracle());
   HarnessConfig h;
-  h.leader_start = {1.3, 0.2, 0.0};
-  h.leader_twist = [](double) { return lfsim::Twist2{0.3, 0.0}; };
+  h.duration_s = c.duration_s;
+  h.leader_start = c.leader_start;
+  h.leader_twist = [twist = c.leader_twist](double) { return twist; };
   const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
-  const Steady s = steady_state(rec, cfg, 20.0);
-  EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
-  EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
-  EXPECT_NEAR(degrees(s.mean_bearing_err), 0.0, kMeanBearingTolDeg);
-  EXPECT_LT(degrees(s.rms_bearing_err), kRmsBearingTolDeg);
+  const Steady s = steady_state(rec, cfg, c.steady_from_s);
+  EXPECT_NEAR(s.mean_range_err, 0.0, c.mean_range_tol_m);
+  EXPECT_LT(s.rms_range_err, c.rms_range_tol_m);
+  EXPECT_NEAR(degrees(s.mean_bearing_err), 0.0, c.mean_bearing_tol_deg);
+  EXPECT_LT(degrees(s.rms_bearing_err), c.rms_bearing_tol_deg);
   expect_within_limits(rec, cfg, h.control_dt);
   EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
   RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
   RecordProperty("rms_range_err_mm", std::to_string(s.rms_range_err * 1e3));
+  RecordProperty("mean_bearing_err_deg", std::to_string(degrees(s.mean_bearing_err)));
   RecordProperty("rms_bearing_err_deg", std::to_string(degrees(s.rms_bearing_err)));
 }
 
-TEST(ClosedLoop, ConvergesBehindALeaderOnACircle) {
-  // 0.3 m/s on a 1 m radius circle. The constant-velocity filter lags a turning
-  // leader (measured: -10.6 mm mean range error with this noise, -5.5 mm without noise,
-  // -0.7 mm noise-free with sigma_a = 20): the range tolerance allows for that lag.
-  constexpr double kMeanRangeTolM = 0.015;
-  constexpr double kRmsRangeTolM = 0.02;
-  constexpr double kMeanBearingTolDeg = 1.5;
-  constexpr double kRmsBearingTolDeg = 2.5;
-  const control::ControllerConfig cfg;
-  FollowerController ctl(cfg, 0.15);
-  OracleSource oracle(camera_like_oracle());
-  HarnessConfig h;
-  h.duration_s = 40.0;
-  h.leader_start = {0.9, 0.0, 0.0};
-  h.leader_twist = [](double) { return lfsim::Twist2{0.3, 0.3}; };
-  const std::vector<Record> rec = testing::run_loop(h, ctl, oracle);
-  const Steady s = steady_state(rec, cfg, 25.0);
-  EXPECT_NEAR(s.mean_range_err, 0.0, kMeanRangeTolM);
-  EXPECT_LT(s.rms_range_err, kRmsRangeTolM);
-  EXPECT_NEAR(degrees(s.mean_bearing_err), 0.0, kMeanBearingTolDeg);
-  EXPECT_LT(degrees(s.rms_bearing_err), kRmsBearingTolDeg);
-  expect_within_limits(rec, cfg, h.control_dt);
-  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
-  RecordProperty("mean_range_err_mm", std::to_string(s.mean_range_err * 1e3));
-  RecordProperty("mean_bearing_err_deg", std::to_string(degrees(s.mean_bearing_err)));
-}
+INSTANTIATE_TEST_SUITE_P(
+    ClosedLoop, ConvergesBehindALeader,
+    ::testing::Values(
+        // Starts 1.0 m away, 11 deg to the left; steady state over the last 10 s of 30.
+        // The oracle's 1.6 cm noise at 0.6 m filtered by the tracker leaves a few mm of
+        // range jitter; the mean must be near zero (no lag on a straight line).
+        SteadyCase{"StraightLine", {1.3, 0.2, 0.0}, {0.3, 0.0}, 30.0, 20.0, 0.005, 0.015, 0.5, 1.5},
+        // 0.3 m/s on a 1 m radius circle, the last 15 s of 40. The constant-velocity
+        // filter lags a turning leader (measured: -10.6 mm mean range error with this
+        // noise, -5.5 mm without noise, -0.7 mm noise-free with sigma_a = 20): the range
+        // tolerance allows for that lag.
+        SteadyCase{"Circle", {0.9, 0.0, 0.0}, {0.3, 0.3}, 40.0, 25.0, 0.015, 0.02, 1.5, 2.5}),
+    [](const ::testing::TestParamInfo<SteadyCase>& param) { return param.param.name; });
 
 TEST(ClosedLoop, CameraSlowerThanControlStaysTracking) {
   // Camera at 10 Hz, control at 30 Hz: two steps in three run on the prediction alone.
@@ -387,20 +384,25 @@ TEST(ClosedLoop, LeaderHiddenForGoodIsReportedLostAfterLostAfterS) {
 TEST(ClosedLoop, SameSeedSameBytes) {
   // Repeated runs agree exactly; the stored hash pins the behaviour across changes
   // (values are rounded to 1e-9 before hashing, see hash_records).
-  auto run = [] {
-    const control::ControllerConfig cfg;
+  const control::ControllerConfig cfg;
+  HarnessConfig h;
+  h.duration_s = 10.0;
+  h.leader_twist = [](double t) { return lfsim::Twist2{0.3, 0.4 * std::sin(0.5 * t)}; };
+  auto run = [&] {
     FollowerController ctl(cfg, 0.15);
     OracleSource oracle(camera_like_oracle());
-    HarnessConfig h;
-    h.duration_s = 10.0;
-    h.leader_twist = [](double t) { return lfsim::Twist2{0.3, 0.4 * std::sin(0.5 * t)}; };
-    return testing::hash_records(testing::run_loop(h, ctl, oracle));
+    return testing::run_loop(h, ctl, oracle);
   };
   // Update kStoredHash only for an intended change of behaviour, and say so.
   constexpr std::uint64_t kStoredHash = 7897420409649480237ull;
-  const std::uint64_t a = run();
-  EXPECT_EQ(a, run());
+  const std::vector<Record> rec = run();
+  const std::uint64_t a = testing::hash_records(rec);
+  EXPECT_EQ(a, testing::hash_records(run()));
   EXPECT_EQ(a, kStoredHash);
+  // The hashed run, checked without the hash: every command within the controller's
+  // limits, and the leader tracked throughout (it never leaves the oracle's view).
+  expect_within_limits(rec, cfg, h.control_dt);
+  EXPECT_EQ(count_state(rec, FollowState::kTracking), static_cast<int>(rec.size()));
   RecordProperty("hash", std::to_string(a));
 }
 

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -307,6 +308,34 @@ TEST(World, ReferenceSceneHash) {
                              {{"controller.type", "script"}, {"controller.script.type", "random-walk"}});
   constexpr std::uint64_t kReferenceHash = 0x98b4e060c76fd7e5ull;
   EXPECT_EQ(pose_hash(s, 2400), kReferenceHash) << std::hex << pose_hash(s, 2400);
+}
+
+// The hashed run, checked without the hash: a differential drive's body centre moves at
+// most as fast as its faster wheel rim (v = (v_l + v_r) / 2, |v_l|, |v_r| <= max), so no
+// step moves a robot farther than max_wheel_speed * dt, and every pose stays finite.
+// kSlackM covers the contact solver's position correction when the robots touch.
+TEST(World, ReferenceSceneRespectsTheWheelSpeedLimit) {
+  const Scene s = load_scene(test::scene_path("figure-eight.yaml"),
+                             {{"controller.type", "script"}, {"controller.script.type", "random-walk"}});
+  constexpr double kSlackM = 1e-3;
+  World w(s);
+  Pose2 prev[2] = {w.pose(RobotId::leader), w.pose(RobotId::follower)};
+  double farthest_step_m[2] = {0.0, 0.0};
+  for (int k = 0; k < 2400; ++k) {
+    w.step();
+    for (int i = 0; i < 2; ++i) {
+      const RobotId id = i == 0 ? RobotId::leader : RobotId::follower;
+      const RobotConfig& robot = i == 0 ? s.leader : s.follower;
+      const Pose2 p = w.pose(id);
+      ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta)) << "step " << k;
+      const double step_m = std::hypot(p.x - prev[i].x, p.y - prev[i].y);
+      farthest_step_m[i] = std::max(farthest_step_m[i], step_m);
+      EXPECT_LE(step_m, robot.max_wheel_speed * w.dt() + kSlackM) << "step " << k << " robot " << i;
+      prev[i] = p;
+    }
+  }
+  EXPECT_GT(farthest_step_m[0], 0.0) << "the leader moves";
+  EXPECT_GT(farthest_step_m[1], 0.0) << "the follower moves";
 }
 
 }  // namespace
