@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 namespace lfsim {
 namespace {
@@ -34,7 +35,15 @@ harness::RunResult run(const std::string& scene, std::initializer_list<std::stri
                                      : sim::load_scene(std::string(LFSIM_SCENES_DIR) + "/" + scene + ".yaml",
                                                        overrides);
   harness::Simulation sim(std::move(sc));
-  return sim.run();
+  harness::RunResult r = sim.run();
+  // The measured values beside the bounds (docs/harness.md reads them from
+  // --gtest_output=json).
+  const control::Metrics& m = r.metrics;
+  ::testing::Test::RecordProperty("follow_range_error_m_rmse", std::to_string(m.follow_range_error_m_rmse));
+  ::testing::Test::RecordProperty("detection_rate", std::to_string(m.detection_rate));
+  ::testing::Test::RecordProperty("position_error_m_rmse", std::to_string(m.position_error_m_rmse));
+  ::testing::Test::RecordProperty("max_lost_seconds", std::to_string(m.max_lost_seconds));
+  return r;
 }
 
 TEST(Follow, Straight) { EXPECT_TRUE(testing::follows(run("straight", {"duration=20"}), nominal())); }
