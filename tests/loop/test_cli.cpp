@@ -3,6 +3,7 @@
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -30,15 +31,8 @@ constexpr const char* kSmall = " --set camera.width=320 --set camera.height=240 
 
 class Cli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("lfsim_loop_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
+  const lfsim::test::ScratchDir dir_{"lfsim-loop-cli"};
 };
 
 TEST_F(Cli, RunWritesEveryOutputAndPrintsMetrics) {
@@ -71,13 +65,7 @@ TEST_F(Cli, RunWritesEveryOutputAndPrintsMetrics) {
 TEST_F(Cli, RunIsDeterministic) {
   ASSERT_EQ(lfsim("run --duration 2 --out " + path("a") + kSmall).code, 0);
   ASSERT_EQ(lfsim("run --duration 2 --out " + path("b") + kSmall).code, 0);
-  auto slurp = [](const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-  };
-  EXPECT_EQ(slurp(dir_ / "a" / "frames.csv"), slurp(dir_ / "b" / "frames.csv"));
+  EXPECT_EQ(lfsim::test::read_text(dir_ / "a" / "frames.csv"), lfsim::test::read_text(dir_ / "b" / "frames.csv"));
 }
 
 TEST_F(Cli, BadInputIsOneLineAndExitTwo) {

@@ -22,13 +22,8 @@ using lfsim::test::read_text;
 
 class RenderCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("lfsim_render_cli_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
+  const lfsim::test::ScratchDir dir_{"lfsim-render-cli"};
 };
 
 TEST_F(RenderCli, WritesImageAndLabels) {
@@ -44,7 +39,7 @@ TEST_F(RenderCli, WritesImageAndLabels) {
   EXPECT_FALSE(j["camera"]["effects"].empty());
   // No temporary files left behind.
   int files = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_.path())) ++files;
   EXPECT_EQ(files, 2);
 }
 

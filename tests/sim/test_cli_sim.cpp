@@ -22,8 +22,7 @@ using lfsim::test::run_cli;
 const std::string kScenes = std::string(LFSIM_SOURCE_DIR) + "/scenes/";
 
 TEST(CliSim, WritesTheTrajectoryAtTheCameraRate) {
-  const auto dir = std::filesystem::temp_directory_path() / "lfsim_cli_sim";
-  std::filesystem::create_directories(dir);
+  const lfsim::test::ScratchDir dir("lfsim-cli-sim");
   const auto a = dir / "a.csv", b = dir / "b.csv";
   const CliResult r = run_cli("sim " + kScenes + "arc.yaml --duration 2 --out " + a.string() + " --json");
   ASSERT_EQ(r.code, 0) << r.out;

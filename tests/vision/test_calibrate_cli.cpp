@@ -5,6 +5,7 @@
 #include "lfsim/vision/calibration_file.hpp"
 
 #include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -27,19 +28,12 @@ using lfsim::test::CliResult;
 class CalibrateCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "lfsim-cli-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
     std::ofstream csv(file("pts.csv"));
     csv << "x,y,u,v\n";
     csv.precision(17);
     for (const Correspondence& c : testing::make_points(testing::true_homography(), 20, 0.0, 21)) {
       csv << c.x << ',' << c.y << ',' << c.u << ',' << c.v << '\n';
     }
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
   }
   std::string file(const std::string& name) const { return (dir_ / name).string(); }
   // Shell-quoted path (appended piecewise: GCC 12 warns falsely on "'" + s + "'").
@@ -55,7 +49,7 @@ class CalibrateCli : public ::testing::Test {
     return lfsim::test::run_cli(args, lfsim::test::Stderr::kSeparate);
   }
 
-  fs::path dir_;
+  const lfsim::test::ScratchDir dir_{"lfsim-calibrate-cli"};
 };
 
 TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {

@@ -4,6 +4,8 @@
 
 #include "lfsim/vision/calibration_file.hpp"
 
+#include "lfsim/test/files.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -21,34 +23,16 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-class TempDir {
+// A scratch directory that also writes files into itself.
+class TempDir : public lfsim::test::ScratchDir {
  public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "lfsim-calib-XXXXXX").string();
-    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  TempDir() : ScratchDir("lfsim-calib") {}
+  std::string file(const std::string& name) const { return (path() / name).string(); }
   std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(file(name), std::ios::binary) << text;
+    lfsim::test::write_text(path() / name, text);
     return file(name);
   }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
 };
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 CalibrationResult sample_result() {
   return calibrate(testing::make_points(testing::true_homography(), 15, 0.5, 11));
@@ -98,9 +82,9 @@ TEST(CalibrationFile, RoundTripIsExactAndDeterministic) {
   EXPECT_EQ(g.iterations, r.iterations);
 
   // Same content, same bytes; a saved-and-loaded file saves to the same bytes.
-  const std::string first = slurp(path);
+  const std::string first = lfsim::test::read_text(path);
   save_calibration(dir.file("again.json"), g);
-  EXPECT_EQ(slurp(dir.file("again.json")), first);
+  EXPECT_EQ(lfsim::test::read_text(dir.file("again.json")), first);
   // Only the two files: no temporary left behind.
   int entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir.path())) ++entries;
