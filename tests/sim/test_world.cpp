@@ -313,11 +313,12 @@ TEST(World, ReferenceSceneHash) {
 // The hashed run, checked without the hash: a differential drive's body centre moves at
 // most as fast as its faster wheel rim (v = (v_l + v_r) / 2, |v_l|, |v_r| <= max), so no
 // step moves a robot farther than max_wheel_speed * dt, and every pose stays finite.
-// kSlackM covers the contact solver's position correction when the robots touch.
+// Measured: at most 1.04 mm (leader) and 1.25 mm (follower) per step against the 3.33 mm
+// the limit allows; kSlackM covers rounding and the contact solver's position correction.
 TEST(World, ReferenceSceneRespectsTheWheelSpeedLimit) {
   const Scene s = load_scene(test::scene_path("figure-eight.yaml"),
                              {{"controller.type", "script"}, {"controller.script.type", "random-walk"}});
-  constexpr double kSlackM = 1e-3;
+  constexpr double kSlackM = 1e-4;
   World w(s);
   Pose2 prev[2] = {w.pose(RobotId::leader), w.pose(RobotId::follower)};
   double farthest_step_m[2] = {0.0, 0.0};
@@ -334,6 +335,9 @@ TEST(World, ReferenceSceneRespectsTheWheelSpeedLimit) {
       prev[i] = p;
     }
   }
+  RecordProperty("leader_farthest_step_mm", std::to_string(1e3 * farthest_step_m[0]));
+  RecordProperty("follower_farthest_step_mm", std::to_string(1e3 * farthest_step_m[1]));
+  RecordProperty("limit_step_mm", std::to_string(1e3 * s.leader.max_wheel_speed * w.dt()));
   EXPECT_GT(farthest_step_m[0], 0.0) << "the leader moves";
   EXPECT_GT(farthest_step_m[1], 0.0) << "the follower moves";
 }
