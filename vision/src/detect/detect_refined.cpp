@@ -143,6 +143,13 @@ struct SaddleSystem {
 // checker chroma fits almost exactly and dominates; luma, whose outer block edges against
 // a bright board are stronger than the checker's own, then carries little weight. Under
 // JPEG, chroma's residual grows with its block artefacts and luma takes over.
+// Floor on a channel's mean squared line distance (px^2; (0.05 px rms)^2): keeps an exactly
+// fitting channel from an infinite weight.
+constexpr double kLineDistanceFloorPx2 = 0.0025;
+// Luma joins the fit only where its gradients oppose chroma's at least this strongly
+// (normalised cross term of the two gradient fields; -1 = exactly opposed).
+constexpr double kLumaOppositionMax = -0.5;
+
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
                      double eps, double& u, double& v) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
@@ -183,10 +190,9 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
       }
     }
     if (!chroma.regular()) return false;
-    // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2);
-    // the floor (0.05 px rms) keeps an exactly fitting channel from an infinite weight.
+    // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2).
     auto weight = [](const SaddleSystem& sys) {
-      return 1.0 / (sys.residual() + 0.0025 * sys.trace());
+      return 1.0 / (sys.residual() + kLineDistanceFloorPx2 * sys.trace());
     };
     const double wc = weight(chroma);
     // Luma joins only where it is the identifier's checker (its gradients oppose chroma's:
@@ -196,7 +202,7 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     // chroma checker the fit is then chroma's alone.
     double wl = 0;
     const double rho = scl / std::sqrt(std::max(1e-30, s2c * s2l));
-    if (use_luma && luma.regular() && rho < -0.5) {
+    if (use_luma && luma.regular() && rho < kLumaOppositionMax) {
       const double rc = chroma.residual() / chroma.trace(), rl = luma.residual() / luma.trace();
       wl = weight(luma) * std::clamp(rc / std::max(rl, 1e-12) - 1.0, 0.0, 1.0);
     }
@@ -349,41 +355,21 @@ namespace detail {
 
 namespace {
 
-struct Candidate {
-  double su = 0, sv = 0;
-  int count = 0;
-  int kmax = 0;
-  double u() const { return su / count; }
-  double v() const { return sv / count; }
+// One P_mark probe: the paper's square of side k, rotated by a probe angle (positive =
+// clockwise on screen, v pointing down). "Right" (k, 0) becomes k (c, s) and "up" (0, -k)
+// becomes k (s, -c); rounded to whole pixels.
+struct Probe {
+  int k;
+  int dx1, dy1, dx2, dy2, dx3, dy3;  // green, red, green probes relative to the red anchor
+  double mx, my;                     // mark point relative to the anchor
+  int reach_x_lo, reach_x_hi, reach_y_lo, reach_y_hi;
 };
 
-}  // namespace
-
-Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
-  const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
-  double min_level_cache = -1;  // the noise estimate costs a pass over a sparse grid: on demand
-  auto min_level = [&]() {
-    if (min_level_cache < 0)
-      min_level_cache =
-          cfg.ring_min_signal_sigmas *
-          chroma_noise_levels(bgr8, cls, cfg.white_balance.sample_step_px);
-    return min_level_cache;
-  };
-  std::vector<int> ks = cfg.refined_offsets_px;
-  std::sort(ks.begin(), ks.end());
-
-  // Probe patterns: P_mark's square of side k, rotated by each probe angle (positive =
-  // clockwise on screen, v pointing down). "Right" (k, 0) becomes k (c, s) and "up"
-  // (0, -k) becomes k (s, -c); rounded to whole pixels.
-  struct Probe {
-    int k;
-    int dx1, dy1, dx2, dy2, dx3, dy3;  // green, red, green probes relative to the red anchor
-    double mx, my;                     // mark point relative to the anchor
-    int reach_x_lo, reach_x_hi, reach_y_lo, reach_y_hi;
-  };
+// Every offset in `offsets_px` (ascending) with every angle in `angles_deg`.
+std::vector<Probe> make_probes(const std::vector<int>& offsets_px, const std::vector<double>& angles_deg) {
   std::vector<Probe> probes;
-  for (const int k : ks)
-    for (const double deg : cfg.refined_probe_angles_deg) {
+  for (const int k : offsets_px)
+    for (const double deg : angles_deg) {
       const double a = deg * std::numbers::pi / 180.0, c = std::cos(a), s = std::sin(a);
       Probe p{};
       p.k = k;
@@ -401,119 +387,189 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
       p.reach_y_hi = std::max({0, p.dy1, p.dy2, p.dy3});
       probes.push_back(p);
     }
+  return probes;
+}
 
-  // Multi-scale coarse search: every grid point that is red is tried with each probe.
-  std::vector<Candidate> cands;
-  // One pass of the coarse search on a grid of `step` px with the probes up to `max_k`.
-  auto scan = [&](int step, int max_k) {
-    const std::size_t row_bytes = static_cast<std::size_t>(bgr8.cols) * 3;
-    for (int j = 0; j < bgr8.rows; j += step) {
-      const std::uint8_t* row = bgr8.ptr<std::uint8_t>(j);
+// Coarse marks merged into one region: the mean of its marks and the largest offset that
+// passed there.
+struct Candidate {
+  double su = 0, sv = 0;
+  int count = 0;
+  int kmax = 0;
+  double u() const { return su / count; }
+  double v() const { return sv / count; }
+};
+
+// The multi-scale coarse search: every grid point that is red is tried with each probe, and
+// each mark found joins the first candidate near enough, else opens one.
+class CandidateSearch {
+ public:
+  CandidateSearch(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg)
+      : bgr8_(bgr8), cls_(cls), merge_radius_px_(cfg.merge_radius_px) {
+    std::vector<int> ks = cfg.refined_offsets_px;
+    std::sort(ks.begin(), ks.end());
+    max_offset_px_ = ks.back();
+    probes_ = make_probes(ks, cfg.refined_probe_angles_deg);
+  }
+
+  int max_offset_px() const { return max_offset_px_; }
+  std::vector<Candidate>& candidates() { return cands_; }
+
+  // One pass on a grid of `step` px with the probes up to `max_k`.
+  void scan(int step, int max_k) {
+    const std::size_t row_bytes = static_cast<std::size_t>(bgr8_.cols) * 3;
+    for (int j = 0; j < bgr8_.rows; j += step) {
+      const std::uint8_t* row = bgr8_.ptr<std::uint8_t>(j);
       // The scan reads a few bytes from every cache line of a sampled row: ask for the next
       // sampled row while this one is classified.
-      if (j + step < bgr8.rows) {
-        const std::uint8_t* next = bgr8.ptr<std::uint8_t>(j + step);
+      if (j + step < bgr8_.rows) {
+        const std::uint8_t* next = bgr8_.ptr<std::uint8_t>(j + step);
         for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
       }
-      for (int i = 0; i < bgr8.cols; i += step) {
-        if (!cls.is_red(row + 3 * i)) continue;
-        for (const Probe& p : probes) {
-          const int k = p.k;
-          if (k > max_k) continue;
-          if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8.cols || j + p.reach_y_lo < 0 ||
-              j + p.reach_y_hi >= bgr8.rows)
-            continue;
-          if (!cls.is_green(px(bgr8, i + p.dx1, j + p.dy1)) ||
-              !cls.is_red(px(bgr8, i + p.dx2, j + p.dy2)) ||
-              !cls.is_green(px(bgr8, i + p.dx3, j + p.dy3)))
-            continue;
-          const double mu = i + p.mx, mv = j + p.my;
-          // ROI merging: a mark joins the first candidate near enough, else opens one.
-          Candidate* into = nullptr;
-          for (Candidate& c : cands) {
-            const double r = std::max(cfg.merge_radius_px, 0.5 * std::max(k, c.kmax));
-            const double du = c.u() - mu, dv = c.v() - mv;
-            if (du * du + dv * dv <= r * r) {
-              into = &c;
-              break;
-            }
-          }
-          if (!into) into = &cands.emplace_back();
-          into->su += mu;
-          into->sv += mv;
-          ++into->count;
-          into->kmax = std::max(into->kmax, k);
+      for (int i = 0; i < bgr8_.cols; i += step) {
+        if (!cls_.is_red(row + 3 * i)) continue;
+        for (const Probe& p : probes_) {
+          if (p.k > max_k) continue;
+          if (marks(p, i, j)) add_mark(i + p.mx, j + p.my, p.k);
         }
       }
     }
+  }
 
-  };
+ private:
+  // The probe's three other points, from the red anchor (i, j), are green, red, green.
+  bool marks(const Probe& p, int i, int j) const {
+    if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8_.cols || j + p.reach_y_lo < 0 ||
+        j + p.reach_y_hi >= bgr8_.rows)
+      return false;
+    return cls_.is_green(px(bgr8_, i + p.dx1, j + p.dy1)) && cls_.is_red(px(bgr8_, i + p.dx2, j + p.dy2)) &&
+           cls_.is_green(px(bgr8_, i + p.dx3, j + p.dy3));
+  }
 
-  // Refines and verifies the candidates found so far; returns the best verified one.
-  auto evaluate = [&]() {
-    Detection best;
-    best.candidates = static_cast<int>(cands.size());
-    std::stable_sort(cands.begin(), cands.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
-    if (static_cast<int>(cands.size()) > cfg.max_candidates)
-      cands.resize(static_cast<std::size_t>(cfg.max_candidates));
-
-    const cv::Rect image(0, 0, bgr8.cols, bgr8.rows);
-    for (const Candidate& c : cands) {
-      // Window and ring scale with the largest offset that passed: a block is at least about
-      // that wide, so a window of +-0.35 k stays clear of the blocks' outer edges (and its
-      // Gaussian weight is down to 0.4-0.55 at the window edge). Wider than k/4 because JPEG's
-      // 8 x 8 blocks make the gradients of a few pixels around the centre unreliable. When
-      // the fit fails (too little chroma contrast across one edge), one retry with a wider
-      // window.
-      const int h0 = std::clamp(static_cast<int>(std::lround(0.35 * c.kmax)), 2, 7);
-      const double rho = std::clamp(0.45 * c.kmax, 1.8, 9.0);
-      const double max_shift = cfg.max_saddle_shift_px + 0.25 * c.kmax;
-      const int r = h0 + 4 + static_cast<int>(std::ceil(std::max(max_shift, rho)));
-      const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r,
-                                     static_cast<int>(std::lround(c.v())) - r, 2 * r + 1, 2 * r + 1) &
-                            image;
-      if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) continue;
-      // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
-      // closer by the smoothing, outweighs the pixel-locking bias it removes.
-      const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
-      double u = 0, v = 0;
-      RingResult ring;
-      for (int h = h0; h <= h0 + 1 && !ring.ok; ++h) {
-        if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, u, v)) {
-          continue;
-        }
-        const double du = u - c.u(), dv = v - c.v();
-        if (du * du + dv * dv > max_shift * max_shift) continue;
-        ring = ring_test(bgr8, cls, patch, u, v, rho, cfg.min_ring_contrast, min_level);
+  void add_mark(double mu, double mv, int k) {
+    Candidate* into = nullptr;
+    for (Candidate& c : cands_) {
+      const double r = std::max(merge_radius_px_, 0.5 * std::max(k, c.kmax));
+      const double du = c.u() - mu, dv = c.v() - mv;
+      if (du * du + dv * dv <= r * r) {
+        into = &c;
+        break;
       }
-      if (!ring.ok) continue;
-      if (best.found && (c.count < best.marks || (c.count == best.marks && ring.contrast <= best.score)))
-        continue;
-      best.found = true;
-      best.u = u;
-      best.v = v;
-      best.marks = c.count;
-      best.score = ring.contrast;
-      best.block_px = c.kmax;
-      const int half = 2 * c.kmax;
-      best.roi = cv::Rect(static_cast<int>(u) - half, static_cast<int>(v) - half, 2 * half + 1,
-                          2 * half + 1) &
-                 image;
     }
-    return best;
-  };
+    if (!into) into = &cands_.emplace_back();
+    into->su += mu;
+    into->sv += mv;
+    ++into->count;
+    into->kmax = std::max(into->kmax, k);
+  }
+
+  const cv::Mat& bgr8_;
+  const ChromaClassifier& cls_;
+  double merge_radius_px_;
+  int max_offset_px_ = 0;
+  std::vector<Probe> probes_;
+  std::vector<Candidate> cands_;
+};
+
+// The ring test's minimum signal in balanced levels: ring_min_signal_sigmas times the
+// image's chroma noise. The noise estimate costs a pass over a sparse grid, so it is made
+// on first use and only for images that get as far as a ring test.
+class RingSignalFloor {
+ public:
+  RingSignalFloor(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg)
+      : bgr8_(bgr8), cls_(cls), sigmas_(cfg.ring_min_signal_sigmas), step_px_(cfg.white_balance.sample_step_px) {}
+  double operator()() {
+    if (level_ < 0) level_ = sigmas_ * chroma_noise_levels(bgr8_, cls_, step_px_);
+    return level_;
+  }
+
+ private:
+  const cv::Mat& bgr8_;
+  const ChromaClassifier& cls_;
+  double sigmas_;
+  int step_px_;
+  double level_ = -1;
+};
+
+// A candidate's centre refined to the checker's saddle and verified by the ring test.
+struct VerifiedCentre {
+  double u = 0, v = 0;
+  RingResult ring;
+};
+
+// Refines candidate `c` and verifies it; ring.ok is false when either step fails. Window and
+// ring are sized from the candidate's largest passing offset (DetectorConfig).
+VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
+                                 const Candidate& c, RingSignalFloor& min_level) {
+  // Samples around the window for the central differences and the bilinear reads.
+  constexpr int kWindowBorderPx = 4;
+  VerifiedCentre out;
+  const int h0 = std::clamp(static_cast<int>(std::lround(cfg.saddle_window_per_offset * c.kmax)),
+                            cfg.saddle_window_min_px, cfg.saddle_window_max_px);
+  const double rho = std::clamp(cfg.ring_radius_per_offset * c.kmax, cfg.ring_radius_min_px, cfg.ring_radius_max_px);
+  const double max_shift = cfg.max_saddle_shift_px + cfg.saddle_shift_per_offset * c.kmax;
+  const int r = h0 + kWindowBorderPx + static_cast<int>(std::ceil(std::max(max_shift, rho)));
+  const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r, static_cast<int>(std::lround(c.v())) - r,
+                                 2 * r + 1, 2 * r + 1) &
+                        cv::Rect(0, 0, bgr8.cols, bgr8.rows);
+  if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) return out;
+  // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
+  // closer by the smoothing, outweighs the pixel-locking bias it removes.
+  const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
+  for (int h = h0; h <= h0 + cfg.saddle_window_retries && !out.ring.ok; ++h) {
+    if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, out.u, out.v)) continue;
+    const double du = out.u - c.u(), dv = out.v - c.v();
+    if (du * du + dv * dv > max_shift * max_shift) continue;
+    out.ring = ring_test(bgr8, cls, patch, out.u, out.v, rho, cfg.min_ring_contrast, min_level);
+  }
+  return out;
+}
+
+// Refines and verifies the candidates with most marks (up to max_candidates); the winner
+// has the most marks, then the highest ring contrast.
+Detection best_verified(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
+                        std::vector<Candidate>& cands, RingSignalFloor& min_level) {
+  Detection best;
+  best.candidates = static_cast<int>(cands.size());
+  std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
+  if (static_cast<int>(cands.size()) > cfg.max_candidates) cands.resize(static_cast<std::size_t>(cfg.max_candidates));
+
+  for (const Candidate& c : cands) {
+    const VerifiedCentre centre = refine_and_verify(bgr8, cls, cfg, c, min_level);
+    if (!centre.ring.ok) continue;
+    if (best.found && (c.count < best.marks || (c.count == best.marks && centre.ring.contrast <= best.score)))
+      continue;
+    best.found = true;
+    best.u = centre.u;
+    best.v = centre.v;
+    best.marks = c.count;
+    best.score = centre.ring.contrast;
+    best.block_px = c.kmax;
+    const int half = cfg.roi_half_per_offset * c.kmax;
+    best.roi = cv::Rect(static_cast<int>(centre.u) - half, static_cast<int>(centre.v) - half, 2 * half + 1,
+                        2 * half + 1) &
+               cv::Rect(0, 0, bgr8.cols, bgr8.rows);
+  }
+  return best;
+}
+
+}  // namespace
+
+Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
+  const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
+  RingSignalFloor min_level(bgr8, cls, cfg);
+  CandidateSearch search(bgr8, cls, cfg);
 
   // Coarse-to-fine over grids: the sparse grid finds identifiers with blocks of about 6 px
   // and more at a fraction of the cost; only when it yields no verified checker is the
   // dense grid searched, with the small probes that far identifiers need.
-  scan(cfg.refined_interval_px, ks.back());
-  Detection best = evaluate();
+  search.scan(cfg.refined_interval_px, search.max_offset_px());
+  Detection best = best_verified(bgr8, cls, cfg, search.candidates(), min_level);
   if (best.found || cfg.refined_dense_interval_px <= 0) return best;
   const int sparse_candidates = best.candidates;
-  cands.clear();
-  scan(cfg.refined_dense_interval_px, cfg.refined_dense_max_offset_px);
-  best = evaluate();
+  search.candidates().clear();
+  search.scan(cfg.refined_dense_interval_px, cfg.refined_dense_max_offset_px);
+  best = best_verified(bgr8, cls, cfg, search.candidates(), min_level);
   best.candidates += sparse_candidates;
   return best;
 }

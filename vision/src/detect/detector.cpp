@@ -26,6 +26,18 @@ void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   positive(cfg.refined_interval_px, "refined_interval_px");
   positive(cfg.max_candidates, "max_candidates");
   positive(cfg.saddle_max_iter, "saddle_max_iter");
+  positive(cfg.saddle_window_min_px, "saddle_window_min_px");
+  if (cfg.saddle_window_max_px < cfg.saddle_window_min_px)
+    throw std::invalid_argument("detector config: saddle_window_max_px must be >= saddle_window_min_px (" +
+                                std::to_string(cfg.saddle_window_min_px) + "), got " +
+                                std::to_string(cfg.saddle_window_max_px));
+  if (cfg.saddle_window_retries < 0)
+    throw std::invalid_argument("detector config: saddle_window_retries must be >= 0, got " +
+                                std::to_string(cfg.saddle_window_retries));
+  if (!(cfg.ring_radius_min_px > 0) || !(cfg.ring_radius_max_px >= cfg.ring_radius_min_px))
+    throw std::invalid_argument("detector config: ring_radius_min_px must be > 0 and ring_radius_max_px >= it, got " +
+                                std::to_string(cfg.ring_radius_min_px) + " and " +
+                                std::to_string(cfg.ring_radius_max_px));
   if (cfg.refined_offsets_px.empty())
     throw std::invalid_argument("detector config: refined_offsets_px must not be empty");
   for (int k : cfg.refined_offsets_px) positive(k, "refined_offsets_px[]");

@@ -74,7 +74,52 @@ struct DetectorConfig {
                                         // Measured: dark-noise rings <= 2.0, identifiers at
                                         // 1/20 of nominal light >= 4.0 (typ. 2.8)
   double max_saddle_shift_px = 2;  // px; reject a candidate whose refined centre moved farther
-                                   // than this plus k/4 from the coarse estimate (typ. 2)
+                                   // than this plus saddle_shift_per_offset k from the coarse
+                                   // estimate (typ. 2)
+
+  // --- refined mode: sizes that scale with the candidate's block ---
+  // k below is the largest P_mark offset that passed at a candidate: a block of the checker
+  // is at least about that wide, so windows and rings are sized from it.
+
+  // Half-width h of the saddle fit's window, as a fraction of k (1; typ. 0.35), rounded
+  // and then clamped to [saddle_window_min_px, saddle_window_max_px]. At 0.35 k the window
+  // stays clear of the blocks' outer edges, and its Gaussian weight (sigma h / 1.5 + 0.5) is
+  // down to 0.4-0.55 at the window's edge. Wider than k/4 because JPEG's 8 x 8 blocks make
+  // the gradients of a few pixels around the centre unreliable.
+  double saddle_window_per_offset = 0.35;
+
+  // Smallest half-width of the saddle window (px; typ. 2): below 2 px, the 5 x 5 samples
+  // cannot hold both edge directions of a checker blurred by demosaicing.
+  int saddle_window_min_px = 2;
+
+  // Largest half-width of the saddle window (px; typ. 7): beyond it a near identifier costs
+  // more per iteration without a more precise centre.
+  int saddle_window_max_px = 7;
+
+  // Retries of the saddle fit, each with a window 1 px wider, when it fails (too little
+  // chroma contrast across one edge) or its ring test fails (1; typ. 1).
+  int saddle_window_retries = 1;
+
+  // Radius of the verification ring around the refined centre, as a fraction of k (1;
+  // typ. 0.45): inside the four blocks, clear of the centre's blur, clamped to
+  // [ring_radius_min_px, ring_radius_max_px].
+  double ring_radius_per_offset = 0.45;
+
+  // Smallest ring radius (px; typ. 1.8): a ring of 40 samples closer to the centre samples
+  // the demosaiced edges rather than the blocks.
+  double ring_radius_min_px = 1.8;
+
+  // Largest ring radius (px; typ. 9): far enough inside the blocks of a near identifier
+  // without reaching into the board around it.
+  double ring_radius_max_px = 9.0;
+
+  // How much farther the refined centre may move per unit of k (1; typ. 0.25, i.e. k/4):
+  // a coarse mark lies within about half a block of the crossing.
+  double saddle_shift_per_offset = 0.25;
+
+  // Half-side of the reported ROI around a verified checker, in units of k (1; typ. 2):
+  // the 2x2 checker spans about 2 k each side of its centre.
+  int roi_half_per_offset = 2;
 };
 
 struct Detection {
