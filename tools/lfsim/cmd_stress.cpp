@@ -18,113 +18,64 @@ namespace {
 struct StressArgs {
   SceneArgs scene;
   std::string out;
-  bool quick = false;
-  int samples = 0;
+  std::string grid_file;
+  harness::StressOptions options;  // the grid file's values, then the flags given
   bool json = false;
 };
 
-std::string num(double x) { return std::isfinite(x) ? format_double(x) : ""; }
-
-std::string describe(const nlohmann::json& interval, const char* unit) {
-  if (interval.is_null()) return "fails at the nominal value";
-  std::ostringstream s;
-  s << format_double(interval[0].get<double>()) << " to " << format_double(interval[1].get<double>()) << unit;
-  return s.str();
+// The flags given on the command line (non-default values of `flags`) over `opts`.
+void apply_flags(const harness::StressOptions& flags, harness::StressOptions& opts) {
+  const harness::StressOptions none;
+  if (flags.quick) opts.quick = true;
+  if (flags.samples != none.samples) opts.samples = flags.samples;
+  if (flags.negatives != none.negatives) opts.negatives = flags.negatives;
+  if (flags.detectors != none.detectors) opts.detectors = flags.detectors;
+  if (flags.correct_px != none.correct_px) opts.correct_px = flags.correct_px;
+  if (flags.envelope_rate != none.envelope_rate) opts.envelope_rate = flags.envelope_rate;
+  const harness::StressGrid& f = flags.grid;
+  harness::StressGrid& g = opts.grid;
+  for (auto [from, to] : {std::pair{&f.casts, &g.casts}, {&f.illuminations, &g.illuminations},
+                          {&f.temperatures, &g.temperatures}, {&f.noises, &g.noises}, {&f.blurs, &g.blurs},
+                          {&f.jpegs, &g.jpegs}, {&f.distances, &g.distances}, {&f.angles, &g.angles}})
+    if (!from->empty()) *to = *from;
 }
 
-std::string report(const harness::StressResult& r, const harness::StressOptions& o, double seconds) {
-  std::ostringstream md;
-  md << "# Colour-robustness stress report\n\n"
-     << "Images " << r.width << "x" << r.height << ", " << (o.quick ? "quick" : "full") << " grid, "
-     << r.cells.size() / o.detectors.size() << " cells, " << format_double(std::round(seconds * 10) / 10)
-     << " s. A detection is correct within " << format_double(o.correct_px)
-     << " px of the true centre; a detector's robust envelope is where it keeps "
-     << format_double(o.envelope_rate * 100) << "% correct detections (docs/stress.md).\n\n";
-  md << "| detector | illumination scale | green gain | colour temperature | read noise | blur | JPEG quality | "
-        "distance | angle | cast x illumination cells | false positives |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const std::string& d : o.detectors) {
-    const nlohmann::json& e = r.summary.at(d);
-    md << "| " << d << " | " << describe(e["illumination_scale"], "x") << " | " << describe(e["green_gain"], "x")
-       << " | " << describe(e["colour_temperature_k"], " K") << " | " << describe(e["read_noise_e"], " e-")
-       << " | " << describe(e["blur_px"], " px") << " | " << describe(e["jpeg_quality"], "")
-       << " | " << describe(e["distance_m"], " m") << " | " << describe(e["angle_deg"], " deg") << " | "
-       << e["cast_illumination_cells"].size() << " of " << e["cast_illumination_cells_total"].get<int>() << " | "
-       << format_double(std::round(e["false_positive_rate"].get<double>() * 1000) / 1000) << " |\n";
+// The correct-detection rate over cast x illumination.
+cv::Mat cast_illumination_heatmap(const harness::StressResult& r, const std::string& detector) {
+  std::vector<std::vector<double>> values;
+  const auto cells = harness::cells_of(r, "cast_illumination", detector);
+  const std::size_t ni = r.illuminations.size();
+  for (std::size_t ci = 0; ci < r.casts.size(); ++ci) {
+    values.emplace_back();
+    for (std::size_t ii = 0; ii < ni; ++ii) values.back().push_back(cells[ci * ni + ii]->detection_rate());
   }
-  md << "\nIn words:\n\n";
-  const std::vector<std::pair<std::string, std::pair<std::string, const char*>>> axes{
-      {"illumination_scale", {"illumination", "x of nominal"}},
-      {"green_gain", {"a green white-balance gain", "x"}},
-      {"colour_temperature_k", {"light colour temperature (fixed white balance)", " K"}},
-      {"read_noise_e", {"read noise", " e-"}},
-      {"blur_px", {"motion blur", " px"}},
-      {"jpeg_quality", {"JPEG quality", ""}},
-      {"distance_m", {"distance", " m"}},
-      {"angle_deg", {"plate angle", " deg"}}};
-  for (const std::string& d : o.detectors) {
-    const nlohmann::json& e = r.summary.at(d);
-    std::string holds, fails;
-    for (const auto& [key, what] : axes) {
-      if (e[key].is_null())
-        fails += (fails.empty() ? "" : ", ") + what.first;
-      else
-        holds += (holds.empty() ? "" : ", ") + what.first + " " + describe(e[key], what.second);
-    }
-    md << "- `" << d << "`: ";
-    if (!holds.empty())
-      md << "keeps " << format_double(o.envelope_rate * 100) << "% correct detections for " << holds << ". ";
-    if (!fails.empty()) md << "Below that already at the nominal value of: " << fails << ". ";
-    md << "False positives on identifier-free images: "
-       << format_double(std::round(e["false_positive_rate"].get<double>() * 1000) / 10) << "%.\n";
-  }
-  md << "\nHeat maps of the correct-detection rate over cast x illumination: "
-     << "`heatmap-<detector>.png`. Every cell: `results.csv`.\n";
-  return md.str();
+  std::vector<std::string> xt, yt;
+  for (double s : r.illuminations) xt.push_back(format_double(s) + "x");
+  for (double g : r.casts) yt.push_back("G x" + format_double(g));
+  return plot_heatmap("Correct detection rate: " + detector, xt, yt, "illumination scale", "white-balance green gain",
+                      values);
 }
 
-int stress(const StressArgs& a) {
+int stress(StressArgs& a) {
   if (a.out.empty()) throw UsageError("--out: required (output directory)");
-  if (a.samples < 0 || a.samples > 10000) throw UsageError("--samples " + std::to_string(a.samples) + ": allowed 1 .. 10000");
+  harness::StressOptions opts;
+  if (!a.grid_file.empty()) harness::load_stress_grid(a.grid_file, opts);
+  apply_flags(a.options, opts);
+  harness::validate(opts);
   const sim::Scene scene = load_scene(a.scene);
   ensure_directory(a.out);
   const std::filesystem::path dir(a.out);
-  harness::StressOptions opts;
-  opts.quick = a.quick;
-  opts.samples = a.samples;
 
   const auto t0 = std::chrono::steady_clock::now();
   const harness::StressResult r = harness::run_stress(scene, opts);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  std::ostringstream csv;
-  csv << "sweep,a,b,detector,samples,found,correct,detection_rate,negatives,false_positives,false_positive_rate,"
-         "centre_error_median_px\n";
-  for (const harness::StressCell& c : r.cells)
-    csv << c.sweep << ',' << num(c.a) << ',' << num(c.b) << ',' << c.detector << ',' << c.samples << ',' << c.found
-        << ',' << c.correct << ',' << num(c.detection_rate()) << ',' << c.negatives << ',' << c.false_positives << ','
-        << num(c.false_positive_rate()) << ',' << num(c.centre_error_median_px) << '\n';
-  write_file_atomic((dir / "results.csv").string(), csv.str());
-
-  for (const std::string& d : opts.detectors) {
-    std::vector<std::vector<double>> values;
-    const auto cells = harness::cells_of(r, "cast_illumination", d);
-    const std::size_t ni = r.illuminations.size();
-    for (std::size_t ci = 0; ci < r.casts.size(); ++ci) {
-      values.emplace_back();
-      for (std::size_t ii = 0; ii < ni; ++ii) values.back().push_back(cells[ci * ni + ii]->detection_rate());
-    }
-    std::vector<std::string> xt, yt;
-    for (double s : r.illuminations) xt.push_back(format_double(s) + "x");
-    for (double g : r.casts) yt.push_back("G x" + format_double(g));
-    write_image_atomic((dir / ("heatmap-" + d + ".png")).string(),
-                       plot_heatmap("Correct detection rate: " + d, xt, yt, "illumination scale",
-                                    "white-balance green gain", values));
-  }
-  nlohmann::json summary = r.summary;
-  summary["_grid"] = {{"quick", a.quick}, {"width", r.width}, {"height", r.height}, {"seconds", seconds},
-                      {"correct_px", opts.correct_px}, {"envelope_rate", opts.envelope_rate}};
+  write_file_atomic((dir / "results.csv").string(), harness::stress_results_csv(r));
+  for (const std::string& d : opts.detectors)
+    write_image_atomic((dir / ("heatmap-" + d + ".png")).string(), cast_illumination_heatmap(r, d));
+  const nlohmann::json summary = harness::stress_summary(r, opts, seconds);
   write_file_atomic((dir / "summary.json").string(), summary.dump(2) + "\n");
-  const std::string md = report(r, opts, seconds);
+  const std::string md = harness::stress_report(r, opts, seconds);
   write_file_atomic((dir / "report.md").string(), md);
   if (a.json)
     std::cout << summary.dump() << '\n';
@@ -139,8 +90,28 @@ const Register stress_command(120, [](CLI::App& root) {
                                                 "angle for every detector (docs/stress.md)");
   add_scene_options(app, args->scene, true);
   app->add_option("--out", args->out, "Output directory")->required();
-  app->add_flag("--quick", args->quick, "A small grid (under a minute)");
-  app->add_option("--samples", args->samples, "Positive images per cell (default 6 quick, 16 full)");
+  harness::StressOptions& o = args->options;
+  app->add_option("--grid", args->grid_file,
+                  "YAML or JSON file of stress options (keys as the flags below, without --; docs/stress.md); "
+                  "flags given override it")
+      ->check(CLI::ExistingFile);
+  app->add_flag("--quick", o.quick, "A small grid (under a minute)");
+  app->add_option("--samples", o.samples, "Positive images per cell, 1 .. 10000 (default 6 quick, 16 full)");
+  app->add_option("--negatives", o.negatives, "Identifier-free images per cell, 1 .. 10000 (default 3 quick, 6 full)");
+  app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv (default all)")->delimiter(',');
+  app->add_option("--correct-px", o.correct_px, "A detection within this many px of the true centre is correct (default 1)");
+  app->add_option("--envelope-rate", o.envelope_rate, "Correct rate that puts a cell inside an envelope, (0, 1] (default 0.99)");
+  const std::pair<const char*, std::vector<double>*> axes[] = {
+      {"--casts", &o.grid.casts},
+      {"--illuminations", &o.grid.illuminations},
+      {"--temperatures", &o.grid.temperatures},
+      {"--noises", &o.grid.noises},
+      {"--blurs", &o.grid.blurs},
+      {"--jpegs", &o.grid.jpegs},
+      {"--distances", &o.grid.distances},
+      {"--angles", &o.grid.angles}};
+  for (const auto& [flag, axis] : axes)
+    app->add_option(flag, *axis, "Comma-separated values of this sweep's axis (docs/stress.md)")->delimiter(',');
   app->add_flag("--json", args->json, "Print summary.json to stdout instead of the report");
   return Command{app, [args] { return stress(*args); }};
 });

@@ -1,6 +1,7 @@
 // Pieces shared by the CLI's subcommands: scene arguments and atomic file output.
 #pragma once
 
+#include "lfsim/core/format.hpp"  // format_double
 #include "lfsim/sim/scene.hpp"
 
 #include <CLI/CLI.hpp>
@@ -35,8 +36,5 @@ void write_image_atomic(const std::string& path, const cv::Mat& image);
 
 // Creates `dir` (and parents) if missing; throws WorkFailed naming it otherwise.
 void ensure_directory(const std::string& dir);
-
-// Shortest decimal text that reads back to the same double (for CSV and JSON-free text).
-std::string format_double(double x);
 
 }  // namespace lfsim::cli

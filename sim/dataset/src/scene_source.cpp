@@ -5,7 +5,7 @@
 // thread, in any run shard. What is drawn and how: docs/datasets.md, "Randomisation".
 //
 #include "lfsim/sim/dataset/source.hpp"
-#include "splitmix.hpp"
+#include "lfsim/core/splitmix.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
@@ -20,12 +20,12 @@
 namespace lfsim::sim::dataset {
 namespace {
 
-// Stream k of sample i is mix(key(seed, i) + k) (splitmix.hpp). The draws of a sample
+// Stream k of sample i is splitmix64(key(seed, i) + k) (lfsim/core/splitmix.hpp). The draws of a sample
 // come in a fixed order; ranges the scene leaves at their defaults consume the same
 // draws as before scenes could declare them, so such datasets keep their images.
 class Draw {
  public:
-  Draw(std::uint64_t seed, std::uint64_t index) : key_(mix(seed ^ mix(index ^ 0xda7a5e7ULL))) {}
+  Draw(std::uint64_t seed, std::uint64_t index) : key_(splitmix64(seed ^ splitmix64(index ^ 0xda7a5e7ULL))) {}
   double uniform(double lo, double hi) { return lo + (hi - lo) * unit(); }
   double uniform(const std::array<double, 2>& r) { return uniform(r[0], r[1]); }
   bool chance(double p) { return unit() < p; }
@@ -35,7 +35,7 @@ class Draw {
   }
 
  private:
-  double unit() { return static_cast<double>(mix(key_ + counter_++) >> 11) * 0x1.0p-53; }
+  double unit() { return unit_interval(splitmix64(key_ + counter_++)); }
   std::uint64_t key_;
   std::uint64_t counter_ = 0;
 };
@@ -157,7 +157,7 @@ class SceneSampleSource final : public SampleSource {
 
     const RenderOutput& out = renderer_.render(RenderState{0.0, leader, f});
     cv::multiply(out.radiance, cv::Scalar(k.x(), k.y(), k.z()), radiance_);
-    CmosCamera camera(cmos, mix(seed_ ^ 0xca3e7aULL));
+    CmosCamera camera(cmos, splitmix64(seed_ ^ 0xca3e7aULL));
     Sample sample;
     sample.index = index;
     sample.image = camera.capture(radiance_, 0.0, index);

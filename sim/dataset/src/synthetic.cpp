@@ -1,5 +1,5 @@
 #include "lfsim/sim/dataset/synthetic.hpp"
-#include "splitmix.hpp"
+#include "lfsim/core/splitmix.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,6 @@
 
 namespace lfsim::sim::dataset {
 namespace {
-
-double unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
 std::uint8_t clamp_u8(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
 
@@ -26,7 +24,7 @@ SyntheticSampleSource::SyntheticSampleSource(SyntheticSourceConfig config, std::
 
 Sample SyntheticSampleSource::make(std::uint64_t index) {
   const int w = config_.width, h = config_.height;
-  const std::uint64_t key = mix(seed_ ^ mix(index + 0x5eedULL));
+  const std::uint64_t key = splitmix64(seed_ ^ splitmix64(index + 0x5eedULL));
   Sample s;
   s.index = index;
   s.image.create(h, w, CV_8UC3);
@@ -42,7 +40,7 @@ Sample SyntheticSampleSource::make(std::uint64_t index) {
       const int base[3] = {40 + 160 * x / w, 40 + 160 * y / h, 120};
       for (int c = 0; c < 3; ++c) {
         if (left == 0) {
-          bits = mix(counter++);
+          bits = splitmix64(counter++);
           left = 8;
         }
         const int n = a == 0 ? 0 : static_cast<int>((bits & 0xff) % span) - a;
@@ -59,9 +57,9 @@ Sample SyntheticSampleSource::make(std::uint64_t index) {
                        index % config_.negative_every != config_.negative_every - 1;
   // Block size from 1/40 to 1/12 of the short side (12..40 px at 640x480).
   const double side = std::min(w, h);
-  const double b = side / 40.0 + (side / 12.0 - side / 40.0) * unit(mix(key + 1));
-  double cu = b + (w - 1 - 2 * b) * unit(mix(key + 2));
-  double cv = b + (h - 1 - 2 * b) * unit(mix(key + 3));
+  const double b = side / 40.0 + (side / 12.0 - side / 40.0) * unit_interval(splitmix64(key + 1));
+  double cu = b + (w - 1 - 2 * b) * unit_interval(splitmix64(key + 2));
+  double cv = b + (h - 1 - 2 * b) * unit_interval(splitmix64(key + 3));
   if (!visible) cu = -4.0 * b;  // out of view to the left: a negative sample
   if (visible) {
     const cv::Vec3b green(30, 200, 30), red(30, 30, 200);
@@ -77,7 +75,7 @@ Sample SyntheticSampleSource::make(std::uint64_t index) {
   }
 
   const double fx = 554.2562584220407, fy = fx, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
-  const double depth = 0.5 + 3.0 * unit(mix(key + 4));  // m, along the optical axis
+  const double depth = 0.5 + 3.0 * unit_interval(splitmix64(key + 4));  // m, along the optical axis
   const double xc = (cu - cx) / fx * depth, yc = (cv - cy) / fy * depth;
 
   nlohmann::json grid = nlohmann::json::array();

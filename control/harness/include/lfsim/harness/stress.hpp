@@ -3,6 +3,7 @@
 // distance and angle, running every detector on the same images at each cell.
 #pragma once
 
+#include "lfsim/sim/render/render_config.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <nlohmann/json.hpp>
@@ -13,14 +14,72 @@
 
 namespace lfsim::harness {
 
-struct StressOptions {
-  bool quick = false;           // a small grid (under a minute at 640x480)
-  int samples = 0;              // positives per cell; 0 = 6 quick, 16 full
-  int negatives = 0;            // identifier-free images per cell; 0 = 3 quick, 6 full
-  std::vector<std::string> detectors{"paper", "refined", "opencv"};
-  double correct_px = 1.0;      // px, a detection within this of the true centre is correct
-  double envelope_rate = 0.99;  // a cell is inside a detector's envelope at this correct rate
+// The values each sweep visits (docs/stress.md). An empty axis takes the quick or the full
+// grid's values (StressGrid::quick(), StressGrid::full()), chosen by StressOptions::quick.
+struct StressGrid {
+  // White-balance green gain, x of the fixed white balance (1 = no cast); the rows of the
+  // cast x illumination sweep. Range (0, 100]; typ. 0.5 .. 3.2.
+  std::vector<double> casts;
+  // Illumination, x of the scene's exposure; the columns of the cast x illumination
+  // sweep. Range (0, 100]; typ. 0.05 .. 8.
+  std::vector<double> illuminations;
+  // Colour temperature of every light, K, against the fixed white balance. The scene's own
+  // light temperature is always added (the envelope is measured around it), and the axis
+  // is sorted. Range [1667, 25000] (the black-body fit's); typ. 2200 .. 14000.
+  std::vector<double> temperatures;
+  // Read noise, e- rms (full well 6000 e- by default). The scene's own read noise is
+  // always the first value (the envelope starts there). Range [0, 10000]; typ. 10 .. 160.
+  std::vector<double> noises;
+  // Horizontal motion blur over the exposure, px. Range [0, 200]; typ. 0 .. 20; the first
+  // value is the nominal one (typ. 0).
+  std::vector<double> blurs;
+  // JPEG quality, 100 = no JPEG; whole numbers. Range [1, 100]; typ. 100 .. 15; the first
+  // value is the nominal one (typ. 100).
+  std::vector<double> jpegs;
+  // Distance of the identifier ahead of the follower's front, m. Range (0, 20]; typ.
+  // 0.35 .. 4.
+  std::vector<double> distances;
+  // Plate angle to the camera, deg (each sample turned left or right at random). Range
+  // [0, 89]; typ. 0 .. 70; the first value is the nominal one (typ. 0).
+  std::vector<double> angles;
+
+  static StressGrid quick();  // the small grid (under a minute at 640x480)
+  static StressGrid full();
 };
+
+struct StressOptions {
+  bool quick = false;           // a small grid (under a minute at 640x480): StressGrid::quick()
+  StressGrid grid;              // axes to sweep; empty ones from the quick or full grid
+  int samples = 0;              // positives per cell, [1, 10000]; 0 = 6 quick, 16 full
+  int negatives = 0;            // identifier-free images per cell, [1, 10000]; 0 = 3 quick, 6 full
+  std::vector<std::string> detectors{"paper", "refined", "opencv"};
+  double correct_px = 1.0;      // px, (0, 100]: a detection within this of the true centre is correct
+  double envelope_rate = 0.99;  // (0, 1]: a cell is inside a detector's envelope at this correct rate
+  // Clutter added to every image, each `position` in the follower frame F (x to the right of
+  // the follower's front, y ahead of it, z up; m) rather than in W, placed beyond the
+  // farthest sample so that it never hides the identifier. Typ.: default_distractors().
+  std::vector<sim::Distractor> distractors = default_distractors();
+
+  // A red box, a green box, and a red|green pair of plates that is not a 2x2 checker:
+  // what a colour detector must reject, 2.3 to 2.6 m ahead.
+  static std::vector<sim::Distractor> default_distractors();
+
+  // The grid with every empty axis filled from the quick or full grid (without the scene's
+  // own temperature and read noise, which run_stress adds).
+  StressGrid resolved_grid() const;
+  int resolved_samples() const { return samples > 0 ? samples : (quick ? 6 : 16); }
+  int resolved_negatives() const { return negatives > 0 ? negatives : (quick ? 3 : 6); }
+};
+
+// Throws std::invalid_argument with one line naming the first bad option (its key, as in a
+// grid file and, with "--", on the command line) and the allowed range.
+void validate(const StressOptions& options);
+
+// Reads a grid file (YAML or JSON: a map with any of the keys quick, samples, negatives,
+// correct_px, envelope_rate, detectors, casts, illuminations, temperatures, noises, blurs,
+// jpegs, distances, angles; docs/stress.md) onto `options`. An unknown key or a bad value
+// throws std::invalid_argument naming the file, line and key.
+void load_stress_grid(const std::string& path, StressOptions& options);
 
 // One (sweep cell, detector) result.
 struct StressCell {
@@ -48,11 +107,21 @@ struct StressResult {
 };
 
 // Runs the sweeps on `scene`'s camera, lighting and identifier. Deterministic for a
-// given scene (its seed) and options.
+// given scene (its seed) and options. Bad options throw std::invalid_argument (validate).
 StressResult run_stress(const sim::Scene& scene, const StressOptions& options);
 
 // The cells of one sweep and detector, in axis order.
 std::vector<const StressCell*> cells_of(const StressResult& r, const std::string& sweep,
                                         const std::string& detector);
+
+// results.csv (docs/stress.md): a header row, then one row per cell in run order; numbers as
+// format_double, NaN as an empty field.
+std::string stress_results_csv(const StressResult& r);
+
+// summary.json: r.summary plus `_grid` (quick, resolution, seconds, criteria).
+nlohmann::json stress_summary(const StressResult& r, const StressOptions& o, double seconds);
+
+// report.md: every detector's envelope as a table and in words.
+std::string stress_report(const StressResult& r, const StressOptions& o, double seconds);
 
 }  // namespace lfsim::harness

@@ -1,0 +1,193 @@
+// StressOptions: the quick and full grids, their limits, and grid files (docs/stress.md).
+#include "lfsim/harness/stress.hpp"
+#include "lfsim/core/format.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace lfsim::harness {
+namespace {
+
+// One option's allowed range; `lo_open` excludes lo itself.
+struct Limits {
+  const char* key;
+  double lo;
+  bool lo_open;
+  double hi;
+  bool whole = false;  // whole numbers only
+};
+
+constexpr Limits kCasts{"casts", 0.0, true, 100.0};
+constexpr Limits kIlluminations{"illuminations", 0.0, true, 100.0};
+constexpr Limits kTemperatures{"temperatures", 1667.0, false, 25000.0};
+constexpr Limits kNoises{"noises", 0.0, false, 10000.0};
+constexpr Limits kBlurs{"blurs", 0.0, false, 200.0};
+constexpr Limits kJpegs{"jpegs", 1.0, false, 100.0, true};
+constexpr Limits kDistances{"distances", 0.0, true, 20.0};
+constexpr Limits kAngles{"angles", 0.0, false, 89.0};
+constexpr Limits kSamples{"samples", 0.0, false, 10000.0, true};
+constexpr Limits kNegatives{"negatives", 0.0, false, 10000.0, true};
+constexpr Limits kCorrectPx{"correct_px", 0.0, true, 100.0};
+constexpr Limits kEnvelopeRate{"envelope_rate", 0.0, true, 1.0};
+
+std::string range_of(const Limits& l) {
+  return std::string(l.lo_open ? "(" : "[") + format_double(l.lo) + ", " + format_double(l.hi) + "]" + (l.whole ? " (whole numbers)" : "");
+}
+
+// "" when `x` is allowed, else why not.
+std::string problem(const Limits& l, double x) {
+  const bool ok = std::isfinite(x) && (l.lo_open ? x > l.lo : x >= l.lo) && x <= l.hi && (!l.whole || x == std::floor(x));
+  return ok ? "" : std::string(l.key) + ": " + format_double(x) + " is outside the allowed range " + range_of(l);
+}
+
+void check(const Limits& l, double x) {
+  if (const std::string p = problem(l, x); !p.empty()) throw std::invalid_argument("stress option " + p);
+}
+
+void check_axis(const Limits& l, const std::vector<double>& axis) {
+  for (double x : axis) check(l, x);
+}
+
+}  // namespace
+
+StressGrid StressGrid::quick() {
+  StressGrid g;
+  g.casts = {0.7, 1.0, 1.6, 2.5};
+  g.illuminations = {0.05, 0.2, 1.0, 3.0, 8.0};
+  g.temperatures = {2700, 4000, 8000};
+  g.noises = {30, 100};
+  g.blurs = {0, 4, 12};
+  g.jpegs = {100, 50, 20};
+  g.distances = {0.4, 1.0, 2.0, 3.0};
+  g.angles = {0, 30, 60};
+  return g;
+}
+
+StressGrid StressGrid::full() {
+  StressGrid g;
+  g.casts = {0.5, 0.7, 0.85, 1.0, 1.25, 1.6, 2.0, 2.5, 3.2};
+  g.illuminations = {0.05, 0.1, 0.2, 0.35, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0};
+  g.temperatures = {2200, 2700, 3200, 4000, 4700, 6500, 8000, 10000, 14000};
+  g.noises = {10, 20, 40, 80, 160};
+  g.blurs = {0, 2, 4, 8, 12, 20};
+  g.jpegs = {100, 90, 75, 50, 30, 15};
+  g.distances = {0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0};
+  g.angles = {0, 15, 30, 45, 60, 70};
+  return g;
+}
+
+std::vector<sim::Distractor> StressOptions::default_distractors() {
+  const std::array<double, 3> red{0.75, 0.06, 0.05}, green{0.06, 0.6, 0.08};
+  return {{"box", {-0.7, 2.3, 0.08}, {0.16, 0.16, 0.16}, red},
+          {"box", {0.75, 2.4, 0.08}, {0.16, 0.16, 0.16}, green},
+          {"plate", {0.15, 2.6, 0.15}, {0.1, 0.01, 0.1}, red},
+          {"plate", {0.25, 2.6, 0.15}, {0.1, 0.01, 0.1}, green}};
+}
+
+StressGrid StressOptions::resolved_grid() const {
+  const StressGrid d = quick ? StressGrid::quick() : StressGrid::full();
+  StressGrid g = grid;
+  for (auto [axis, fallback] : {std::pair{&g.casts, &d.casts}, {&g.illuminations, &d.illuminations},
+                                {&g.temperatures, &d.temperatures}, {&g.noises, &d.noises}, {&g.blurs, &d.blurs},
+                                {&g.jpegs, &d.jpegs}, {&g.distances, &d.distances}, {&g.angles, &d.angles}})
+    if (axis->empty()) *axis = *fallback;
+  return g;
+}
+
+void validate(const StressOptions& o) {
+  if (o.detectors.empty()) throw std::invalid_argument("stress option detectors: none given; allowed paper, refined, opencv");
+  for (const std::string& d : o.detectors)
+    if (d != "paper" && d != "refined" && d != "opencv")
+      throw std::invalid_argument("stress option detectors: '" + d + "' is not one of paper, refined, opencv");
+  check(kSamples, o.samples);
+  check(kNegatives, o.negatives);
+  check(kCorrectPx, o.correct_px);
+  check(kEnvelopeRate, o.envelope_rate);
+  const StressGrid& g = o.grid;
+  check_axis(kCasts, g.casts);
+  check_axis(kIlluminations, g.illuminations);
+  check_axis(kTemperatures, g.temperatures);
+  check_axis(kNoises, g.noises);
+  check_axis(kBlurs, g.blurs);
+  check_axis(kJpegs, g.jpegs);
+  check_axis(kDistances, g.distances);
+  check_axis(kAngles, g.angles);
+  for (const sim::Distractor& d : o.distractors)
+    if (d.shape != "box" && d.shape != "sphere" && d.shape != "plate")
+      throw std::invalid_argument("stress option distractors: shape '" + d.shape + "' is not one of box, sphere, plate");
+}
+
+void load_stress_grid(const std::string& path, StressOptions& o) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw std::invalid_argument(path + ": cannot be read");
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (!root.IsMap()) throw std::invalid_argument(path + ": a grid file is a map of option keys (docs/stress.md)");
+  auto where = [&](const YAML::Node& n) { return path + ":" + std::to_string(n.Mark().line + 1) + ": "; };
+  auto number = [&](const YAML::Node& n, const Limits& l) {
+    double x = 0;
+    try {
+      x = n.as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::invalid_argument(where(n) + l.key + ": expected a number in " + range_of(l));
+    }
+    if (const std::string p = problem(l, x); !p.empty()) throw std::invalid_argument(where(n) + p);
+    return x;
+  };
+  auto axis = [&](const YAML::Node& n, const Limits& l) {
+    if (!n.IsSequence() || n.size() == 0)
+      throw std::invalid_argument(where(n) + l.key + ": expected a non-empty list of numbers in " + range_of(l));
+    std::vector<double> v;
+    for (const YAML::Node& x : n) v.push_back(number(x, l));
+    return v;
+  };
+  const std::pair<const Limits*, std::vector<double>*> axes[] = {
+      {&kCasts, &o.grid.casts},   {&kIlluminations, &o.grid.illuminations}, {&kTemperatures, &o.grid.temperatures},
+      {&kNoises, &o.grid.noises}, {&kBlurs, &o.grid.blurs},                 {&kJpegs, &o.grid.jpegs},
+      {&kDistances, &o.grid.distances}, {&kAngles, &o.grid.angles}};
+  for (const auto& entry : root) {
+    const std::string key = entry.first.as<std::string>();
+    const YAML::Node& value = entry.second;
+    bool known = false;
+    for (const auto& [limits, target] : axes)
+      if (key == limits->key) *target = axis(value, *limits), known = true;
+    if (known) continue;
+    if (key == "quick") {
+      try {
+        o.quick = value.as<bool>();
+      } catch (const YAML::Exception&) {
+        throw std::invalid_argument(where(value) + "quick: expected true or false");
+      }
+    } else if (key == kSamples.key) {
+      o.samples = static_cast<int>(number(value, kSamples));
+    } else if (key == kNegatives.key) {
+      o.negatives = static_cast<int>(number(value, kNegatives));
+    } else if (key == kCorrectPx.key) {
+      o.correct_px = number(value, kCorrectPx);
+    } else if (key == kEnvelopeRate.key) {
+      o.envelope_rate = number(value, kEnvelopeRate);
+    } else if (key == "detectors") {
+      if (!value.IsSequence() || value.size() == 0)
+        throw std::invalid_argument(where(value) + "detectors: expected a non-empty list of paper, refined, opencv");
+      o.detectors.clear();
+      for (const YAML::Node& d : value) o.detectors.push_back(d.as<std::string>());
+      try {
+        validate(o);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(where(value) + e.what());
+      }
+    } else {
+      throw std::invalid_argument(where(entry.first) + "unknown key '" + key +
+                                  "'; allowed quick, samples, negatives, correct_px, envelope_rate, detectors, casts, "
+                                  "illuminations, temperatures, noises, blurs, jpegs, distances, angles");
+    }
+  }
+}
+
+}  // namespace lfsim::harness
