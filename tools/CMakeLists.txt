@@ -2,7 +2,7 @@
 # registering itself through tools/lfsim/command.hpp.
 file(GLOB LFSIM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lfsim/*.cpp)
 add_executable(lfsim ${LFSIM_CLI_SOURCES})
-target_link_libraries(lfsim PRIVATE lfsim::harness lfsim::dataset lfsim_options
+target_link_libraries(lfsim PRIVATE lfsim::harness lfsim::dataset lfsim::io lfsim_options
                       CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(lfsim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
 

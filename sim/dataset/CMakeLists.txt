@@ -8,5 +8,5 @@ target_include_directories(lfsim_dataset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_dataset
   PUBLIC lfsim::sim Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB Threads::Threads)
+  PRIVATE lfsim_options lfsim::io PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB Threads::Threads)
 target_compile_definitions(lfsim_dataset PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")

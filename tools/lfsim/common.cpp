@@ -1,6 +1,7 @@
 #include "common.hpp"
 
 #include "command.hpp"
+#include "lfsim/io/atomic_file.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -29,23 +30,10 @@ sim::Scene load_scene(const SceneArgs& args) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& bytes) {
-  const std::filesystem::path target(path);
-  const std::filesystem::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw WorkFailed(path + ": cannot write");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw WorkFailed(path + ": cannot write: " + ec.message());
+  try {
+    io::write_file_atomic(path, bytes);
+  } catch (const std::system_error& e) {
+    throw WorkFailed(path + ": cannot write: " + e.code().message());
   }
 }
 

@@ -1,11 +1,8 @@
 #include "lfsim/vision/calibration_file.hpp"
+#include "lfsim/io/atomic_file.hpp"
 
 #include <Eigen/LU>
 #include <nlohmann/json.hpp>
-
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <charconv>
@@ -16,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 namespace lfsim::vision {
 namespace {
@@ -132,32 +130,10 @@ std::string calibration_to_json(const CalibrationFile& f) {
 
 void save_calibration(const std::string& path, const CalibrationFile& file) {
   const std::string text = calibration_to_json(file);
-  // A temporary file in the same directory, so that rename() is atomic on POSIX.
-  const std::filesystem::path target(path);
-  const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
-  std::string tmpl = (dir / ("." + target.filename().string() + ".XXXXXX")).string();
-  const int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) bad(path, std::string("cannot write: ") + std::strerror(errno));
-  std::size_t done = 0;
-  bool ok = true;
-  while (done < text.size()) {
-    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      ok = false;
-      break;
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  const int saved_errno = errno;
-  ok = ok && ::fsync(fd) == 0;
-  ok = (::close(fd) == 0) && ok;
-  // mkstemp creates the file 0600; a calibration file is ordinary data.
-  ok = ok && ::chmod(tmpl.c_str(), 0644) == 0;
-  if (!ok || std::rename(tmpl.c_str(), path.c_str()) != 0) {
-    const int e = ok ? errno : saved_errno;
-    std::remove(tmpl.c_str());
-    bad(path, std::string("cannot write: ") + std::strerror(e));
+  try {
+    io::write_file_atomic(path, text, {.tmp = {}, .fsync = true});
+  } catch (const std::system_error& e) {
+    bad(path, "cannot write: " + e.code().message());
   }
 }
 

@@ -1,43 +1,10 @@
 #include "fs_util.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <fstream>
 #include <system_error>
 
 namespace lfsim::sim::dataset::detail {
-
-void write_file(const std::filesystem::path& path, const void* data, std::size_t size, bool fsync_file) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot create " + path.string());
-  const auto* p = static_cast<const char*>(data);
-  std::size_t left = size;
-  while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int e = errno;
-      ::close(fd);
-      throw std::system_error(e, std::generic_category(), "cannot write " + path.string());
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (fsync_file && ::fsync(fd) != 0) {
-    const int e = errno;
-    ::close(fd);
-    throw std::system_error(e, std::generic_category(), "cannot fsync " + path.string());
-  }
-  if (::close(fd) != 0) throw std::system_error(errno, std::generic_category(), "cannot close " + path.string());
-}
-
-void write_file_atomic(const std::filesystem::path& path, const std::filesystem::path& tmp,
-                       const void* data, std::size_t size, bool fsync_file) {
-  write_file(tmp, data, size, fsync_file);
-  std::filesystem::rename(tmp, path);
-}
 
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -1,5 +1,5 @@
-// File helpers for crash-safe dataset output: a file appears under its final name only
-// once complete (write to NAME.tmp, optionally fsync, rename, which POSIX makes atomic).
+// File helpers for dataset output. Writing goes through lfsim::io's crash-safe writer
+// (lfsim/io/atomic_file.hpp): NAME.tmp, optionally fsync, rename.
 #pragma once
 
 #include <cstdint>
@@ -10,10 +10,6 @@
 
 namespace lfsim::sim::dataset::detail {
 
-void write_file(const std::filesystem::path& path, const void* data, std::size_t size, bool fsync_file);
-// Writes `tmp`, then renames it to `path`.
-void write_file_atomic(const std::filesystem::path& path, const std::filesystem::path& tmp,
-                       const void* data, std::size_t size, bool fsync_file);
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path);
 
 // The index of a sample file name "%09d.EXT" (EXT given without the dot); nullopt otherwise.

@@ -1,6 +1,7 @@
 #include "lfsim/sim/dataset/writer.hpp"
 
 #include "fs_util.hpp"
+#include "lfsim/io/atomic_file.hpp"
 #include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/tar.hpp"
@@ -24,6 +25,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+// The bytes of a string or a byte vector, for lfsim::io.
+template <class Bytes>
+std::string_view as_bytes(const Bytes& b) {
+  return {reinterpret_cast<const char*>(b.data()), b.size()};
+}
 
 constexpr std::uint64_t kMaxCount = 1'000'000'000;  // keys are 9 digits
 
@@ -72,7 +79,7 @@ std::optional<json> read_manifest(const fs::path& dir) {
 
 void write_json_atomic(const fs::path& path, const json& j, const std::string& tmp_tag, bool fsync_file) {
   const std::string text = j.dump(1) + "\n";
-  detail::write_file_atomic(path, path.string() + "." + tmp_tag + ".tmp", text.data(), text.size(), fsync_file);
+  io::write_file_atomic(path, as_bytes(text), {path.string() + "." + tmp_tag + ".tmp", fsync_file});
 }
 
 bool mine(std::uint64_t unit, const RunShard& shard) { return unit % shard.count == shard.index; }
@@ -106,13 +113,13 @@ class FolderWriter final : public DatasetWriter {
     const std::string key = sample_key(s.index);
     const fs::path image = c_.out_dir / "images" / (key + "." + ext_);
     const fs::path label = c_.out_dir / "labels" / (key + ".json");
-    detail::write_file_atomic(image, image.string() + ".tmp", s.image.data(), s.image.size(), c_.fsync);
+    io::write_file_atomic(image, as_bytes(s.image), {image.string() + ".tmp", c_.fsync});
     // The label file is written last: a sample is complete when both files exist.
     if (written_++ == hooks_.abandon_after) {
-      detail::write_file(label.string() + ".tmp", s.labels.data(), s.labels.size() / 2, false);
+      io::write_file(label.string() + ".tmp", s.labels.data(), s.labels.size() / 2, false);
       throw RunAbandoned("run abandoned at sample " + std::to_string(s.index) + " (test hook)");
     }
-    detail::write_file_atomic(label, label.string() + ".tmp", s.labels.data(), s.labels.size(), c_.fsync);
+    io::write_file_atomic(label, as_bytes(s.labels), {label.string() + ".tmp", c_.fsync});
   }
 
   void finish() override {
@@ -138,7 +145,7 @@ class FolderWriter final : public DatasetWriter {
     const std::string tag = std::to_string(c_.shard.index);
     if (c_.format == DatasetFormat::folder) {
       const fs::path p = c_.out_dir / "index.jsonl";
-      detail::write_file_atomic(p, p.string() + "." + tag + ".tmp", index_text.data(), index_text.size(), c_.fsync);
+      io::write_file_atomic(p, as_bytes(index_text), {p.string() + "." + tag + ".tmp", c_.fsync});
     } else {
       write_json_atomic(c_.out_dir / "annotations.json", build_coco(samples), tag, c_.fsync);
     }
