@@ -1,10 +1,12 @@
 #include "lfsim/control/metrics.hpp"
 #include "lfsim/core/angles.hpp"
+#include "lfsim/core/format.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace lfsim::control {
 namespace {
@@ -101,6 +103,24 @@ nlohmann::json to_json(const Metrics& m) {
       {"leader_lost", m.leader_lost},
       {"false_detections", m.false_detections},
   };
+}
+
+std::string frames_csv(const std::vector<FrameRecord>& frames) {
+  auto number = [](double x) { return std::isfinite(x) ? format_double(x) : std::string(); };
+  std::ostringstream out;
+  out << "t,true_x,true_y,meas_x,meas_y,det_u,det_v,true_u,true_v,found,cmd_v,cmd_omega,"
+         "est_x,est_y,visible,controller_state,leader_x,leader_y,leader_theta,follower_x,"
+         "follower_y,follower_theta\n";
+  for (const FrameRecord& f : frames) {
+    for (double x : {f.t, f.true_x, f.true_y, f.meas_x, f.meas_y, f.det_u, f.det_v, f.true_u, f.true_v})
+      out << number(x) << ',';
+    out << (f.found ? 1 : 0) << ',' << number(f.cmd_v) << ',' << number(f.cmd_omega) << ',' << number(f.est_x)
+        << ',' << number(f.est_y) << ',' << (f.visible ? 1 : 0) << ',' << f.controller_state;
+    for (double x : {f.leader.x, f.leader.y, f.leader.theta, f.follower.x, f.follower.y, f.follower.theta})
+      out << ',' << number(x);
+    out << '\n';
+  }
+  return out.str();
 }
 
 }  // namespace lfsim::control

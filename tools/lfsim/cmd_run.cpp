@@ -17,7 +17,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 namespace lfsim::cli {
 namespace {
@@ -25,26 +24,6 @@ namespace {
 const cv::Scalar kLeaderColour{40, 40, 220};    // B, G, R
 const cv::Scalar kFollowerColour{200, 110, 30};
 const cv::Scalar kMeasuredColour{40, 160, 40};
-
-std::string csv_number(double x) { return std::isfinite(x) ? format_double(x) : ""; }
-
-std::string frames_csv(const std::vector<control::FrameRecord>& frames) {
-  std::ostringstream out;
-  out << "t,true_x,true_y,meas_x,meas_y,det_u,det_v,true_u,true_v,found,cmd_v,cmd_omega,"
-         "est_x,est_y,visible,controller_state,leader_x,leader_y,leader_theta,follower_x,"
-         "follower_y,follower_theta\n";
-  for (const control::FrameRecord& f : frames) {
-    for (double x : {f.t, f.true_x, f.true_y, f.meas_x, f.meas_y, f.det_u, f.det_v, f.true_u, f.true_v})
-      out << csv_number(x) << ',';
-    out << (f.found ? 1 : 0) << ',' << csv_number(f.cmd_v) << ',' << csv_number(f.cmd_omega) << ','
-        << csv_number(f.est_x) << ',' << csv_number(f.est_y) << ',' << (f.visible ? 1 : 0) << ','
-        << f.controller_state;
-    for (double x : {f.leader.x, f.leader.y, f.leader.theta, f.follower.x, f.follower.y, f.follower.theta})
-      out << ',' << csv_number(x);
-    out << '\n';
-  }
-  return out.str();
-}
 
 cv::Mat trajectory_plot(const std::vector<control::FrameRecord>& frames) {
   Series leader{"leader (true)", {}, {}, kLeaderColour};
@@ -184,7 +163,7 @@ int run(const RunArgs& a) {
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
 
-  write_file_atomic((dir / "frames.csv").string(), frames_csv(result.frames));
+  write_file_atomic((dir / "frames.csv").string(), control::frames_csv(result.frames));
   write_image_atomic((dir / "trajectory.png").string(), trajectory_plot(result.frames));
   write_image_atomic((dir / "errors.png").string(), error_plot(result.frames, scene.controller.desired_range_m));
   if (a.video) {

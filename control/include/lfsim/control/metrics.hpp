@@ -63,4 +63,8 @@ Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOpt
 
 nlohmann::json to_json(const Metrics& m);
 
+// frames.csv (docs/running.md): the header row, then one row per frame. Numbers as
+// format_double, NaN as an empty field, flags as 0 or 1.
+std::string frames_csv(const std::vector<FrameRecord>& frames);
+
 }  // namespace lfsim::control
