@@ -5,6 +5,7 @@
 // thread, in any run shard. What is drawn and how: docs/datasets.md, "Randomisation".
 //
 #include "lfsim/sim/dataset/source.hpp"
+#include "lfsim/core/angles.hpp"
 #include "lfsim/core/splitmix.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
@@ -39,8 +40,6 @@ class Draw {
   std::uint64_t key_;
   std::uint64_t counter_ = 0;
 };
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Out-of-view negatives: the bearing lies beyond half the field of view by this margin
 // (the identifier is up to ~10 deg wide at the nearest range), and at least kMinDeg.
@@ -103,7 +102,8 @@ class SceneSampleSource final : public SampleSource {
                                           ? 5500.0
                                           : scene_.lighting.lights.front().colour_temperature_k);
     const Intrinsics& in = renderer_.intrinsics();
-    const double half_hfov_deg = std::atan(0.5 * in.width / in.fx) / kDeg;
+    // Divided by one degree rather than degrees(): the same bits as the datasets made so far.
+    const double half_hfov_deg = std::atan(0.5 * in.width / in.fx) / radians(1.0);
     out_of_view_min_deg_ = std::max(kOutOfViewMinDeg, half_hfov_deg + kOutOfViewMarginDeg);
     for (const std::string& p : r_.camera_presets) presets_.push_back(cmos_preset(p));
   }
@@ -123,10 +123,10 @@ class SceneSampleSource final : public SampleSource {
                                : d.uniform(-r_.bearing_max_deg, r_.bearing_max_deg);
     const double yaw = d.uniform(-r_.yaw_max_deg, r_.yaw_max_deg);
     const Pose2 f = scene_.follower.start;
-    const Eigen::Vector2d p_follower(-range * std::sin(bearing * kDeg), range * std::cos(bearing * kDeg));
+    const Eigen::Vector2d p_follower(-range * std::sin(radians(bearing)), range * std::cos(radians(bearing)));
     const Eigen::Vector2d id_world = follower_to_world(f, half_length(scene_.follower), p_follower);
     Pose2 leader;
-    leader.theta = f.theta + yaw * kDeg;
+    leader.theta = f.theta + radians(yaw);
     const double c = std::cos(leader.theta), sn = std::sin(leader.theta);
     leader.x = id_world.x() - (c * id_offset_.x() - sn * id_offset_.y());
     leader.y = id_world.y() - (sn * id_offset_.x() + c * id_offset_.y());
@@ -252,7 +252,7 @@ class SceneSampleSource final : public SampleSource {
       const double footprint_radius = 0.5 * std::hypot(dist.size[0], dist.size[1]);
       for (int attempt = 0; attempt < kPlacementTries; ++attempt) {
         const double range = d.uniform(dr.range_m);
-        const double bearing = d.uniform(-dr.bearing_max_deg, dr.bearing_max_deg) * kDeg;
+        const double bearing = radians(d.uniform(-dr.bearing_max_deg, dr.bearing_max_deg));
         const Eigen::Vector2d p_follower(-range * std::sin(bearing), range * std::cos(bearing));
         const Eigen::Vector2d p = follower_to_world(f, half_length(scene_.follower), p_follower);
         const Eigen::Vector2d leader_xy(leader.x, leader.y);
