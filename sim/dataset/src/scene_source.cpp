@@ -5,7 +5,8 @@
 // thread, in any run shard. What is drawn and how: docs/datasets.md, "Randomisation".
 //
 #include "lfsim/sim/dataset/source.hpp"
-#include "splitmix.hpp"
+#include "lfsim/core/angles.hpp"
+#include "lfsim/core/splitmix.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
@@ -20,12 +21,12 @@
 namespace lfsim::sim::dataset {
 namespace {
 
-// Stream k of sample i is mix(key(seed, i) + k) (splitmix.hpp). The draws of a sample
+// Stream k of sample i is splitmix64(key(seed, i) + k) (lfsim/core/splitmix.hpp). The draws of a sample
 // come in a fixed order; ranges the scene leaves at their defaults consume the same
 // draws as before scenes could declare them, so such datasets keep their images.
 class Draw {
  public:
-  Draw(std::uint64_t seed, std::uint64_t index) : key_(mix(seed ^ mix(index ^ 0xda7a5e7ULL))) {}
+  Draw(std::uint64_t seed, std::uint64_t index) : key_(splitmix64(seed ^ splitmix64(index ^ 0xda7a5e7ULL))) {}
   double uniform(double lo, double hi) { return lo + (hi - lo) * unit(); }
   double uniform(const std::array<double, 2>& r) { return uniform(r[0], r[1]); }
   bool chance(double p) { return unit() < p; }
@@ -35,12 +36,10 @@ class Draw {
   }
 
  private:
-  double unit() { return static_cast<double>(mix(key_ + counter_++) >> 11) * 0x1.0p-53; }
+  double unit() { return unit_interval(splitmix64(key_ + counter_++)); }
   std::uint64_t key_;
   std::uint64_t counter_ = 0;
 };
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Out-of-view negatives: the bearing lies beyond half the field of view by this margin
 // (the identifier is up to ~10 deg wide at the nearest range), and at least kMinDeg.
@@ -103,7 +102,8 @@ class SceneSampleSource final : public SampleSource {
                                           ? 5500.0
                                           : scene_.lighting.lights.front().colour_temperature_k);
     const Intrinsics& in = renderer_.intrinsics();
-    const double half_hfov_deg = std::atan(0.5 * in.width / in.fx) / kDeg;
+    // Divided by one degree rather than degrees(): the same bits as the datasets made so far.
+    const double half_hfov_deg = std::atan(0.5 * in.width / in.fx) / radians(1.0);
     out_of_view_min_deg_ = std::max(kOutOfViewMinDeg, half_hfov_deg + kOutOfViewMarginDeg);
     for (const std::string& p : r_.camera_presets) presets_.push_back(cmos_preset(p));
   }
@@ -123,10 +123,10 @@ class SceneSampleSource final : public SampleSource {
                                : d.uniform(-r_.bearing_max_deg, r_.bearing_max_deg);
     const double yaw = d.uniform(-r_.yaw_max_deg, r_.yaw_max_deg);
     const Pose2 f = scene_.follower.start;
-    const Eigen::Vector2d p_follower(-range * std::sin(bearing * kDeg), range * std::cos(bearing * kDeg));
+    const Eigen::Vector2d p_follower(-range * std::sin(radians(bearing)), range * std::cos(radians(bearing)));
     const Eigen::Vector2d id_world = follower_to_world(f, half_length(scene_.follower), p_follower);
     Pose2 leader;
-    leader.theta = f.theta + yaw * kDeg;
+    leader.theta = f.theta + radians(yaw);
     const double c = std::cos(leader.theta), sn = std::sin(leader.theta);
     leader.x = id_world.x() - (c * id_offset_.x() - sn * id_offset_.y());
     leader.y = id_world.y() - (sn * id_offset_.x() + c * id_offset_.y());
@@ -157,7 +157,7 @@ class SceneSampleSource final : public SampleSource {
 
     const RenderOutput& out = renderer_.render(RenderState{0.0, leader, f});
     cv::multiply(out.radiance, cv::Scalar(k.x(), k.y(), k.z()), radiance_);
-    CmosCamera camera(cmos, mix(seed_ ^ 0xca3e7aULL));
+    CmosCamera camera(cmos, splitmix64(seed_ ^ 0xca3e7aULL));
     Sample sample;
     sample.index = index;
     sample.image = camera.capture(radiance_, 0.0, index);
@@ -252,7 +252,7 @@ class SceneSampleSource final : public SampleSource {
       const double footprint_radius = 0.5 * std::hypot(dist.size[0], dist.size[1]);
       for (int attempt = 0; attempt < kPlacementTries; ++attempt) {
         const double range = d.uniform(dr.range_m);
-        const double bearing = d.uniform(-dr.bearing_max_deg, dr.bearing_max_deg) * kDeg;
+        const double bearing = radians(d.uniform(-dr.bearing_max_deg, dr.bearing_max_deg));
         const Eigen::Vector2d p_follower(-range * std::sin(bearing), range * std::cos(bearing));
         const Eigen::Vector2d p = follower_to_world(f, half_length(scene_.follower), p_follower);
         const Eigen::Vector2d leader_xy(leader.x, leader.y);
