@@ -86,7 +86,7 @@ function(lfsim_forbid_dependencies target)
   endforeach()
 endfunction()
 
-add_subdirectory(io)       # crash-safe file output
+add_subdirectory(control/io)  # crash-safe file output
 add_subdirectory(vision)
 add_subdirectory(control)  # core, control and harness
 add_subdirectory(sim)      # sim and dataset
