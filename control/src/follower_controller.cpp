@@ -21,13 +21,6 @@ constexpr double kMinSwingRadPerS = 0.1;
 // reaching it: extrapolated this far (s) from the last update, it is beyond the edge.
 constexpr double kExitHorizonS = 0.25;
 
-void require(bool ok, const std::string& key, double value, const std::string& allowed) {
-  if (!ok) {
-    throw std::invalid_argument("controller." + key + " = " + std::to_string(value) + " (allowed " +
-                                allowed + ")");
-  }
-}
-
 }  // namespace
 
 const char* to_string(FollowState state) {
@@ -44,42 +37,7 @@ const char* to_string(FollowState state) {
   return "?";
 }
 
-void validate(const ControllerConfig& c) {
-  auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
-  auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
-  require(pos(c.desired_range_m), "desired_range_m", c.desired_range_m, "> 0 m");
-  require(std::isfinite(c.desired_bearing_deg) && std::abs(c.desired_bearing_deg) < 90.0,
-          "desired_bearing_deg", c.desired_bearing_deg, "in (-90, 90) deg");
-  require(pos(c.rate_hz), "rate_hz", c.rate_hz, "> 0 Hz");
-  require(pos(c.k_range), "k_range", c.k_range, "> 0 1/s");
-  require(pos(c.k_bearing), "k_bearing", c.k_bearing, "> 0 1/s");
-  require(pos(c.max_v), "max_v", c.max_v, "> 0 m/s");
-  require(pos(c.max_omega), "max_omega", c.max_omega, "> 0 rad/s");
-  require(pos(c.max_accel), "max_accel", c.max_accel, "> 0 m/s^2");
-  require(pos(c.max_angular_accel), "max_angular_accel", c.max_angular_accel, "> 0 rad/s^2");
-  require(nonneg(c.max_reverse_v) && c.max_reverse_v <= c.max_v, "max_reverse_v", c.max_reverse_v,
-          "0..max_v m/s");
-  require(nonneg(c.stop_range_m) && c.stop_range_m < c.desired_range_m, "stop_range_m",
-          c.stop_range_m, ">= 0 and < desired_range_m");
-  require(nonneg(c.feedforward) && c.feedforward <= 1.0, "feedforward", c.feedforward, "0..1");
-  require(pos(c.search_omega) && c.search_omega <= c.max_omega, "search_omega", c.search_omega,
-          "> 0 and <= max_omega rad/s");
-  require(std::isfinite(c.search_sweep_deg) && c.search_sweep_deg >= 1.0 && c.search_sweep_deg <= 360.0,
-          "search_sweep_deg", c.search_sweep_deg, "1..360 deg");
-  require(nonneg(c.miss_tolerance_s), "miss_tolerance_s", c.miss_tolerance_s, ">= 0 s");
-  require(nonneg(c.coast_s) && c.coast_s >= c.miss_tolerance_s, "coast_s", c.coast_s,
-          ">= miss_tolerance_s");
-  require(pos(c.lost_after_s), "lost_after_s", c.lost_after_s, "> 0 s");
-  try {
-    validate(tracker_config(c, 0.0));
-  } catch (const std::invalid_argument& e) {
-    // Same fields, same names: report them as scene keys.
-    std::string what = e.what();
-    const std::string prefix = "tracker config: ";
-    if (what.rfind(prefix, 0) == 0) what = what.substr(prefix.size());
-    throw std::invalid_argument("controller." + what);
-  }
-}
+void validate(const ControllerConfig& c) { core::check_section(controller_table(), c, "controller"); }
 
 TrackerConfig tracker_config(const ControllerConfig& c, double pivot_to_front_m) {
   TrackerConfig t;

@@ -126,7 +126,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"wrong_length", "cmos:\n  white_balance: {gains: [1, 2]}\n", {"cmos.white_balance.gains", "expected 3 numbers"}},
         BadCase{"stage_not_a_map", "cmos:\n  jpeg: 90\n", {"cmos.jpeg", "expected a map"}},
         BadCase{"ae_range_inverted", "cmos:\n  auto_exposure: {min_time_scale: 0.5, max_time_scale: 0.1}\n",
-                {"cmos.auto_exposure.max_time_scale", "out of range"}},
+                {"cmos.auto_exposure.max_time_scale", "allowed >= min_time_scale"}},
         BadCase{"event_unsorted", "cmos:\n  schedule:\n    - {t: 5, illumination_scale: 2}\n    - {t: 3, illumination_scale: 1}\n",
                 {"scene.yaml:4", "cmos.schedule[1].t", "increasing time"}},
         BadCase{"event_without_t", "cmos:\n  schedule:\n    - {illumination_scale: 2}\n", {"cmos.schedule[0].t", "missing"}},

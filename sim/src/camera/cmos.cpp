@@ -71,34 +71,6 @@ CmosConfig cmos_preset(const std::string& name) {
 
 namespace {
 
-[[noreturn]] void bad(const std::string& key, double value, const std::string& allowed) {
-  std::ostringstream s;
-  s << "cmos." << key << ": value " << value << " out of range (allowed " << allowed << ")";
-  throw std::invalid_argument(s.str());
-}
-
-void check(const std::string& key, double v, double lo, double hi) {
-  if (!std::isfinite(v) || v < lo || v > hi) {
-    std::ostringstream s;
-    s << "in [" << lo << ", " << hi << "]";
-    bad(key, v, s.str());
-  }
-}
-
-template <std::size_t N>
-void check_all(const std::string& key, const std::array<double, N>& a, double lo, double hi) {
-  for (std::size_t i = 0; i < N; ++i) check(key + "[" + std::to_string(i) + "]", a[i], lo, hi);
-}
-
-void check_enum(const std::string& key, const std::string& v, std::initializer_list<const char*> allowed) {
-  std::string list;
-  for (const char* a : allowed) {
-    if (v == a) return;
-    list += (list.empty() ? "" : ", ") + std::string(a);
-  }
-  throw std::invalid_argument("cmos." + key + ": unknown value '" + v + "' (allowed: " + list + ")");
-}
-
 template <std::size_t N>
 nlohmann::json arr(const std::array<double, N>& a) {
   return nlohmann::json(std::vector<double>(a.begin(), a.end()));
@@ -106,43 +78,7 @@ nlohmann::json arr(const std::array<double, N>& a) {
 
 }  // namespace
 
-void validate(const CmosConfig& c) {
-  check_enum("preset", c.preset, {"ideal", "normal", "green-cast", "weak-light", "bright-light"});
-  check("exposure.time_scale", c.exposure.time_scale, 1e-3, 100.0);
-  check("exposure.gain", c.exposure.gain, 0.1, 64.0);
-  check("exposure.illumination_scale", c.exposure.illumination_scale, 0.0, 1000.0);
-  check("auto_exposure.target", c.auto_exposure.target, 1e-3, 1.0);
-  check("auto_exposure.time_constant_s", c.auto_exposure.time_constant_s, 0.0, 60.0);
-  check("auto_exposure.min_time_scale", c.auto_exposure.min_time_scale, 1e-3, 100.0);
-  check("auto_exposure.max_time_scale", c.auto_exposure.max_time_scale, c.auto_exposure.min_time_scale, 100.0);
-  check("auto_exposure.max_gain", c.auto_exposure.max_gain, 1.0, 64.0);
-  check_enum("vignetting.model", c.vignetting.model, {"cos4", "poly"});
-  check("vignetting.focal_px", c.vignetting.focal_px, 0.0, 1e6);
-  check_all("vignetting.poly", c.vignetting.poly, -10.0, 10.0);
-  check("motion_blur.scale", c.motion_blur.scale, 0.0, 100.0);
-  check_all("colour_response.matrix", c.colour_response.matrix, -10.0, 10.0);
-  check("noise.full_well_e", c.noise.full_well_e, 1.0, 1e7);
-  check("noise.read_noise_e", c.noise.read_noise_e, 0.0, 1e4);
-  check("adc.bits", c.adc.bits, 4, 16);
-  check_enum("white_balance.mode", c.white_balance.mode, {"gray-world", "fixed"});
-  check_all("white_balance.gains", c.white_balance.gains, 1e-3, 100.0);
-  check("white_balance.max_gain", c.white_balance.max_gain, 1.0, 100.0);
-  check_all("ccm.matrix", c.ccm.matrix, -10.0, 10.0);
-  check_enum("tone.curve", c.tone.curve, {"srgb", "gamma"});
-  check("tone.gamma", c.tone.gamma, 0.1, 10.0);
-  check("jpeg.quality", c.jpeg.quality, 1, 100);
-  double prev_t = 0.0;
-  for (std::size_t i = 0; i < c.schedule.size(); ++i) {
-    const CmosEvent& e = c.schedule[i];
-    const std::string k = "schedule[" + std::to_string(i) + "]";
-    check(k + ".t", e.t, prev_t, 1e9);
-    check(k + ".ramp_s", e.ramp_s, 0.0, 1e9);
-    check_all(k + ".white_balance_gains", e.white_balance_gains, 1e-3, 100.0);
-    check_all(k + ".colour_matrix", e.colour_matrix, -10.0, 10.0);
-    check(k + ".illumination_scale", e.illumination_scale, 0.0, 1000.0);
-    prev_t = e.t;
-  }
-}
+void validate(const CmosConfig& c) { core::check_section(cmos_tables::config(), c, "cmos"); }
 
 nlohmann::json to_json(const CmosConfig& c) {
   nlohmann::json j;

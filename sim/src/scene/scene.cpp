@@ -5,6 +5,7 @@
 #include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/motion.hpp"
+#include "scene/read_table.hpp"
 #include "scene/sections.hpp"
 #include "scene/yaml_reader.hpp"
 
@@ -19,6 +20,12 @@ namespace lfsim::sim {
 
 // Generated at build time from scenes/default.yaml (sim/CMakeLists.txt).
 extern const char* const kDefaultSceneYaml;
+
+// controller.script is a motion section of its own, read by its parser.
+void read_beyond_table(const yaml::Reader& r, ControllerSetup& out) {
+  out.script.type = "none";  // a follower script must be asked for
+  scene_parse::parse_motion(r.child("script"), out.script);
+}
 
 namespace scene_parse {
 namespace {
@@ -172,35 +179,7 @@ void parse_motion(const yaml::Reader& r, MotionConfig& out) {
 }
 
 void parse_controller(const yaml::Reader& r, ControllerSetup& out) {
-  out.type = r.get_enum("type", out.type, {"follow", "script", "parked"});
-  out.source = r.get_enum("source", out.source, {"vision", "oracle"});
-  out.desired_range_m = r.get("desired_range_m", out.desired_range_m, Range::closed(0.05, 10.0));
-  out.desired_bearing_deg =
-      r.get("desired_bearing_deg", out.desired_bearing_deg, Range::closed(-90.0, 90.0));
-  out.rate_hz = r.get("rate_hz", out.rate_hz, Range::closed(0.1, 1000.0));
-  out.k_range = r.get("k_range", out.k_range, Range::closed(0.0, 100.0));
-  out.k_bearing = r.get("k_bearing", out.k_bearing, Range::closed(0.0, 100.0));
-  out.max_v = r.get("max_v", out.max_v, Range::closed(0.0, 20.0));
-  out.max_omega = r.get("max_omega", out.max_omega, Range::closed(0.0, 50.0));
-  out.max_accel = r.get("max_accel", out.max_accel, Range::closed(0.001, 100.0));
-  out.coast_s = r.get("coast_s", out.coast_s, Range::non_negative());
-  out.lost_after_s = r.get("lost_after_s", out.lost_after_s, Range::positive());
-  out.max_angular_accel = r.get("max_angular_accel", out.max_angular_accel, Range::closed(0.001, 1000.0));
-  out.max_reverse_v = r.get("max_reverse_v", out.max_reverse_v, Range::closed(0.0, 20.0));
-  out.stop_range_m = r.get("stop_range_m", out.stop_range_m, Range::closed(0.0, 10.0));
-  out.feedforward = r.get("feedforward", out.feedforward, Range::closed(0.0, 1.0));
-  out.search_omega = r.get("search_omega", out.search_omega, Range::closed(0.0, 50.0));
-  out.search_sweep_deg = r.get("search_sweep_deg", out.search_sweep_deg, Range::closed(1.0, 360.0));
-  out.miss_tolerance_s = r.get("miss_tolerance_s", out.miss_tolerance_s, Range::positive());
-  out.sigma_a = r.get("sigma_a", out.sigma_a, Range::positive());
-  out.odom_sigma_v = r.get("odom_sigma_v", out.odom_sigma_v, Range::non_negative());
-  out.odom_sigma_omega = r.get("odom_sigma_omega", out.odom_sigma_omega, Range::non_negative());
-  out.init_velocity_std = r.get("init_velocity_std", out.init_velocity_std, Range::positive());
-  out.gate_probability = r.get("gate_probability", out.gate_probability, {0.0, 1.0, true, true});
-  out.max_gate_rejections = r.get_int("max_gate_rejections", out.max_gate_rejections, Range::closed(1, 1000));
-  out.script.type = "none";  // a follower script must be asked for
-  parse_motion(r.child("script"), out.script);
-  r.finish();
+  read_table(r, controller_setup_table(), out);
 }
 
 }  // namespace scene_parse

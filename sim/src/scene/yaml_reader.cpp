@@ -1,6 +1,7 @@
 #include "scene/yaml_reader.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -9,17 +10,7 @@
 namespace lfsim::sim::yaml {
 namespace {
 
-std::string fmt(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
-
-std::string join(const std::vector<std::string>& v) {
-  std::string out;
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + v[i];
-  return out;
-}
+using core::join;
 
 // Rebuilds a node without source marks, so that errors on override values say
 // "--set" instead of pointing at a line of the override's own text.
@@ -43,22 +34,6 @@ YAML::Node unmarked(const YAML::Node& n) {
 }
 
 }  // namespace
-
-bool Range::contains(double x) const {
-  if (!std::isfinite(x)) return false;
-  if (lo_open ? !(x > lo) : !(x >= lo)) return false;
-  if (hi_open ? !(x < hi) : !(x <= hi)) return false;
-  return true;
-}
-
-std::string Range::describe() const {
-  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  if (has_lo && has_hi)
-    return std::string("in ") + (lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + (hi_open ? ")" : "]");
-  if (has_lo) return std::string(lo_open ? "> " : ">= ") + fmt(lo);
-  if (has_hi) return std::string(hi_open ? "< " : "<= ") + fmt(hi);
-  return "a finite number";
-}
 
 Reader::Reader(YAML::Node node, std::shared_ptr<const std::string> file, std::string path)
     : node_(std::move(node)),
@@ -95,7 +70,27 @@ std::string Reader::where(const YAML::Node& n) const {
 }
 
 void Reader::fail(const std::string& key, const std::string& message) const {
-  YAML::Node n = (node_ && node_.IsMap() && node_[key]) ? node_[key] : node_;
+  // A nested key ("exposure.gain", "schedule[2].t") points at its own node where it was
+  // given, else at the deepest map above it that was.
+  YAML::Node n = node_;
+  std::string part;
+  bool found = true;
+  auto descend = [&] {
+    if (part.empty() || !found) return part.clear();
+    const bool index = std::all_of(part.begin(), part.end(), [](unsigned char c) { return std::isdigit(c); });
+    const YAML::Node& c = n;  // const lookups: a missing key must not be inserted
+    YAML::Node next;
+    if (c && c.IsMap() && c[part]) next = c[part];
+    else if (c && c.IsSequence() && index && std::stoul(part) < c.size()) next = c[std::stoul(part)];
+    found = bool(next);
+    if (found) n = next;
+    part.clear();
+  };
+  for (char c : key) {
+    if (c == '.' || c == '[' || c == ']') descend();
+    else part += c;
+  }
+  descend();
   throw std::invalid_argument(where(n) + ": " + key_path(key) + ": " + message);
 }
 

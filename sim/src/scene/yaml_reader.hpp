@@ -6,6 +6,8 @@
 // came from a --set override have no line; their errors read "--set key.path: ...".
 #pragma once
 
+#include "lfsim/core/config_table.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <array>
@@ -17,19 +19,8 @@
 
 namespace lfsim::sim::yaml {
 
-// An allowed interval for a number. Default: everything finite.
-struct Range {
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool lo_open = false;
-  bool hi_open = false;
-
-  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
-  static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-  bool contains(double x) const;
-  std::string describe() const;  // e.g. "> 0", "in [0, 1]"
-};
+// Limits come from the section tables (lfsim/core/config_table.hpp).
+using Range = core::Range;
 
 class Reader {
  public:

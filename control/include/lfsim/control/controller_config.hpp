@@ -1,7 +1,11 @@
 // The follower controller's settings (control::FollowerController; docs/control.md).
 // A scene's `controller:` section carries the same names (docs/scenes.md), and so does
-// anything else that builds a follower: this header needs nothing but the standard library.
+// anything else that builds a follower: this header needs nothing but the standard
+// library and lfsim::core. controller_table() holds every key's limits, read by the scene
+// parser and by validate().
 #pragma once
+
+#include "lfsim/core/config_table.hpp"
 
 namespace lfsim::control {
 
@@ -32,5 +36,76 @@ struct ControllerConfig {
   double gate_probability = 0.999;   // chi-square (2 dof) gate; a true measurement passes this often
   int max_gate_rejections = 5;       // consecutive rejections that re-initialise the filter
 };
+
+// The limits that tie one key to another, each blamed on the key a user would change.
+inline void check_controller_rules(const ControllerConfig& c) {
+  using core::ConfigError;
+  using core::format_number;
+  if (c.max_reverse_v > c.max_v)
+    throw ConfigError("max_reverse_v", "value " + format_number(c.max_reverse_v) + " > max_v = " +
+                                           format_number(c.max_v) + " (allowed <= max_v)");
+  if (!(c.stop_range_m < c.desired_range_m))
+    throw ConfigError("stop_range_m", "value " + format_number(c.stop_range_m) + " >= desired_range_m = " +
+                                          format_number(c.desired_range_m) + " (allowed < desired_range_m)");
+  if (c.search_omega > c.max_omega)
+    throw ConfigError("search_omega", "value " + format_number(c.search_omega) + " > max_omega = " +
+                                          format_number(c.max_omega) + " (allowed <= max_omega)");
+  if (c.coast_s < c.miss_tolerance_s)
+    throw ConfigError("coast_s", "value " + format_number(c.coast_s) + " < miss_tolerance_s = " +
+                                     format_number(c.miss_tolerance_s) + " (allowed >= miss_tolerance_s)");
+}
+
+// Where the two former rule sets disagreed, the physical one won:
+// - k_range, k_bearing > 0: with a zero gain the follower never corrects that error.
+// - desired_bearing_deg open at +-90: abeam the pivot the control law's matrix is
+//   singular (determinant Y + d), so the target could never be held.
+// - miss_tolerance_s > 0: measurements arrive one camera period apart, so a zero
+//   tolerance would call every gap between two frames a miss.
+inline const auto& controller_table() {
+  using C = ControllerConfig;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_controller_rules,
+      number("desired_range_m", &C::desired_range_m, "m", Range::closed(0.05, 10.0),
+             "identifier distance ahead of the follower front to hold"),
+      number("desired_bearing_deg", &C::desired_bearing_deg, "deg", Range::open(-90.0, 90.0),
+             "bearing to hold, positive = leader to the left"),
+      number("rate_hz", &C::rate_hz, "Hz", Range::closed(0.1, 1000.0), "control rate"),
+      number("k_range", &C::k_range, "1/s", {0.0, 100.0, true, false}, "range gain"),
+      number("k_bearing", &C::k_bearing, "1/s", {0.0, 100.0, true, false}, "bearing gain"),
+      number("max_v", &C::max_v, "m/s", {0.0, 20.0, true, false}, "largest forward speed"),
+      number("max_omega", &C::max_omega, "rad/s", {0.0, 50.0, true, false}, "largest turn rate"),
+      number("max_accel", &C::max_accel, "m/s^2", Range::closed(0.001, 100.0), "rate limit on v commands"),
+      number("coast_s", &C::coast_s, "s", Range::non_negative(),
+             "coast on the prediction this long before searching; at least miss_tolerance_s"),
+      number("lost_after_s", &C::lost_after_s, "s", Range::positive(), "out of sight this long = leader lost"),
+      number("max_angular_accel", &C::max_angular_accel, "rad/s^2", Range::closed(0.001, 1000.0),
+             "rate limit on omega commands"),
+      number("max_reverse_v", &C::max_reverse_v, "m/s", Range::closed(0.0, 20.0),
+             "largest backward speed (only while tracking); at most max_v"),
+      number("stop_range_m", &C::stop_range_m, "m", Range::closed(0.0, 10.0),
+             "no forward motion while the leader is closer; less than desired_range_m"),
+      number("feedforward", &C::feedforward, "", Range::closed(0.0, 1.0),
+             "weight of the leader-velocity feed-forward"),
+      number("search_omega", &C::search_omega, "rad/s", {0.0, 50.0, true, false},
+             "turn rate while searching; at most max_omega"),
+      number("search_sweep_deg", &C::search_sweep_deg, "deg", Range::closed(1.0, 360.0),
+             "the search turns back after this much in vain"),
+      number("miss_tolerance_s", &C::miss_tolerance_s, "s", Range::positive(),
+             "gap without a measurement still counted as tracking; must exceed the camera period"),
+      number("sigma_a", &C::sigma_a, "m/s^2", Range::positive(), "std of the leader's unknown acceleration (filter)"),
+      number("odom_sigma_v", &C::odom_sigma_v, "m/sqrt(s)", Range::non_negative(),
+             "random-walk density of the odometry speed error"),
+      number("odom_sigma_omega", &C::odom_sigma_omega, "rad/sqrt(s)", Range::non_negative(),
+             "random-walk density of the odometry turn error"),
+      number("init_velocity_std", &C::init_velocity_std, "m/s", Range::positive(),
+             "prior std of the leader velocity on (re)initialisation"),
+      number("gate_probability", &C::gate_probability, "", Range::open(0.0, 1.0),
+             "chi-square (2 dof) gate: a true measurement passes this often"),
+      number("max_gate_rejections", &C::max_gate_rejections, "", Range::closed(1, 1000),
+             "consecutive gate rejections that re-initialise the filter"));
+  return t;
+}
 
 }  // namespace lfsim::control

@@ -6,6 +6,9 @@
 // no random distractors, no occluders, the scene's own floor.
 #pragma once
 
+#include "lfsim/core/config_table.hpp"
+#include "lfsim/sim/camera/cmos_config.hpp"
+
 #include <array>
 #include <string>
 #include <vector>
@@ -72,29 +75,72 @@ struct DatasetRandomisation {
 };
 
 // What each key allows (docs/scenes.md): the scene parser and validate() both read these.
-namespace dataset_limits {
-struct Interval {
-  double lo, hi;
-};
-inline constexpr Interval range_m{0.05, 50.0};                   // m
-inline constexpr Interval bearing_max_deg{0.0, 90.0};           // deg
-inline constexpr Interval yaw_max_deg{0.0, 90.0};               // deg
-inline constexpr Interval share{0.0, 1.0};                      // each share; their sum <= 1
-inline constexpr Interval light_scale{0.0, 100.0};
-inline constexpr Interval colour_temperature_k{1667.0, 25000.0};  // colour_temperature_rgb()'s fit
-// A gain of 0 would black a channel out; beyond 4 nothing is left of the image but clipping.
-inline constexpr Interval cast_gain{0.05, 4.0};
-inline constexpr int max_distractors = 64;                      // per sample; a few hundred triangles each
-inline constexpr Interval distractor_size_m{0.005, 2.0};        // m
-inline constexpr Interval distractor_range_m{0.0, 50.0};        // m
-inline constexpr Interval distractor_bearing_max_deg{0.0, 180.0};  // deg
-inline constexpr Interval floor_albedo{0.0, 1.0};
-inline constexpr Interval floor_tint{0.0, 1.0};
-inline constexpr Interval floor_tile_size_m{0.01, 10.0};        // m
-inline const std::vector<std::string> distractor_shapes{"box", "sphere", "plate"};
-inline const std::vector<std::string> distractor_colours{"red", "green", "other"};
-inline const std::vector<std::string> floor_patterns{"tiles", "carpet", "wood", "plain"};
-}  // namespace dataset_limits
+namespace dataset_tables {
+inline const auto& colour_cast() {
+  using C = ColourCastRandomisation;
+  // A gain of 0 would black a channel out; beyond 4 nothing is left of the image but clipping.
+  constexpr core::Range gain = core::Range::closed(0.05, 4.0);
+  static const auto t = core::table<C>(core::interval("red", &C::red, "", gain, "gain on R"),
+                                       core::interval("green", &C::green, "", gain, "gain on G"),
+                                       core::interval("blue", &C::blue, "", gain, "gain on B"));
+  return t;
+}
+inline const auto& distractors() {
+  using C = DistractorRandomisation;
+  using core::Range;
+  static const auto t = core::table<C>(
+      // A few hundred triangles each: 64 keeps a sample's render time bounded.
+      core::interval("count", &C::count, "", Range::closed(0, 64), "objects per sample, drawn uniformly"),
+      core::names("shapes", &C::shapes, {"box", "sphere", "plate"}, 1, "drawn uniformly (repeat a name to weight it)"),
+      core::names("colours", &C::colours, {"red", "green", "other"}, 1,
+                  "colour classes drawn uniformly (docs/datasets.md)"),
+      core::interval("size_m", &C::size_m, "m", Range::closed(0.005, 2.0), "each extent"),
+      core::interval("range_m", &C::range_m, "m", Range::closed(0.0, 50.0),
+                     "distance of the centre ahead of the follower's front"),
+      core::number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 180.0), "|bearing| of the centre"));
+  return t;
+}
+inline const auto& floor() {
+  using C = FloorRandomisation;
+  using core::Range;
+  static const auto t = core::table<C>(
+      core::names("patterns", &C::patterns, {"tiles", "carpet", "wood", "plain"}, 0,
+                  "drawn uniformly; empty = world.floor unchanged (then the other keys are not allowed)"),
+      core::interval("albedo", &C::albedo, "", Range::closed(0.0, 1.0), "mean linear albedo of the three channels"),
+      core::number("tint", &C::tint, "", Range::closed(0.0, 1.0), "relative per-channel deviation"),
+      core::interval("tile_size_m", &C::tile_size_m, "m", Range::closed(0.01, 10.0), "pattern period"));
+  return t;
+}
+// Both negatives are shares of all samples, so together they cannot exceed them all.
+inline void check_dataset(const DatasetRandomisation& c) {
+  if (c.out_of_view_share + c.occluded_share > 1.0 + 1e-12)
+    throw core::ConfigError("occluded_share", "out_of_view_share + occluded_share = " +
+                                                  core::format_number(c.out_of_view_share + c.occluded_share) +
+                                                  " > 1 (allowed: shares of all samples, summing to at most 1)");
+}
+inline const auto& config() {
+  using C = DatasetRandomisation;
+  using core::interval;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_dataset, interval("range_m", &C::range_m, "m", Range::closed(0.05, 50.0), "identifier distance ahead"),
+      number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 90.0), "|bearing| of positives"),
+      number("yaw_max_deg", &C::yaw_max_deg, "deg", Range::closed(0.0, 90.0), "|relative heading| of the leader"),
+      number("out_of_view_share", &C::out_of_view_share, "", Range::closed(0.0, 1.0),
+             "share of samples with the leader turned out of view"),
+      number("occluded_share", &C::occluded_share, "", Range::closed(0.0, 1.0),
+             "share of samples with an occluder; out_of_view_share + occluded_share <= 1"),
+      interval("light_scale", &C::light_scale, "", Range::closed(0.0, 100.0), "multiplier on every light"),
+      // colour_temperature_rgb()'s fit holds over this span.
+      interval("colour_temperature_k", &C::colour_temperature_k, "K", Range::closed(1667.0, 25000.0), "light colour"),
+      core::section("colour_cast", &C::colour_cast, colour_cast(), ""),
+      core::names("camera_presets", &C::camera_presets, cmos_preset_names(), 1,
+                  "CMOS presets drawn uniformly (repeat a name to weight it)"),
+      core::section("distractors", &C::distractors, distractors(), ""), core::section("floor", &C::floor, floor(), ""));
+  return t;
+}
+}  // namespace dataset_tables
 
 // Throws std::invalid_argument "dataset.key: what is wrong (allowed ...)" for the first
 // value out of its allowed range (the ranges of docs/scenes.md, the same the scene

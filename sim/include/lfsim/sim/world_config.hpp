@@ -122,4 +122,17 @@ struct ControllerSetup : control::ControllerConfig {
   MotionConfig script;            // follower motion when type == script
 };
 
+// The controller: section's own keys beside the controller's (control::controller_table());
+// `script` is a leader_motion-shaped map read on its own.
+inline const auto& controller_setup_table() {
+  using C = ControllerSetup;
+  static const auto t = core::table<C>(
+      core::name("type", &C::type, {"follow", "script", "parked"},
+                 "follow = the follower controller, script = controller.script's motion, parked = still"),
+      core::name("source", &C::source, {"vision", "oracle"},
+                 "what the follower measures: the camera and detector, or the ground truth with noise"),
+      core::base<C, control::ControllerConfig>(control::controller_table()));
+  return t;
+}
+
 }  // namespace lfsim::sim

@@ -3,6 +3,7 @@
 // Stages and their parameters: docs/camera.md.
 #pragma once
 
+#include "lfsim/core/config_table.hpp"
 #include "lfsim/sim/camera/cmos_config.hpp"
 
 #include <nlohmann/json_fwd.hpp>
@@ -24,15 +25,167 @@ struct ImageMotion {
   double dv_px = 0.0;
 };
 
-// The preset names accepted by cmos_preset().
-const std::vector<std::string>& cmos_preset_names();
-
 // The full configuration of a named preset; throws std::invalid_argument naming the
 // preset and the allowed names if unknown.
 CmosConfig cmos_preset(const std::string& name);
 
-// Throws std::invalid_argument naming the first parameter out of its allowed range
-// (the ranges of docs/camera.md, the same the scene parser enforces).
+// The limits of every `cmos:` key, read by the scene parser and by validate().
+namespace cmos_tables {
+inline const auto& exposure() {
+  using S = ExposureStage;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      number("time_scale", &S::time_scale, "", Range::closed(1e-3, 100.0), "exposure time / nominal (camera.exposure_s)"),
+      number("gain", &S::gain, "", Range::closed(0.1, 64.0), "analog gain"),
+      number("illumination_scale", &S::illumination_scale, "", Range::closed(0.0, 1000.0),
+             "multiplier on the incoming radiance (a dimmer or brighter scene)"));
+  return t;
+}
+// max_time_scale below min_time_scale would leave the loop no exposure to choose.
+inline void check_auto_exposure(const AutoExposureStage& s) {
+  if (s.max_time_scale < s.min_time_scale)
+    throw core::ConfigError("max_time_scale", "value " + core::format_number(s.max_time_scale) +
+                                                  " < min_time_scale = " + core::format_number(s.min_time_scale) +
+                                                  " (allowed >= min_time_scale)");
+}
+inline const auto& auto_exposure() {
+  using S = AutoExposureStage;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<S>(
+      &check_auto_exposure, core::flag("enabled", &S::enabled, "switch the stage on"),
+      number("target", &S::target, "", Range::closed(1e-3, 1.0), "wanted mean green signal, fraction of full scale"),
+      number("time_constant_s", &S::time_constant_s, "s", Range::closed(0.0, 60.0), "time constant of the loop's lag"),
+      number("min_time_scale", &S::min_time_scale, "", Range::closed(1e-3, 100.0), "shortest exposure / nominal"),
+      number("max_time_scale", &S::max_time_scale, "", Range::closed(1e-3, 100.0),
+             "longest exposure / nominal; at least min_time_scale"),
+      number("max_gain", &S::max_gain, "", Range::closed(1.0, 64.0), "highest analog gain after the longest time"),
+      core::flag("settle_first_frame", &S::settle_first_frame, "meter the first frame itself and start converged"));
+  return t;
+}
+inline const auto& vignetting() {
+  using S = VignettingStage;
+  using core::Range;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::name("model", &S::model, {"cos4", "poly"}, "fall-off model"),
+      core::number("focal_px", &S::focal_px, "px", Range::closed(0.0, 1e6), "cos4 focal length; 0 = from a 60 deg field of view"),
+      core::number("poly", &S::poly, "", Range::closed(-10.0, 10.0), "a1 a2 a3 of the poly model"));
+  return t;
+}
+inline const auto& motion_blur() {
+  using S = MotionBlurStage;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::number("scale", &S::scale, "", core::Range::closed(0.0, 100.0), "multiplier on the image motion"));
+  return t;
+}
+inline const auto& colour_response() {
+  using S = ColourResponseStage;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::number("matrix", &S::matrix, "", core::Range::closed(-10.0, 10.0), "sensor response, row-major raw = M rgb"));
+  return t;
+}
+inline const auto& bayer() {
+  static const auto t = core::table<BayerStage>(core::flag("enabled", &BayerStage::enabled, "RGGB mosaic and bilinear demosaic"));
+  return t;
+}
+inline const auto& noise() {
+  using S = NoiseStage;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::number("full_well_e", &S::full_well_e, "e-", core::Range::closed(1.0, 1e7), "electrons at full scale"),
+      core::number("read_noise_e", &S::read_noise_e, "e- rms", core::Range::closed(0.0, 1e4), "read noise"));
+  return t;
+}
+inline const auto& saturation() {
+  static const auto t = core::table<SaturationStage>(core::flag("enabled", &SaturationStage::enabled, "full-well clipping"));
+  return t;
+}
+inline const auto& adc() {
+  using S = AdcStage;
+  static const auto t = core::table<S>(core::flag("enabled", &S::enabled, "switch the stage on"),
+                                       core::number("bits", &S::bits, "", core::Range::closed(4, 16), "bits per sample"));
+  return t;
+}
+inline const auto& white_balance() {
+  using S = WhiteBalanceStage;
+  using core::Range;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::name("mode", &S::mode, {"gray-world", "fixed"}, "gains from the frame, or as given"),
+      core::number("gains", &S::gains, "", Range::closed(1e-3, 100.0), "R G B gains of fixed mode"),
+      core::number("max_gain", &S::max_gain, "", Range::closed(1.0, 100.0), "bound on gray-world gains"));
+  return t;
+}
+inline const auto& ccm() {
+  using S = CcmStage;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::number("matrix", &S::matrix, "", core::Range::closed(-10.0, 10.0), "colour-correction matrix, row-major"));
+  return t;
+}
+inline const auto& tone() {
+  using S = ToneStage;
+  static const auto t = core::table<S>(
+      core::flag("enabled", &S::enabled, "switch the stage on"),
+      core::name("curve", &S::curve, {"srgb", "gamma"}, "tone curve to 8 bits"),
+      core::number("gamma", &S::gamma, "", core::Range::closed(0.1, 10.0), "exponent of the gamma curve"));
+  return t;
+}
+inline const auto& jpeg() {
+  using S = JpegStage;
+  static const auto t = core::table<S>(core::flag("enabled", &S::enabled, "re-encode the output as JPEG"),
+                                       core::number("quality", &S::quality, "", core::Range::closed(1, 100), "JPEG quality"));
+  return t;
+}
+// An event that sets nothing is a mistake: it would silently do nothing.
+inline void check_event(const CmosEvent& e) {
+  if (!e.set_white_balance_gains && !e.set_colour_matrix && !e.set_illumination_scale)
+    throw core::ConfigError("t", "the event changes nothing (set white_balance_gains, colour_matrix or illumination_scale)");
+}
+inline const auto& event() {
+  using S = CmosEvent;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<S>(
+      &check_event, number("t", &S::t, "s", Range::non_negative(), "start of the change; required, in increasing order"),
+      number("ramp_s", &S::ramp_s, "s", Range::non_negative(), "duration of the linear blend; 0 = a step"),
+      number("white_balance_gains", &S::white_balance_gains, "", Range::closed(1e-3, 100.0),
+             "switch white balance to these fixed R G B gains"),
+      number("colour_matrix", &S::colour_matrix, "", Range::closed(-10.0, 10.0), "new sensor response"),
+      number("illumination_scale", &S::illumination_scale, "", Range::closed(0.0, 1000.0), "new exposure.illumination_scale"));
+  return t;
+}
+// The schedule runs forward in time: an event before its predecessor would never start.
+inline void check_cmos(const CmosConfig& c) {
+  for (std::size_t i = 1; i < c.schedule.size(); ++i)
+    if (c.schedule[i].t < c.schedule[i - 1].t)
+      throw core::ConfigError("schedule[" + std::to_string(i) + "].t",
+                              "events must be in increasing time (previous t = " +
+                                  core::format_number(c.schedule[i - 1].t) + ")");
+}
+inline const auto& config() {
+  using C = CmosConfig;
+  using core::section;
+  static const auto t = core::table<C>(
+      &check_cmos, core::name("preset", &C::preset, cmos_preset_names(), "applied first; any other key then overrides it"),
+      section("exposure", &C::exposure, exposure(), ""), section("auto_exposure", &C::auto_exposure, auto_exposure(), ""),
+      section("vignetting", &C::vignetting, vignetting(), ""), section("motion_blur", &C::motion_blur, motion_blur(), ""),
+      section("colour_response", &C::colour_response, colour_response(), ""), section("bayer", &C::bayer, bayer(), ""),
+      section("noise", &C::noise, noise(), ""), section("saturation", &C::saturation, saturation(), ""),
+      section("adc", &C::adc, adc(), ""), section("white_balance", &C::white_balance, white_balance(), ""),
+      section("ccm", &C::ccm, ccm(), ""), section("tone", &C::tone, tone(), ""), section("jpeg", &C::jpeg, jpeg(), ""),
+      core::list("schedule", &C::schedule, event(), "timed parameter changes"));
+  return t;
+}
+}  // namespace cmos_tables
+
+// Throws std::invalid_argument "cmos.key: ..." naming the first parameter out of its
+// allowed range (cmos_tables, the same the scene parser enforces).
 void validate(const CmosConfig& config);
 
 // Every parameter of `config`, keyed as in the scene file's `cmos:` section.

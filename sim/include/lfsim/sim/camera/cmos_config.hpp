@@ -158,4 +158,7 @@ struct CmosConfig {
   std::vector<CmosEvent> schedule;  // sorted by t (the parser checks it)
 };
 
+// The preset names accepted by cmos_preset() (lfsim/sim/camera/cmos.hpp).
+const std::vector<std::string>& cmos_preset_names();
+
 }  // namespace lfsim::sim
