@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace lfsim::sim {
 namespace {
@@ -126,6 +127,131 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"lighting", "lighting:\n  schedule:\n    - {t: 1, scale: -1}\n",
                 "<test>:3: lighting.schedule[0].scale: value -1 out of range"}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
+
+// One limit, two ways in: a scene file (rejected at its file:line) and a Scene built in
+// code (rejected by validate()), both naming the same key. The cases cover every
+// section and every cross-field rule, and the three limits the parser and the
+// controller once disagreed on (k_range 0, desired_bearing_deg 90, miss_tolerance_s 0).
+struct LimitCase {
+  const char* name;
+  const char* yaml;
+  const char* where;  // "scene.yaml:LINE: key.path:"
+  const char* key;    // what validate() names
+  void (*set)(Scene&);
+};
+
+class SceneLimits : public ::testing::TestWithParam<LimitCase> {};
+
+TEST_P(SceneLimits, ParserAndValidateRejectTheSameKey) {
+  const LimitCase& c = GetParam();
+  EXPECT_THAT(error_of([&] { parse_scene(c.yaml, "scene.yaml"); }), StartsWith(c.where));
+  Scene s;
+  c.set(s);
+  EXPECT_THAT(error_of([&] { validate(s); }), StartsWith(std::string(c.key) + ": "));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sections, SceneLimits,
+    ::testing::Values(
+        LimitCase{"world", "world:\n  wall_height: 20\n", "scene.yaml:2: world.wall_height: ", "world.wall_height",
+                  [](Scene& s) { s.world.wall_height = 20.0; }},
+        LimitCase{"floor", "world:\n  floor: {tile_size_m: 0}\n", "scene.yaml:2: world.floor.tile_size_m: ",
+                  "world.floor.tile_size_m", [](Scene& s) { s.world.floor.tile_size_m = 0.0; }},
+        LimitCase{"wall", "world:\n  wall: {pattern: brick}\n", "scene.yaml:2: world.wall.pattern: ",
+                  "world.wall.pattern", [](Scene& s) { s.world.wall.pattern = "brick"; }},
+        LimitCase{"obstacle", "world:\n  obstacles:\n    - {shape: circle, radius: 0}\n",
+                  "scene.yaml:3: world.obstacles[0].radius: ", "world.obstacles[0].radius",
+                  [](Scene& s) {
+                    s.world.obstacles.emplace_back();
+                    s.world.obstacles.back().shape = "circle";
+                    s.world.obstacles.back().radius = 0.0;
+                  }},
+        LimitCase{"robot", "leader:\n  mass_kg: 0\n", "scene.yaml:2: leader.mass_kg: ", "leader.mass_kg",
+                  [](Scene& s) { s.leader.mass_kg = 0.0; }},
+        LimitCase{"wheel_base", "follower:\n  wheel_base_m: 0.5\n", "scene.yaml:2: follower.wheel_base_m: ",
+                  "follower.wheel_base_m", [](Scene& s) { s.follower.wheel_base_m = 0.5; }},
+        LimitCase{"identifier", "leader:\n  identifier: {block_size_m: 2}\n",
+                  "scene.yaml:2: leader.identifier.block_size_m: ", "leader.identifier.block_size_m",
+                  [](Scene& s) { s.leader.identifier.block_size_m = 2.0; }},
+        LimitCase{"camera_mount", "follower:\n  camera:\n    tilt_deg: 95\n",
+                  "scene.yaml:3: follower.camera.tilt_deg: ", "follower.camera.tilt_deg",
+                  [](Scene& s) { s.follower.camera.tilt_deg = 95.0; }},
+        LimitCase{"motion", "leader_motion:\n  radius_m: 0\n", "scene.yaml:2: leader_motion.radius_m: ",
+                  "leader_motion.radius_m", [](Scene& s) { s.leader_motion.radius_m = 0.0; }},
+        LimitCase{"waypoint", "leader_motion:\n  waypoints:\n    - {x: 0, y: 1, speed: 9}\n",
+                  "scene.yaml:3: leader_motion.waypoints[0].speed: ", "leader_motion.waypoints[0].speed",
+                  [](Scene& s) { s.leader_motion.waypoints.push_back(Waypoint{0.0, 1.0, 9.0}); }},
+        LimitCase{"k_range_zero", "controller:\n  k_range: 0\n", "scene.yaml:2: controller.k_range: ",
+                  "controller.k_range", [](Scene& s) { s.controller.k_range = 0.0; }},
+        LimitCase{"bearing_abeam", "controller:\n  desired_bearing_deg: 90\n",
+                  "scene.yaml:2: controller.desired_bearing_deg: ", "controller.desired_bearing_deg",
+                  [](Scene& s) { s.controller.desired_bearing_deg = 90.0; }},
+        LimitCase{"miss_tolerance_zero", "controller:\n  miss_tolerance_s: 0\n",
+                  "scene.yaml:2: controller.miss_tolerance_s: ", "controller.miss_tolerance_s",
+                  [](Scene& s) { s.controller.miss_tolerance_s = 0.0; }},
+        LimitCase{"reverse_over_max", "controller:\n  max_reverse_v: 0.7\n", "scene.yaml:2: controller.max_reverse_v: ",
+                  "controller.max_reverse_v", [](Scene& s) { s.controller.max_reverse_v = 0.7; }},
+        LimitCase{"stop_at_desired", "controller:\n  stop_range_m: 0.6\n", "scene.yaml:2: controller.stop_range_m: ",
+                  "controller.stop_range_m", [](Scene& s) { s.controller.stop_range_m = 0.6; }},
+        LimitCase{"search_over_max", "controller:\n  search_omega: 3\n", "scene.yaml:2: controller.search_omega: ",
+                  "controller.search_omega", [](Scene& s) { s.controller.search_omega = 3.0; }},
+        LimitCase{"coast_under_miss", "controller:\n  coast_s: 0.05\n", "scene.yaml:2: controller.coast_s: ",
+                  "controller.coast_s", [](Scene& s) { s.controller.coast_s = 0.05; }},
+        LimitCase{"script", "controller:\n  script: {v: 9}\n", "scene.yaml:2: controller.script.v: ",
+                  "controller.script.v", [](Scene& s) { s.controller.script.v = 9.0; }},
+        LimitCase{"optics", "camera:\n  hfov_deg: 180\n", "scene.yaml:2: camera.hfov_deg: ", "camera.hfov_deg",
+                  [](Scene& s) { s.camera.hfov_deg = 180.0; }},
+        LimitCase{"msaa", "camera:\n  msaa_samples: 3\n", "scene.yaml:2: camera.msaa_samples: ",
+                  "camera.msaa_samples", [](Scene& s) { s.camera.msaa_samples = 3; }},
+        LimitCase{"cmos", "cmos:\n  noise: {read_noise_e: -1}\n", "scene.yaml:2: cmos.noise.read_noise_e: ",
+                  "cmos.noise.read_noise_e", [](Scene& s) { s.cmos.noise.read_noise_e = -1.0; }},
+        LimitCase{"light", "lighting:\n  lights:\n    - {type: ambient, intensity: -1}\n",
+                  "scene.yaml:3: lighting.lights[0].intensity: ", "lighting.lights[0].intensity",
+                  [](Scene& s) { s.lighting.lights[0].intensity = -1.0; }},
+        LimitCase{"lighting_schedule", "lighting:\n  schedule:\n    - {t: 1, scale: -1}\n",
+                  "scene.yaml:3: lighting.schedule[0].scale: ", "lighting.schedule[0].scale",
+                  [](Scene& s) { s.lighting.schedule.push_back(LightingEvent{1.0, -1.0, 0.0, 0.0}); }},
+        LimitCase{"distractor", "distractors:\n  - {size: [0, 1, 1]}\n", "scene.yaml:2: distractors[0].size: ",
+                  "distractors[0].size", [](Scene& s) {
+                    s.distractors.emplace_back();
+                    s.distractors.back().size = {0.0, 1.0, 1.0};
+                  }},
+        LimitCase{"dataset_shares", "dataset:\n  occluded_share: 0.95\n", "scene.yaml:2: dataset.occluded_share: ",
+                  "dataset.occluded_share", [](Scene& s) { s.dataset.occluded_share = 0.95; }}),
+    [](const ::testing::TestParamInfo<LimitCase>& p) { return std::string(p.param.name); });
+
+// Every default lies inside its own table: a scene that sets nothing is valid, and so
+// is one holding a default-constructed item in every list.
+TEST(SceneLimits, EveryDefaultIsAllowed) {
+  Scene s;
+  EXPECT_NO_THROW(validate(s));
+  s.world.obstacles.emplace_back();
+  s.leader_motion.waypoints.emplace_back();
+  s.lighting.lights.emplace_back();
+  s.lighting.schedule.emplace_back();
+  s.distractors.emplace_back();
+  s.cmos.schedule.emplace_back();
+  s.cmos.schedule.back().set_illumination_scale = true;  // an event must change something
+  EXPECT_NO_THROW(validate(s));
+}
+
+// docs/scenes.md carries `lfsim scene-keys --markdown` between markers; regenerate it
+// with that command when a table changes.
+TEST(SceneLimits, DocsKeyTablesAreTheTables) {
+  std::ifstream in(std::string(LFSIM_SOURCE_DIR) + "/docs/scenes.md");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string doc = text.str();
+  for (const std::string& section : scene_key_sections()) {
+    SCOPED_TRACE(section);
+    const std::string begin = "<!-- scene-keys " + section + " -->\n", end = "<!-- /scene-keys -->";
+    const auto b = doc.find(begin);
+    ASSERT_NE(b, std::string::npos) << "docs/scenes.md lacks " << begin;
+    const auto e = doc.find(end, b);
+    ASSERT_NE(e, std::string::npos);
+    EXPECT_EQ(doc.substr(b + begin.size(), e - b - begin.size()), scene_keys_markdown(section));
+  }
+}
 
 TEST(Scene, BadOverridesAreErrors) {
   const std::string file = test::scene_path("straight.yaml");

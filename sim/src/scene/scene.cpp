@@ -4,6 +4,7 @@
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/core/angles.hpp"
 
+#include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/motion.hpp"
 #include "scene/read_table.hpp"
 #include "scene/sections.hpp"
@@ -21,162 +22,56 @@ namespace lfsim::sim {
 // Generated at build time from scenes/default.yaml (sim/CMakeLists.txt).
 extern const char* const kDefaultSceneYaml;
 
-// controller.script is a motion section of its own, read by its parser.
+namespace {
+
+// A pose written as {x: m, y: m, theta_deg: deg}.
+Pose2 parse_pose(const yaml::Reader& r, Pose2 pose) {
+  pose.x = r.get("x", pose.x);
+  pose.y = r.get("y", pose.y);
+  pose.theta = radians(r.get("theta_deg", pose.theta / radians(1.0), core::Range::closed(-360.0, 360.0)));
+  r.finish();
+  return pose;
+}
+
+}  // namespace
+
+void read_beyond_table(const yaml::Reader& r, Obstacle& o) {
+  o.pose = parse_pose(r.child("pose"), o.pose);
+  if (r.has("points")) o.points = r.get_pairs("points");
+  else r.get_pairs("points");
+}
+
+void read_beyond_table(const yaml::Reader& r, RobotConfig& out) { out.start = parse_pose(r.child("start"), out.start); }
+
+void read_beyond_table(const yaml::Reader& r, MotionConfig& out) {
+  const std::string file = r.get_string("operator_file", out.operator_file);
+  if (!r.has("operator_file")) return;
+  // Relative paths are resolved against the scene file's folder, so a scene and its
+  // recording move together.
+  std::filesystem::path p(file);
+  if (p.is_relative() && !r.file().empty() && r.file().front() != '<')
+    p = std::filesystem::path(r.file()).parent_path() / p;
+  out.operator_file = p.lexically_normal().string();
+  try {
+    out.operator_samples = load_operator_csv(out.operator_file);
+  } catch (const std::invalid_argument& e) {
+    r.fail("operator_file", e.what());
+  }
+}
+
+// controller.script is a motion section of its own.
 void read_beyond_table(const yaml::Reader& r, ControllerSetup& out) {
   out.script.type = "none";  // a follower script must be asked for
   scene_parse::parse_motion(r.child("script"), out.script);
 }
 
 namespace scene_parse {
-namespace {
 
+void parse_world(const yaml::Reader& r, WorldConfig& out) { read_table(r, world_tables::world(), out); }
 
-using yaml::Range;
+void parse_robot(const yaml::Reader& r, RobotConfig& out) { read_table(r, world_tables::robot(), out); }
 
-// A pose written as {x: m, y: m, theta_deg: deg}.
-Pose2 parse_pose(const yaml::Reader& r, Pose2 pose) {
-  pose.x = r.get("x", pose.x);
-  pose.y = r.get("y", pose.y);
-  pose.theta = radians(r.get("theta_deg", pose.theta / radians(1.0), Range::closed(-360.0, 360.0)));
-  r.finish();
-  return pose;
-}
-
-void parse_material(const yaml::Reader& r, Material& m) {
-  m.pattern = r.get_enum("pattern", m.pattern, {"tiles", "carpet", "wood", "plain"});
-  m.colour = r.get_array<3>("colour", m.colour, Range::closed(0.0, 1.0));
-  m.tile_size_m = r.get("tile_size_m", m.tile_size_m, Range::closed(0.01, 10.0));
-  r.finish();
-}
-
-void parse_obstacle(const yaml::Reader& r, Obstacle& o) {
-  o.shape = r.get_enum("shape", o.shape, {"box", "circle", "polyline"});
-  o.pose = parse_pose(r.child("pose"), o.pose);
-  o.size = r.get_array<2>("size", o.size, Range::closed(0.001, 100.0));
-  o.radius = r.get("radius", o.radius, Range::closed(0.001, 100.0));
-  if (r.has("points")) o.points = r.get_pairs("points");
-  else r.get_pairs("points");
-  o.height = r.get("height", o.height, Range::closed(0.001, 10.0));
-  o.colour = r.get_array<3>("colour", o.colour, Range::closed(0.0, 1.0));
-  if (o.shape == "polyline" && o.points.size() < 2)
-    r.fail("points", "a polyline needs at least 2 points");
-  for (std::size_t i = 1; i < o.points.size(); ++i) {
-    const double dx = o.points[i][0] - o.points[i - 1][0], dy = o.points[i][1] - o.points[i - 1][1];
-    if (dx * dx + dy * dy < 1e-6)
-      r.fail("points", "points " + std::to_string(i - 1) + " and " + std::to_string(i) +
-                           " coincide (segments must be at least 1 mm long)");
-  }
-  r.finish();
-}
-
-void parse_waypoint(const yaml::Reader& r, Waypoint& w) {
-  w.x = r.get("x", w.x);
-  w.y = r.get("y", w.y);
-  w.speed = r.get("speed", w.speed, Range::closed(0.0, 5.0));
-  r.finish();
-}
-
-}  // namespace
-
-void parse_world(const yaml::Reader& r, WorldConfig& out) {
-  out.size = r.get_array<2>("size", out.size, Range::closed(0.5, 1000.0));
-  out.walls = r.get_bool("walls", out.walls);
-  out.wall_height = r.get("wall_height", out.wall_height, Range::closed(0.01, 10.0));
-  out.wall_thickness = r.get("wall_thickness", out.wall_thickness, Range::closed(0.005, 5.0));
-  parse_material(r.child("floor"), out.floor);
-  parse_material(r.child("wall"), out.wall);
-  if (r.has("obstacles")) out.obstacles.clear();
-  for (const yaml::Reader& o : r.list("obstacles")) {
-    Obstacle ob;
-    parse_obstacle(o, ob);
-    out.obstacles.push_back(ob);
-  }
-  out.physics_dt = r.get("physics_dt", out.physics_dt, Range::closed(1e-5, 0.05));
-  out.velocity_iterations = r.get_int("velocity_iterations", out.velocity_iterations, Range::closed(1, 100));
-  out.position_iterations = r.get_int("position_iterations", out.position_iterations, Range::closed(1, 100));
-  out.gravity = r.get("gravity", out.gravity, Range::closed(0.1, 100.0));
-  r.finish();
-}
-
-void parse_robot(const yaml::Reader& r, RobotConfig& out) {
-  out.footprint = r.get_array<2>("footprint", out.footprint, Range::closed(0.02, 5.0));
-  out.mass_kg = r.get("mass_kg", out.mass_kg, Range::closed(0.01, 1000.0));
-  out.wheel_base_m = r.get("wheel_base_m", out.wheel_base_m, Range::closed(0.01, 5.0));
-  out.wheel_radius_m = r.get("wheel_radius_m", out.wheel_radius_m, Range::closed(0.001, 1.0));
-  out.max_wheel_speed = r.get("max_wheel_speed", out.max_wheel_speed, Range::closed(0.001, 20.0));
-  out.max_wheel_accel = r.get("max_wheel_accel", out.max_wheel_accel, Range::closed(0.001, 1000.0));
-  out.motor_tau_s = r.get("motor_tau_s", out.motor_tau_s, Range::closed(0.0, 10.0));
-  out.friction = r.get("friction", out.friction, Range::closed(0.01, 5.0));
-  out.body_height_m = r.get("body_height_m", out.body_height_m, Range::closed(0.01, 5.0));
-  out.colour = r.get_array<3>("colour", out.colour, Range::closed(0.0, 1.0));
-  out.start = parse_pose(r.child("start"), out.start);
-
-  const yaml::Reader id = r.child("identifier");
-  IdentifierConfig& i = out.identifier;
-  i.block_size_m = id.get("block_size_m", i.block_size_m, Range::closed(0.001, 1.0));
-  i.centre_height_m = id.get("centre_height_m", i.centre_height_m, Range::closed(0.0, 5.0));
-  i.back_offset_m = id.get("back_offset_m", i.back_offset_m, Range::closed(-1.0, 1.0));
-  i.border_m = id.get("border_m", i.border_m, Range::closed(0.0, 1.0));
-  id.finish();
-
-  const yaml::Reader cam = r.child("camera");
-  CameraMount& c = out.camera;
-  c.height_m = cam.get("height_m", c.height_m, Range::closed(0.0, 5.0));
-  c.tilt_deg = cam.get("tilt_deg", c.tilt_deg, Range::closed(-89.0, 89.0));
-  c.forward_m = cam.get("forward_m", c.forward_m, Range::closed(-5.0, 5.0));
-  c.lateral_m = cam.get("lateral_m", c.lateral_m, Range::closed(-5.0, 5.0));
-  c.yaw_deg = cam.get("yaw_deg", c.yaw_deg, Range::closed(-180.0, 180.0));
-  cam.finish();
-
-  if (out.wheel_base_m > out.footprint[1] + 0.1)
-    r.fail("wheel_base_m", "wheel base " + std::to_string(out.wheel_base_m) +
-                               " m is wider than the footprint width plus 0.1 m");
-  r.finish();
-}
-
-void parse_motion(const yaml::Reader& r, MotionConfig& out) {
-  out.type = r.get_enum("type", out.type,
-                        {"none", "twist", "straight", "arc", "figure-eight", "stop-and-go",
-                         "random-walk", "waypoints", "operator"});
-  out.v = r.get("v", out.v, Range::closed(-5.0, 5.0));
-  out.omega = r.get("omega", out.omega, Range::closed(-20.0, 20.0));
-  out.radius_m = r.get("radius_m", out.radius_m, Range::closed(0.05, 100.0));
-  out.go_s = r.get("go_s", out.go_s, Range::positive());
-  out.stop_s = r.get("stop_s", out.stop_s, Range::non_negative());
-  out.turn_rate_std = r.get("turn_rate_std", out.turn_rate_std, Range::closed(0.0, 20.0));
-  out.change_every_s = r.get("change_every_s", out.change_every_s, Range::closed(0.01, 1000.0));
-  if (r.has("waypoints")) out.waypoints.clear();
-  for (const yaml::Reader& w : r.list("waypoints")) {
-    Waypoint wp;
-    parse_waypoint(w, wp);
-    out.waypoints.push_back(wp);
-  }
-  out.loop = r.get_bool("loop", out.loop);
-  out.lookahead_m = r.get("lookahead_m", out.lookahead_m, Range::closed(0.01, 10.0));
-  out.reach_m = r.get("reach_m", out.reach_m, Range::closed(0.001, 10.0));
-  out.operator_interp = r.get_enum("operator_interp", out.operator_interp, {"linear", "hold"});
-  out.start_delay_s = r.get("start_delay_s", out.start_delay_s, Range::non_negative());
-
-  const std::string file = r.get_string("operator_file", out.operator_file);
-  if (r.has("operator_file")) {
-    // Relative paths are resolved against the scene file's folder, so a scene and its
-    // recording move together.
-    std::filesystem::path p(file);
-    if (p.is_relative() && !r.file().empty() && r.file().front() != '<')
-      p = std::filesystem::path(r.file()).parent_path() / p;
-    out.operator_file = p.lexically_normal().string();
-    try {
-      out.operator_samples = load_operator_csv(out.operator_file);
-    } catch (const std::invalid_argument& e) {
-      r.fail("operator_file", e.what());
-    }
-  }
-  if (out.type == "waypoints" && out.waypoints.empty())
-    r.fail("waypoints", "type 'waypoints' needs at least one waypoint");
-  if (out.type == "operator" && out.operator_samples.empty())
-    r.fail("operator_file", "type 'operator' needs an operator_file");
-  r.finish();
-}
+void parse_motion(const yaml::Reader& r, MotionConfig& out) { read_table(r, world_tables::motion(), out); }
 
 void parse_controller(const yaml::Reader& r, ControllerSetup& out) {
   read_table(r, controller_setup_table(), out);
@@ -188,7 +83,7 @@ namespace {
 
 // Every corner of a robot's footprint must start inside the arena: Box2D would push
 // an overlapping robot out of a wall violently on the first step.
-void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotConfig& rc) {
+void check_inside(const WorldConfig& w, const RobotConfig& rc) {
   const double hx = 0.5 * w.size[0], hy = 0.5 * w.size[1];
   const double c = std::cos(rc.start.theta), s = std::sin(rc.start.theta);
   for (double a : {-0.5, 0.5}) {
@@ -196,11 +91,19 @@ void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotCo
       const double x = rc.start.x + a * rc.footprint[0] * c - b * rc.footprint[1] * s;
       const double y = rc.start.y + a * rc.footprint[0] * s + b * rc.footprint[1] * c;
       if (std::abs(x) > hx || std::abs(y) > hy)
-        robot.fail("start", "the footprint at (" + std::to_string(rc.start.x) + ", " +
-                                std::to_string(rc.start.y) + ") reaches outside the arena (" +
-                                std::to_string(w.size[0]) + " x " + std::to_string(w.size[1]) +
-                                " m, centred on 0)");
+        throw core::ConfigError("start", "the footprint at (" + std::to_string(rc.start.x) + ", " +
+                                             std::to_string(rc.start.y) + ") reaches outside the arena (" +
+                                             std::to_string(w.size[0]) + " x " + std::to_string(w.size[1]) +
+                                             " m, centred on 0)");
     }
+  }
+}
+
+void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotConfig& rc) {
+  try {
+    check_inside(w, rc);
+  } catch (const core::ConfigError& e) {
+    robot.fail(e.key(), e.message());
   }
 }
 
@@ -243,6 +146,65 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
 }
 
 }  // namespace
+
+void validate(const Scene& s) {
+  core::check_section(world_tables::world(), s.world, "world");
+  core::check_section(world_tables::robot(), s.leader, "leader");
+  core::check_section(world_tables::robot(), s.follower, "follower");
+  for (const auto& [name, robot] : {std::pair{"leader", &s.leader}, std::pair{"follower", &s.follower}}) {
+    try {
+      check_inside(s.world, *robot);
+    } catch (const core::ConfigError& e) {
+      throw core::ConfigError(std::string(name) + "." + e.key(), e.message());
+    }
+  }
+  core::check_section(world_tables::motion(), s.leader_motion, "leader_motion");
+  core::check_section(controller_setup_table(), s.controller, "controller");
+  core::check_section(world_tables::motion(), s.controller.script, "controller.script");
+  core::check_section(render_tables::optics(), s.camera, "camera");
+  core::check_section(cmos_tables::config(), s.cmos, "cmos");
+  core::check_section(render_tables::lighting(), s.lighting, "lighting");
+  for (std::size_t i = 0; i < s.distractors.size(); ++i)
+    core::check_section(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "]");
+  core::check_section(dataset_tables::config(), s.dataset, "dataset");
+}
+
+const std::vector<std::string>& scene_key_sections() {
+  static const std::vector<std::string> names{"world",  "robot", "leader_motion", "controller",  "camera",
+                                              "cmos",   "lighting", "distractors", "dataset"};
+  return names;
+}
+
+std::vector<core::KeyDoc> scene_keys(const std::string& section) {
+  std::vector<core::KeyDoc> rows;
+  if (section == "world") core::describe(world_tables::world(), WorldConfig{}, "", rows);
+  else if (section == "robot") core::describe(world_tables::robot(), RobotConfig{}, "", rows);
+  else if (section == "leader_motion") core::describe(world_tables::motion(), MotionConfig{}, "", rows);
+  else if (section == "controller") core::describe(controller_setup_table(), ControllerSetup{}, "", rows);
+  else if (section == "camera") core::describe(render_tables::optics(), CameraOptics{}, "", rows);
+  else if (section == "cmos") core::describe(cmos_tables::config(), CmosConfig{}, "", rows);
+  else if (section == "lighting") core::describe(render_tables::lighting(), LightingConfig{}, "", rows);
+  else if (section == "distractors") core::describe(render_tables::distractor(), Distractor{}, "[].", rows);
+  else if (section == "dataset") core::describe(dataset_tables::config(), DatasetRandomisation{}, "", rows);
+  else
+    throw std::invalid_argument("unknown scene section '" + section + "' (allowed: " +
+                                core::join(scene_key_sections()) + ")");
+  return rows;
+}
+
+std::string scene_keys_markdown(const std::string& section) {
+  // A '|' inside a cell would split it.
+  auto cell = [](const std::string& text) {
+    std::string out;
+    for (char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  };
+  std::string out = "| key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n";
+  for (const core::KeyDoc& k : scene_keys(section))
+    out += "| `" + k.key + "` | " + cell(k.unit) + " | " + cell(k.fallback) + " | " + cell(k.allowed) + " | " +
+           cell(k.doc) + " |\n";
+  return out;
+}
 
 Override parse_override(const std::string& text) {
   const auto eq = text.find('=');

@@ -56,4 +56,21 @@ Scene load_scene_or_default(const std::string& path, const std::vector<Override>
 Scene parse_scene(const std::string& yaml_text, const std::string& source_name,
                   const std::vector<Override>& overrides = {});
 
+// Throws std::invalid_argument "section.key: what is wrong (allowed ...)" for the first
+// value of a scene built in code outside the section tables, the same limits the
+// parser reports at FILE:LINE.
+void validate(const Scene& scene);
+
+// The sections with a key table, in file order: world, robot (the keys of both
+// leader: and follower:), leader_motion (and controller.script), controller, camera,
+// cmos, lighting, distractors (each list item), dataset.
+const std::vector<std::string>& scene_key_sections();
+
+// The keys of one section, relative to it ("floor.pattern", "schedule[].t"), with unit,
+// default, allowed values and doc; throws std::invalid_argument for an unknown section.
+std::vector<core::KeyDoc> scene_keys(const std::string& section);
+
+// scene_keys(section) as a Markdown table (the key tables of docs/scenes.md).
+std::string scene_keys_markdown(const std::string& section);
+
 }  // namespace lfsim::sim

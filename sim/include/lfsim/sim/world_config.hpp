@@ -113,6 +113,149 @@ struct MotionConfig {
   double start_delay_s = 0.0;   // s, leader waits before moving
 };
 
+// The limits of the world:, leader:/follower:, leader_motion: keys, read by the scene
+// parser and by validate(const Scene&). Poses ({x, y, theta_deg}) and polyline points
+// are read beside the tables (scene/scene.cpp); their rules are here.
+namespace world_tables {
+inline const auto& material() {
+  using C = Material;
+  static const auto t = core::table<C>(
+      core::name("pattern", &C::pattern, {"tiles", "carpet", "wood", "plain"}, "surface pattern"),
+      core::number("colour", &C::colour, "linear RGB", core::Range::closed(0.0, 1.0), "albedo"),
+      core::number("tile_size_m", &C::tile_size_m, "m", core::Range::closed(0.01, 10.0), "period of the pattern"));
+  return t;
+}
+// Box2D needs a polyline of at least one segment, each long enough to have a normal.
+inline void check_obstacle(const Obstacle& o) {
+  if (o.shape == "polyline" && o.points.size() < 2)
+    throw core::ConfigError("points", "a polyline needs at least 2 points");
+  for (std::size_t i = 1; i < o.points.size(); ++i) {
+    const double dx = o.points[i][0] - o.points[i - 1][0], dy = o.points[i][1] - o.points[i - 1][1];
+    if (dx * dx + dy * dy < 1e-6)
+      throw core::ConfigError("points", "points " + std::to_string(i - 1) + " and " + std::to_string(i) +
+                                            " coincide (segments must be at least 1 mm long)");
+  }
+}
+inline const auto& obstacle() {
+  using C = Obstacle;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_obstacle, core::name("shape", &C::shape, {"box", "circle", "polyline"}, ""),
+      number("size", &C::size, "m", Range::closed(0.001, 100.0), "box full width (x) and depth (y)"),
+      number("radius", &C::radius, "m", Range::closed(0.001, 100.0), "circle"),
+      number("height", &C::height, "m", Range::closed(0.001, 10.0), "rendered height"),
+      number("colour", &C::colour, "linear RGB", Range::closed(0.0, 1.0), "a red or green obstacle is a distractor"));
+  return t;
+}
+inline const auto& world() {
+  using C = WorldConfig;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      number("size", &C::size, "m", Range::closed(0.5, 1000.0), "arena width (x) and depth (y), centred on 0"),
+      core::flag("walls", &C::walls, "enclose the arena with walls"),
+      number("wall_height", &C::wall_height, "m", Range::closed(0.01, 10.0), "rendered height"),
+      number("wall_thickness", &C::wall_thickness, "m", Range::closed(0.005, 5.0), "collision and rendered thickness"),
+      core::section("floor", &C::floor, material(), "floor surface"),
+      core::section("wall", &C::wall, material(), "wall surface"),
+      core::list("obstacles", &C::obstacles, obstacle(), "static obstacles"),
+      number("physics_dt", &C::physics_dt, "s", Range::closed(1e-5, 0.05), "fixed physics step"),
+      number("velocity_iterations", &C::velocity_iterations, "", Range::closed(1, 100), "Box2D velocity iterations"),
+      number("position_iterations", &C::position_iterations, "", Range::closed(1, 100), "Box2D position iterations"),
+      number("gravity", &C::gravity, "m/s^2", Range::closed(0.1, 100.0), "only for the wheels' normal force"));
+  return t;
+}
+inline const auto& identifier() {
+  using C = IdentifierConfig;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      number("block_size_m", &C::block_size_m, "m", Range::closed(0.001, 1.0), "side of one of the four blocks"),
+      number("centre_height_m", &C::centre_height_m, "m", Range::closed(0.0, 5.0), "checker centre above the floor"),
+      number("back_offset_m", &C::back_offset_m, "m", Range::closed(-1.0, 1.0), "extra offset behind the rear edge"),
+      number("border_m", &C::border_m, "m", Range::closed(0.0, 1.0), "white border around the checker"));
+  return t;
+}
+inline const auto& camera_mount() {
+  using C = CameraMount;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      number("height_m", &C::height_m, "m", Range::closed(0.0, 5.0), "optical centre above the floor"),
+      number("tilt_deg", &C::tilt_deg, "deg", Range::closed(-89.0, 89.0), "downward pitch of the optical axis"),
+      number("forward_m", &C::forward_m, "m", Range::closed(-5.0, 5.0), "along F's Y from the front-edge centre"),
+      number("lateral_m", &C::lateral_m, "m", Range::closed(-5.0, 5.0), "along F's X (right)"),
+      number("yaw_deg", &C::yaw_deg, "deg", Range::closed(-180.0, 180.0), "rotation about Z, positive to the left"));
+  return t;
+}
+// The wheels sit on the body's sides: a wheel base much wider than the body is a typo.
+inline void check_robot(const RobotConfig& r) {
+  if (r.wheel_base_m > r.footprint[1] + 0.1)
+    throw core::ConfigError("wheel_base_m", "wheel base " + core::format_number(r.wheel_base_m) +
+                                                " m is wider than the footprint width plus 0.1 m");
+}
+inline const auto& robot() {
+  using C = RobotConfig;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_robot, number("footprint", &C::footprint, "m", Range::closed(0.02, 5.0), "body length (forward) and width"),
+      number("mass_kg", &C::mass_kg, "kg", Range::closed(0.01, 1000.0), ""),
+      number("wheel_base_m", &C::wheel_base_m, "m", Range::closed(0.01, 5.0),
+             "distance between the driven wheels; at most the width + 0.1"),
+      number("wheel_radius_m", &C::wheel_radius_m, "m", Range::closed(0.001, 1.0), "rendered only"),
+      number("max_wheel_speed", &C::max_wheel_speed, "m/s", Range::closed(0.001, 20.0), "rim speed limit"),
+      number("max_wheel_accel", &C::max_wheel_accel, "m/s^2", Range::closed(0.001, 1000.0), "rim acceleration limit"),
+      number("motor_tau_s", &C::motor_tau_s, "s", Range::closed(0.0, 10.0), "first-order motor lag (0 = none)"),
+      number("friction", &C::friction, "", Range::closed(0.01, 5.0), "tyre-floor friction coefficient"),
+      number("body_height_m", &C::body_height_m, "m", Range::closed(0.01, 5.0), "rendered height"),
+      number("colour", &C::colour, "linear RGB", Range::closed(0.0, 1.0), "body albedo"),
+      core::section("identifier", &C::identifier, identifier(), "the identifier plate (leader)"),
+      core::section("camera", &C::camera, camera_mount(), "the camera mount (follower)"));
+  return t;
+}
+inline const auto& waypoint() {
+  using C = Waypoint;
+  static const auto t = core::table<C>(core::number("x", &C::x, "m", {}, "in W"),
+                                       core::number("y", &C::y, "m", {}, "in W"),
+                                       core::number("speed", &C::speed, "m/s", core::Range::closed(0.0, 5.0),
+                                                    "towards this waypoint"));
+  return t;
+}
+// A path or a recording type without its path or recording would stand still silently.
+inline void check_motion(const MotionConfig& m) {
+  if (m.type == "waypoints" && m.waypoints.empty())
+    throw core::ConfigError("waypoints", "type 'waypoints' needs at least one waypoint");
+  if (m.type == "operator" && m.operator_samples.empty())
+    throw core::ConfigError("operator_file", "type 'operator' needs an operator_file");
+}
+inline const auto& motion() {
+  using C = MotionConfig;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_motion,
+      core::name("type", &C::type,
+                 {"none", "twist", "straight", "arc", "figure-eight", "stop-and-go", "random-walk", "waypoints", "operator"},
+                 "what drives the robot"),
+      number("v", &C::v, "m/s", Range::closed(-5.0, 5.0), "forward speed"),
+      number("omega", &C::omega, "rad/s", Range::closed(-20.0, 20.0), "turn rate (twist, arc)"),
+      number("radius_m", &C::radius_m, "m", Range::closed(0.05, 100.0), "figure-eight lobe (and arc) radius"),
+      number("go_s", &C::go_s, "s", Range::positive(), "stop-and-go: time moving"),
+      number("stop_s", &C::stop_s, "s", Range::non_negative(), "stop-and-go: time stopped"),
+      number("turn_rate_std", &C::turn_rate_std, "rad/s", Range::closed(0.0, 20.0), "random walk: std of the turn-rate target"),
+      number("change_every_s", &C::change_every_s, "s", Range::closed(0.01, 1000.0), "random walk: interval between targets"),
+      core::list("waypoints", &C::waypoints, waypoint(), "waypoints: the path"),
+      core::flag("loop", &C::loop, "waypoints: start again after the last"),
+      number("lookahead_m", &C::lookahead_m, "m", Range::closed(0.01, 10.0), "waypoints: pure-pursuit look-ahead"),
+      number("reach_m", &C::reach_m, "m", Range::closed(0.001, 10.0), "waypoints: closer than this is reached"),
+      core::name("operator_interp", &C::operator_interp, {"linear", "hold"}, "operator: interpolation of the recording"),
+      number("start_delay_s", &C::start_delay_s, "s", Range::non_negative(), "wait before moving"));
+  return t;
+}
+}  // namespace world_tables
+
 // A scene's `controller:` section: the follower controller's settings, plus the
 // harness's choice of controller and measurement source and, for a scripted follower,
 // its motion. The keys are flat in the file (controller.k_range, controller.type).

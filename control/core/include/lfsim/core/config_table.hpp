@@ -291,8 +291,8 @@ struct KeyDoc {
   std::string doc;
 };
 
-template <class C, class T>
-std::string describe_value(const Field<C, T>& f, const T& v) {
+template <class T>
+std::string describe_value(const T& v) {
   if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int>) {
     return format_number(double(v));
   } else if constexpr (std::is_same_v<T, bool>) {
@@ -341,7 +341,7 @@ void describe(const Tab& t, const typename Tab::Config& defaults, const std::str
       using Item = typename std::decay_t<decltype(*e.table)>::Config;
       describe(*e.table, Item{}, prefix + std::string(e.key) + "[].", out);
     } else {
-      out.push_back({prefix + std::string(e.key), std::string(e.unit), describe_value(e, defaults.*e.member),
+      out.push_back({prefix + std::string(e.key), std::string(e.unit), describe_value(defaults.*e.member),
                      describe_allowed(e), std::string(e.doc)});
     }
   });

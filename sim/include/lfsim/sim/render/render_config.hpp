@@ -3,6 +3,8 @@
 // configured separately (lfsim/sim/camera/cmos_config.hpp).
 #pragma once
 
+#include "lfsim/core/config_table.hpp"
+
 #include <array>
 #include <string>
 #include <vector>
@@ -61,5 +63,73 @@ struct Distractor {
 
   bool operator==(const Distractor&) const = default;
 };
+
+// The limits of the camera:, lighting: and distractors: keys, read by the scene parser
+// and by validate(const Scene&).
+namespace render_tables {
+// GL multisampling takes 1, 2 or 4 samples per pixel; 3 is no sample pattern.
+inline void check_optics(const CameraOptics& c) {
+  if (c.msaa_samples == 3) throw core::ConfigError("msaa_samples", "3 is not a sample count (allowed 1, 2, 4)");
+}
+inline const auto& optics() {
+  using C = CameraOptics;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      &check_optics, number("width", &C::width, "px", Range::closed(16, 8192), "image width"),
+      number("height", &C::height, "px", Range::closed(16, 8192), "image height"),
+      number("hfov_deg", &C::hfov_deg, "deg", Range::closed(1.0, 179.0), "horizontal field of view; used when fx is 0"),
+      number("fx", &C::fx, "px", Range::non_negative(), "focal length; 0 = from hfov_deg (square pixels)"),
+      number("fy", &C::fy, "px", Range::non_negative(), "focal length; 0 = fx"),
+      number("cx", &C::cx, "px", {}, "principal point; < 0 = image centre"),
+      number("cy", &C::cy, "px", {}, "principal point; < 0 = image centre"),
+      number("dist", &C::dist, "", Range::closed(-10.0, 10.0), "distortion k1 k2 p1 p2 k3"),
+      number("rate_hz", &C::rate_hz, "Hz", Range::closed(0.1, 1000.0), "frame rate"),
+      number("exposure_s", &C::exposure_s, "s", Range::closed(1e-6, 1.0), "nominal exposure time (motion blur, CMOS model)"),
+      number("msaa_samples", &C::msaa_samples, "", Range::closed(1, 4), "GL multisamples per pixel: 1, 2 or 4"),
+      number("supersample", &C::supersample, "", Range::closed(1, 4), "render at this multiple and box-filter"));
+  return t;
+}
+inline const auto& light() {
+  using C = Light;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      core::name("type", &C::type, {"ambient", "directional", "point"}, "kind of light"),
+      number("direction", &C::direction, "", {}, "directional: direction of travel in W"),
+      number("position", &C::position, "m", {}, "point: position in W"),
+      number("intensity", &C::intensity, "", Range::non_negative(), "relative radiance scale"),
+      number("colour_temperature_k", &C::colour_temperature_k, "K", Range::closed(1000.0, 40000.0), "light colour"));
+  return t;
+}
+inline const auto& lighting_event() {
+  using C = LightingEvent;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      number("t", &C::t, "s", Range::non_negative(), "start of the change"),
+      number("scale", &C::scale, "", Range::non_negative(), "multiplier on every light's intensity"),
+      number("colour_temperature_k", &C::colour_temperature_k, "K", Range::closed(0.0, 40000.0), "0 = unchanged"),
+      number("ramp_s", &C::ramp_s, "s", Range::non_negative(), "linear ramp from the previous state"));
+  return t;
+}
+inline const auto& lighting() {
+  using C = LightingConfig;
+  static const auto t = core::table<C>(core::list("lights", &C::lights, light(), "the lights (default: ambient + directional)"),
+                                       core::list("schedule", &C::schedule, lighting_event(), "changes over time"));
+  return t;
+}
+inline const auto& distractor() {
+  using C = Distractor;
+  using core::number;
+  using core::Range;
+  static const auto t = core::table<C>(
+      core::name("shape", &C::shape, {"box", "sphere", "plate"}, ""),
+      number("position", &C::position, "m", {}, "centre in W"),
+      number("size", &C::size, "m", Range::positive(), "extents"),
+      number("colour", &C::colour, "linear RGB", Range::closed(0.0, 1.0), "albedo"));
+  return t;
+}
+}  // namespace render_tables
 
 }  // namespace lfsim::sim
