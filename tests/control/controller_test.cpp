@@ -159,6 +159,11 @@ TEST(FollowerController, BadConfigNamesTheKey) {
       {"controller.sigma_a", [](control::ControllerConfig& c) { c.sigma_a = NAN; }},
       {"controller.search_omega", [](control::ControllerConfig& c) { c.search_omega = 9.0; }},
       {"controller.search_sweep_deg", [](control::ControllerConfig& c) { c.search_sweep_deg = 0.5; }},
+      // Once accepted by the scene parser but not here, or the other way round.
+      {"controller.k_range", [](control::ControllerConfig& c) { c.k_range = 0.0; }},
+      {"controller.desired_bearing_deg", [](control::ControllerConfig& c) { c.desired_bearing_deg = 90.0; }},
+      {"controller.miss_tolerance_s", [](control::ControllerConfig& c) { c.miss_tolerance_s = 0.0; }},
+      {"controller.coast_s", [](control::ControllerConfig& c) { c.coast_s = 0.05; }},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.key);

@@ -71,27 +71,27 @@ std::string Reader::where(const YAML::Node& n) const {
 
 void Reader::fail(const std::string& key, const std::string& message) const {
   // A nested key ("exposure.gain", "schedule[2].t") points at its own node where it was
-  // given, else at the deepest map above it that was.
-  YAML::Node n = node_;
+  // given, else at the deepest node above it that was. Nodes are handles and assigning
+  // one writes through it, so the walk keeps a chain of copies instead.
+  std::vector<YAML::Node> chain{node_};
   std::string part;
   bool found = true;
   auto descend = [&] {
-    if (part.empty() || !found) return part.clear();
-    const bool index = std::all_of(part.begin(), part.end(), [](unsigned char c) { return std::isdigit(c); });
-    const YAML::Node& c = n;  // const lookups: a missing key must not be inserted
-    YAML::Node next;
-    if (c && c.IsMap() && c[part]) next = c[part];
-    else if (c && c.IsSequence() && index && std::stoul(part) < c.size()) next = c[std::stoul(part)];
-    found = bool(next);
-    if (found) n = next;
+    if (!part.empty() && found) {
+      const YAML::Node& c = chain.back();  // const lookups: a missing key must not be inserted
+      const bool index = std::all_of(part.begin(), part.end(), [](unsigned char ch) { return std::isdigit(ch); });
+      if (c && c.IsMap() && c[part]) chain.push_back(c[part]);
+      else if (c && c.IsSequence() && index && std::stoul(part) < c.size()) chain.push_back(c[std::stoul(part)]);
+      else found = false;
+    }
     part.clear();
   };
-  for (char c : key) {
-    if (c == '.' || c == '[' || c == ']') descend();
-    else part += c;
+  for (char ch : key) {
+    if (ch == '.' || ch == '[' || ch == ']') descend();
+    else part += ch;
   }
   descend();
-  throw std::invalid_argument(where(n) + ": " + key_path(key) + ": " + message);
+  throw std::invalid_argument(where(chain.back()) + ": " + key_path(key) + ": " + message);
 }
 
 bool Reader::has(const std::string& key) const {
