@@ -31,7 +31,7 @@
 
 namespace lfsim::core {
 
-// Shortest round-trip-free rendering used in messages and docs ("0.05", "1e+06").
+// Six significant digits, as messages and docs print numbers ("0.05", "1e+06").
 inline std::string format_number(double x) {
   std::ostringstream s;
   s << x;
