@@ -6,6 +6,7 @@
 #include "lfsim/sim/dataset/label_schema.hpp"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 namespace {
 
@@ -67,6 +68,19 @@ TEST(DatasetCheck, FindsACorruptImage) {
                                                             : "shard-000000.tar:000000000.png: image does not decode"))
         << r.output;
   }
+}
+
+// JPEG bytes under a .png name decode fine, so only the container's magic bytes tell.
+TEST(DatasetCheck, FindsImageBytesOfAnotherFormat) {
+  ScratchDir dir;
+  const fs::path d = make(dir, DatasetFormat::folder);
+  const fs::path image = d / "images/000000001.png";
+  std::vector<std::uint8_t> jpeg;
+  cv::imencode(".jpg", cv::imread(image.string(), cv::IMREAD_COLOR), jpeg);
+  write_text(image, std::string(jpeg.begin(), jpeg.end()));
+  const auto r = check(d);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_TRUE(mentions(r, "images/000000001.png: the bytes are JPEG, the name says png")) << r.output;
 }
 
 TEST(DatasetCheck, FindsAMissingLabel) {

@@ -368,6 +368,20 @@ TEST(CalibrationDegenerate, DuplicatesLeavingFewerThanFourDistinctPoints) {
   EXPECT_NO_THROW(calibrate(four));
 }
 
+// The duplicate check at scale: thousands of repeats of a few points (each one counts
+// once), and thousands of distinct points sharing one x (a vertical line: refused).
+TEST(CalibrationDegenerate, DuplicateCheckAtScale) {
+  const auto base = make_points(true_homography(), 9, 0.0, 4);
+  std::vector<Correspondence> repeated;
+  for (int i = 0; i < 20000; ++i) repeated.push_back(base[static_cast<std::size_t>(i % 3)]);
+  EXPECT_THAT(refusal(repeated), HasSubstr("only 3 distinct plane points among 20000"));
+  for (int i = 0; i < 20000; ++i) repeated.push_back(base[static_cast<std::size_t>(i % 9)]);
+  EXPECT_NO_THROW(calibrate(repeated));
+  std::vector<Correspondence> column;
+  for (int i = 0; i < 5000; ++i) column.push_back({0.0, 0.5 + 1e-3 * i, 320.0, 400.0 - 0.05 * i});
+  EXPECT_THAT(refusal(column), HasSubstr("all 5000 points lie on one line"));
+}
+
 TEST(CalibrationDegenerate, AllPointsOnOneLine) {
   const PlaneHomography h = true_homography();
   std::vector<Correspondence> pts;

@@ -182,6 +182,38 @@ TEST(CalibrationFile, EachLoadErrorNamesFileAndKey) {
   }
 }
 
+// Hostile files: a value nested 100,000 deep (once a crash, while its text was put into
+// the message), and raw bytes, which must never reach the one-line message.
+TEST(CalibrationFile, HostileInputGivesOnePrintableLine) {
+  const auto printable_line = [](const std::string& m) {
+    for (const char c : m)
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) return false;
+    return true;
+  };
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string deep_message = load_error(deep);
+  EXPECT_THAT(deep_message, HasSubstr("calib.json: not a calibration file: arrays and objects nested deeper than"));
+  EXPECT_LT(deep_message.size(), 200u);
+  // Brackets inside strings do not count as nesting.
+  EXPECT_THAT(load_error(R"({"format": ")" + std::string(1000, '[') + R"("})"),
+              HasSubstr("key 'format': expected \"lfsim-calibration\""));
+  const struct {
+    std::string text, expect;
+  } cases[] = {
+      {std::string("{\"format\": \"\xff\xfe\x01\x02") + std::string(5000, 'x') + "\"}", "not valid JSON"},
+      {std::string("{\"format\": \"") + std::string(5000, 'x') + "\u00e9\\u0007\"}", "key 'format'"},
+      {std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00garbage"), "not valid JSON"},
+      {R"({"format": "lfsim-calibration", "version": [[[[1]]]]})", "got an array of 1 elements"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.expect);
+    const std::string m = load_error(c.text);
+    EXPECT_THAT(m, HasSubstr(c.expect));
+    EXPECT_TRUE(printable_line(m)) << m;
+    EXPECT_LT(m.size(), 400u);
+  }
+}
+
 TEST(CorrespondenceCsv, ParsesWithWhitespaceBlankLinesAndCrlf) {
   const auto pts = parse_correspondences_csv(" x , y ,u, v \r\n0.1, 1.5, 320.25, 200\r\n\r\n  \n-0.2,0.5,+100,3e2\n",
                                              "pts.csv");

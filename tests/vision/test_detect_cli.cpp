@@ -111,6 +111,23 @@ TEST_F(DetectCli, UnreadableImagesGetAnErrorAndExitOne) {
   EXPECT_TRUE(lines[2]["found"].get<bool>());  // the others are still processed
 }
 
+// A PNG whose header claims 100000 x 100000 pixels is refused from its header, on its own
+// line; the images after it still run.
+TEST_F(DetectCli, AnImageTooLargeToDecodeIsRefusedAlone) {
+  std::ifstream in((dir_ / "frame.png").string(), std::ios::binary);
+  std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (int k : {16, 20}) {  // IHDR width, height (big-endian)
+    png[k] = 0, png[k + 1] = 0x01, png[k + 2] = static_cast<char>(0x86), png[k + 3] = static_cast<char>(0xa0);
+  }
+  std::ofstream((dir_ / "huge.png").string(), std::ios::binary) << png;
+  const CliRun r = run_cli("detect --json " + p("huge.png") + " " + p("frame.png"));
+  EXPECT_EQ(r.code, 1);
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["error"], "the image header announces 100000x100000 pixels (allowed at most 50000000)");
+  EXPECT_TRUE(lines[1]["found"].get<bool>());
+}
+
 TEST_F(DetectCli, ModesAndTable) {
   for (const std::string mode : {"paper", "refined", "opencv"}) {
     SCOPED_TRACE(mode);

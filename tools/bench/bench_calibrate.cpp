@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -63,6 +64,19 @@ void BM_CalibrateReprojection(benchmark::State& state) {
   state.counters["lm_iterations"] = iterations;
 }
 BENCHMARK(BM_CalibrateReprojection)->Arg(10)->Arg(1000)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
+
+// Many repeats of few points: 25 distinct correspondences repeated to range(0) rows (a
+// CSV with repeated rows). The duplicate check must stay O(n log n) here.
+void BM_CalibrateRepeatedRows(benchmark::State& state) {
+  const auto distinct = bench_points(25);
+  std::vector<lv::Correspondence> pts;
+  for (std::int64_t i = 0; i < state.range(0); ++i) pts.push_back(distinct[static_cast<std::size_t>(i % 25)]);
+  for (auto _ : state) {
+    const lv::CalibrationResult r = lv::calibrate(pts);
+    benchmark::DoNotOptimize(r.lm.m);
+  }
+}
+BENCHMARK(BM_CalibrateRepeatedRows)->Arg(128000)->Arg(512000)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_FindHomography(benchmark::State& state) {
   const auto pts = bench_points(static_cast<int>(state.range(0)));

@@ -2,6 +2,7 @@
 #include "command.hpp"
 
 #include "lfsim/vision/detector.hpp"
+#include "lfsim/vision/image_file.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -86,16 +87,13 @@ int run_detect(const DetectOptions& opt) {
     line["image"] = path;
     std::string error;
     cv::Mat img;
-    std::error_code ec;
-    if (!fs::exists(path, ec))
-      error = "no such file";
-    else if (fs::is_directory(path, ec))
-      error = "is a directory";
-    else {
-      img = cv::imread(path, cv::IMREAD_COLOR);
-      if (img.empty()) error = "cannot decode image (PNG, JPEG, PPM expected)";
+    try {
+      img = vision::read_image(path);
+    } catch (const std::invalid_argument& e) {
+      error = std::string(e.what()).substr(path.size() + 2);  // "PATH: what"
     }
 
+    // One bad image costs its own line; the others still run (exit 1 at the end).
     if (!error.empty()) {
       any_failed = true;
       std::cerr << "lfsim detect: " << path << ": " << error << '\n';

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -30,25 +32,42 @@ Eigen::Matrix3d normalising_transform(const std::vector<Eigen::Vector2d>& p) {
   return T;
 }
 
-// Indices of the points that have no earlier point within `tol` (sort-and-sweep, so
-// that a 1000-point set costs O(n log n)).
+// Indices of the points that have no kept point within `tol` before them in the order
+// of increasing x (then index). Kept points are hashed into square cells of side `tol`:
+// kept points lie more than `tol` apart, so a cell holds at most a few of them and a point
+// meets only its 3 x 3 cells. O(n log n) whatever the input, also for thousands of
+// repeats of a few points or thousands of points on one vertical line.
 std::vector<std::size_t> distinct_points(const std::vector<Eigen::Vector2d>& p, double tol) {
   std::vector<std::size_t> order(p.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return p[a].x() < p[b].x() || (p[a].x() == p[b].x() && a < b);
   });
+  const double cell = tol > 0.0 ? tol : 1.0;
+  // Far-out coordinates clamp into the outermost cells: still correct (the distance is
+  // always checked), only slower for inputs no calibration has.
+  constexpr double kMaxCell = 1e15;
+  const auto cell_of = [&](double x) {
+    const double c = std::floor(x / cell);
+    return std::isnan(c) ? std::int64_t{0} : static_cast<std::int64_t>(std::clamp(c, -kMaxCell, kMaxCell));
+  };
+  std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>> kept_in_cell;
   std::vector<bool> duplicate(p.size(), false);
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const std::size_t i = order[k];
-    for (std::size_t j = k; j-- > 0;) {
-      const std::size_t o = order[j];
-      if (p[i].x() - p[o].x() > tol) break;
-      if (!duplicate[o] && (p[i] - p[o]).norm() <= tol) {
-        duplicate[i] = true;
-        break;
+  for (const std::size_t i : order) {
+    const std::int64_t cx = cell_of(p[i].x()), cy = cell_of(p[i].y());
+    for (std::int64_t dx = -1; dx <= 1 && !duplicate[i]; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1 && !duplicate[i]; ++dy) {
+        const auto it = kept_in_cell.find({cx + dx, cy + dy});
+        if (it == kept_in_cell.end()) continue;
+        for (const std::size_t o : it->second) {
+          if ((p[i] - p[o]).norm() <= tol) {
+            duplicate[i] = true;
+            break;
+          }
+        }
       }
     }
+    if (!duplicate[i]) kept_in_cell[{cx, cy}].push_back(i);
   }
   std::vector<std::size_t> keep;
   for (std::size_t i = 0; i < p.size(); ++i)

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -26,8 +27,38 @@ using nlohmann::json;
   throw std::invalid_argument(name + ": " + what);
 }
 
+// A calibration file nests two levels; anything much deeper is not one, and a bound keeps
+// every later walk over the value (messages, destruction) shallow.
+constexpr int kMaxJsonDepth = 32;
+
+// The deepest nesting of arrays and objects in JSON text (strings skipped), counted
+// without parsing so that a hostile file costs one pass and no recursion.
+int json_depth(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+// A value as a message may show it: scalars as JSON (ASCII only, so raw bytes are never
+// echoed), at most 40 characters; arrays and objects by their size alone.
 std::string shown(const json& j) {
-  std::string s = j.dump();
+  if (j.is_array()) return "an array of " + std::to_string(j.size()) + " elements";
+  if (j.is_object()) return "an object of " + std::to_string(j.size()) + " keys";
+  const json v = j.is_string() ? json(j.get_ref<const std::string&>().substr(0, 40)) : j;
+  std::string s = v.dump(-1, ' ', true, json::error_handler_t::replace);
   if (s.size() > 40) s = s.substr(0, 37) + "...";
   return s;
 }
@@ -162,11 +193,18 @@ void save_calibration(const std::string& path, const CalibrationFile& file) {
 }
 
 CalibrationFile parse_calibration(const std::string& text, const std::string& name) {
+  if (json_depth(text) > kMaxJsonDepth)
+    bad(name, "not a calibration file: arrays and objects nested deeper than " + std::to_string(kMaxJsonDepth) +
+                  " levels");
   json root;
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    bad(name, std::string("not valid JSON: ") + e.what());
+    // The parser quotes what it last read: keep the message one printable line.
+    std::string what = e.what();
+    for (char& c : what)
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    bad(name, "not valid JSON: " + what);
   }
   if (!root.is_object()) bad(name, "expected a JSON object at the top level, got " + shown(root));
 

@@ -19,6 +19,14 @@ using nlohmann::json;
 
 namespace {
 
+// The container that a file's first bytes announce: "png", "jpg", or "" for neither.
+const char* image_container(const std::vector<std::uint8_t>& b) {
+  static constexpr std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (b.size() >= 8 && std::equal(kPng, kPng + 8, b.begin())) return "png";
+  if (b.size() >= 3 && b[0] == 0xff && b[1] == 0xd8 && b[2] == 0xff) return "jpg";
+  return "";
+}
+
 constexpr std::size_t kMaxMissingListed = 20;  // then one summary line
 
 class Checker {
@@ -128,6 +136,13 @@ class Checker {
   void check_sample(std::uint64_t key, const std::vector<std::uint8_t>& image, const std::string& image_where,
                     const std::vector<std::uint8_t>& label_bytes, const std::string& label_where,
                     json* labels_out = nullptr) {
+    // The bytes must be what the name says (a decoder would read JPEG bytes in a .png).
+    const std::string named = image_where.substr(image_where.rfind('.') + 1);
+    const char* actual = image_container(image);
+    if (named != actual)
+      report_.problems.push_back(image_where + ": the bytes are " +
+                                 (*actual ? std::string(*actual == 'p' ? "PNG" : "JPEG") : "neither PNG nor JPEG") +
+                                 ", the name says " + named);
     cv::Mat decoded;
     try {
       decoded = cv::imdecode(image, cv::IMREAD_UNCHANGED);
