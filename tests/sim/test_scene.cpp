@@ -151,5 +151,14 @@ TEST(Scene, MissingFileIsAnError) {
               HasSubstr("/nonexistent/scene.yaml: cannot open scene file"));
 }
 
+// A directory is no scene (it was once read as an empty one, i.e. the defaults), and a
+// device that never ends is read only up to the size limit.
+TEST(Scene, DirectoriesAndEndlessInputsAreRefused) {
+  const std::string dir = ::testing::TempDir();
+  EXPECT_THAT(error_of([&] { load_scene(dir); }), HasSubstr(": is a directory (scene file expected)"));
+  EXPECT_THAT(error_of([] { load_scene("/dev/zero"); }),
+              HasSubstr("/dev/zero: scene file larger than 67108864 bytes"));
+}
+
 }  // namespace
 }  // namespace lfsim::sim

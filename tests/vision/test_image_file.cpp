@@ -77,8 +77,9 @@ TEST(ImageFile, ReadImageNamesMissingFilesAndDirectories) {
     }
     return std::string("(accepted)");
   };
-  EXPECT_EQ(read_error(dir), dir + ": is a directory");
-  EXPECT_EQ(read_error(dir + "/lfsim-no-such-image.png"), dir + "/lfsim-no-such-image.png: no such file");
+  EXPECT_EQ(read_error(dir), dir + ": is a directory (image file expected)");
+  EXPECT_EQ(read_error(dir + "/lfsim-no-such-image.png"),
+            dir + "/lfsim-no-such-image.png: cannot open image file: no such file");
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "lfsim/vision/calibration_file.hpp"
 
+#include "lfsim/core/input_file.hpp"
+
 #include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
@@ -118,14 +120,10 @@ std::vector<std::string> split_commas(const std::string& line) {
   return out;
 }
 
-std::string read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) bad(path, std::string("cannot open for reading: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) bad(path, "read error");
-  return ss.str();
-}
+// Input limits (docs/errors.md): a calibration file is under a kilobyte and a
+// correspondence CSV of a million points about 40 MB.
+constexpr std::uint64_t kMaxCalibrationFileBytes = 16ull << 20;
+constexpr std::uint64_t kMaxCorrespondenceFileBytes = 64ull << 20;
 
 }  // namespace
 
@@ -269,7 +267,7 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
   return f;
 }
 
-CalibrationFile load_calibration(const std::string& path) { return parse_calibration(read_whole_file(path), path); }
+CalibrationFile load_calibration(const std::string& path) { return parse_calibration(read_input_file(path, kMaxCalibrationFileBytes, "calibration file"), path); }
 
 std::vector<Correspondence> parse_correspondences_csv(const std::string& text, const std::string& name) {
   static const char* const kColumns[4] = {"x", "y", "u", "v"};
@@ -318,7 +316,7 @@ std::vector<Correspondence> parse_correspondences_csv(const std::string& text, c
 }
 
 std::vector<Correspondence> read_correspondences_csv(const std::string& path) {
-  return parse_correspondences_csv(read_whole_file(path), path);
+  return parse_correspondences_csv(read_input_file(path, kMaxCorrespondenceFileBytes, "correspondence file"), path);
 }
 
 }  // namespace lfsim::vision

@@ -1,12 +1,11 @@
 #include "lfsim/vision/image_file.hpp"
 
+#include "lfsim/core/input_file.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 
 #include <cctype>
-#include <filesystem>
-#include <fstream>
 #include <stdexcept>
-#include <system_error>
 
 namespace lfsim::vision {
 namespace {
@@ -101,25 +100,9 @@ cv::Mat decode_image(const std::vector<std::uint8_t>& bytes, const std::string& 
 }
 
 cv::Mat read_image(const std::string& path, const ImageLimits& limits) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (!fs::exists(st)) bad(path, "no such file");
-  if (fs::is_directory(st)) bad(path, "is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) bad(path, "cannot open");
-  std::vector<std::uint8_t> bytes;
-  // Read in chunks so that a device or FIFO without a size is bounded too.
-  constexpr std::size_t kChunk = 1 << 20;
-  while (in) {
-    const std::size_t at = bytes.size();
-    if (at > limits.max_file_bytes) bad(path, "larger than " + std::to_string(limits.max_file_bytes) + " bytes");
-    bytes.resize(at + kChunk);
-    in.read(reinterpret_cast<char*>(bytes.data() + at), static_cast<std::streamsize>(kChunk));
-    bytes.resize(at + static_cast<std::size_t>(in.gcount()));
-  }
-  if (bytes.empty()) bad(path, "empty file");
-  return decode_image(bytes, path, limits);
+  const std::string text = read_input_file(path, limits.max_file_bytes, "image file");
+  if (text.empty()) bad(path, "empty file");
+  return decode_image(std::vector<std::uint8_t>(text.begin(), text.end()), path, limits);
 }
 
 }  // namespace lfsim::vision

@@ -2,6 +2,8 @@
 // sections (docs/scenes.md). Camera, lighting, distractor, CMOS and dataset sections are
 // parsed beside the code that uses them (parse_render.cpp, parse_cmos.cpp, parse_dataset.cpp).
 #include "lfsim/sim/scene.hpp"
+
+#include "lfsim/core/input_file.hpp"
 #include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/motion.hpp"
@@ -292,11 +294,10 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source_name,
 }
 
 Scene load_scene(const std::string& path, const std::vector<Override>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot open scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scene(text.str(), path, overrides);
+  // 64 MiB: far beyond any scene (the shipped ones are a few kB), short of what a
+  // mistaken path (/dev/zero, a video) would make the YAML parser chew on.
+  constexpr std::uint64_t kMaxSceneFileBytes = 64ull << 20;
+  return parse_scene(read_input_file(path, kMaxSceneFileBytes, "scene file"), path, overrides);
 }
 
 Scene default_scene(const std::vector<Override>& overrides) {

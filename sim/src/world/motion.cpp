@@ -2,6 +2,7 @@
 #include "lfsim/sim/motion.hpp"
 #include "lfsim/core/angles.hpp"
 
+#include "lfsim/core/input_file.hpp"
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -191,8 +192,9 @@ std::unique_ptr<MotionSource> make_motion_source(const MotionConfig& c, std::uin
 double figure_eight_period(const MotionConfig& c) { return 4.0 * kPi * c.radius_m / std::abs(c.v); }
 
 std::vector<OperatorSample> load_operator_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open operator file");
+  // 64 MiB: over a million samples, hours of driving at 100 Hz.
+  constexpr std::uint64_t kMaxOperatorFileBytes = 64ull << 20;
+  std::istringstream in(read_input_file(path, kMaxOperatorFileBytes, "operator file"));
   std::vector<OperatorSample> out;
   std::string line;
   int lineno = 0;
