@@ -2,9 +2,12 @@
 #include "command.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -14,6 +17,42 @@ namespace {
 std::vector<std::pair<int, CommandFactory>>& registry() {
   static std::vector<std::pair<int, CommandFactory>> r;
   return r;
+}
+
+// Messages reach the terminal as one printable line, whatever bytes the input held.
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return s;
+}
+
+// What CLI11 converts without complaint but no option of lfsim means: "nan" and "inf"
+// for a number, a minus sign for an unsigned count or seed (it would wrap around).
+// Checked for every option of every subcommand, by the type CLI11 parsed it as.
+void check_numbers(const CLI::App& app) {
+  for (const CLI::Option* opt : app.get_options()) {
+    const std::string type = opt->get_type_name();
+    for (const std::string& v : opt->results()) {
+      std::string shown(1, '\'');  // (not "'" + ...: GCC 12 warns wrongly on it)
+      shown.append(v, 0, 40).push_back('\'');
+      if (type.rfind("FLOAT", 0) == 0) {  // "FLOAT" or "FLOAT:" and its validators
+        char* end = nullptr;
+        const double d = std::strtod(v.c_str(), &end);
+        if (end != v.c_str() && !std::isfinite(d))
+          throw CLI::ValidationError(opt->get_name(), shown + " is not a finite number");
+      } else if (type.rfind("UINT", 0) == 0 && v.find('-') != std::string::npos) {
+        throw CLI::ValidationError(opt->get_name(), shown + " is negative (a non-negative integer expected)");
+      }
+    }
+  }
+  for (const CLI::App* sub : app.get_subcommands()) check_numbers(*sub);
+}
+
+// Standard output is a result of most subcommands (JSON lines, CSV, tables): a write that
+// failed (a full disk, a closed pipe) fails the command.
+bool stdout_ok() {
+  std::cout.flush();
+  return std::fflush(stdout) == 0 && std::cout.good() && !std::ferror(stdout);
 }
 
 }  // namespace
@@ -41,30 +80,43 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
+    check_numbers(app);
   } catch (const CLI::ParseError& e) {
     // --help and --version arrive here too, with exit code 0.
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitBadInput;
+    if (e.get_exit_code() == 0) return app.exit(e) == 0 && stdout_ok() ? kExitOk : kExitFailed;
+    std::string where = "lfsim";
+    for (const CLI::App* sub = &app; !sub->get_subcommands().empty();) {
+      sub = sub->get_subcommands().front();
+      where += " " + sub->get_name();
+    }
+    std::cerr << where << ": " << one_line(e.what()) << " (" << where << " --help lists the options)\n";
+    return kExitBadInput;
   }
 
   for (const Command& c : commands) {
     if (!c.app->parsed()) continue;
     const std::string name = c.app->get_name();
+    int code = kExitFailed;
     try {
-      return c.run();
+      code = c.run();
     } catch (const UsageError& e) {
-      std::cerr << "lfsim " << name << ": " << e.what() << '\n';
-      return kExitBadInput;
+      std::cerr << "lfsim " << name << ": " << one_line(e.what()) << '\n';
+      code = kExitBadInput;
     } catch (const std::invalid_argument& e) {
-      std::cerr << "lfsim " << name << ": " << e.what() << '\n';
-      return kExitBadInput;
+      std::cerr << "lfsim " << name << ": " << one_line(e.what()) << '\n';
+      code = kExitBadInput;
     } catch (const WorkFailed& e) {
-      std::cerr << "lfsim " << name << ": " << e.what() << '\n';
-      return kExitFailed;
+      std::cerr << "lfsim " << name << ": " << one_line(e.what()) << '\n';
+      code = kExitFailed;
     } catch (const std::exception& e) {
-      std::cerr << "lfsim " << name << ": error: " << e.what() << '\n';
+      std::cerr << "lfsim " << name << ": error: " << one_line(e.what()) << '\n';
+      code = kExitFailed;
+    }
+    if (!stdout_ok()) {
+      std::cerr << "lfsim " << name << ": cannot write standard output\n";
       return kExitFailed;
     }
+    return code;
   }
   return kExitBadInput;
 }

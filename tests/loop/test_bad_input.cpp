@@ -1,0 +1,92 @@
+// Hostile and careless input to the CLI, one row per case: the command, the exit code it
+// must give, a fragment of the one line it must print on stderr, and the files it must not
+// leave behind. Every row has failed once (docs/errors.md states the policy).
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string err;
+};
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs `lfsim ARGS` in `dir` through the shell (ARGS may redirect stdout); stderr is kept.
+Result run(const fs::path& dir, const std::string& args) {
+  const fs::path err = dir / "stderr.txt";
+  std::string cmd = "cd '";
+  cmd.append(dir.string()).append("' && '").append(LFSIM_CLI).append("' ").append(args);
+  cmd.append(" 2>'").append(err.string()).append("'");
+  if (args.find('>') == std::string::npos) cmd.append(" >/dev/null");
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(err)};
+}
+
+struct Case {
+  const char* args;
+  int code;
+  const char* fragment;                // expected in the single stderr line
+  std::vector<const char*> not_left;   // paths relative to the scratch folder
+};
+
+class BadInput : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("lfsim_bad_input_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "d.yaml");
+    std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
+  const Case cases[] = {
+      {"measure --calibration deep.json 1 2", 2, "deep.json: not a calibration file: arrays and objects nested deeper", {}},
+      {"sim d.yaml", 2, "lfsim sim: d.yaml: is a directory (scene file expected)", {}},
+      {"render d.yaml --out a.png", 2, "d.yaml: is a directory (scene file expected)", {"a.png"}},
+      {"dataset d.yaml --count 1 --out ds", 2, "d.yaml: is a directory", {"ds"}},
+      {"sim /dev/zero", 2, "/dev/zero: scene file larger than 67108864 bytes", {}},
+      {"calibrate /dev/zero", 2, "/dev/zero: correspondence file larger than", {}},
+      {"render --frame 100000000 --out a.png", 2, "--frame 100000000: past the end of scene default", {"a.png"}},
+      {"render --set duration=1 --frame 30 --out b.png", 2, "frames 0..29 at 30 Hz", {"b.png"}},
+      {"sim --duration nan", 2, "lfsim sim: --duration: 'nan' is not a finite number", {}},
+      {"render --time nan --out x.png", 2, "lfsim render: --time: 'nan' is not a finite number", {"x.png"}},
+      {"dataset --seed -1 --count 1 --out ds", 2, "--seed: '-1' is negative", {"ds"}},
+      {"dataset --count -5 --out ds", 2, "--count: '-5' is negative", {"ds"}},
+      {"sim --duration -1", 2, "lfsim sim: --duration:", {}},
+      {"sim --duration 0.1 >/dev/full", 1, "lfsim sim: cannot write standard output", {}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const Result r = run(dir_, c.args);
+    EXPECT_EQ(r.code, c.code);
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << r.err;
+    ASSERT_FALSE(r.err.empty());
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+    for (const char* p : c.not_left) EXPECT_FALSE(fs::exists(dir_ / p)) << p;
+  }
+}
+
+}  // namespace
