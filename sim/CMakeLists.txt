@@ -8,7 +8,7 @@ target_include_directories(lfsim_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_sim
   PUBLIC lfsim::core lfsim::vision lfsim::control Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options box2d::box2d yaml-cpp PkgConfig::OSMESA Threads::Threads glm::glm)
+  PRIVATE lfsim_options lfsim::io box2d::box2d yaml-cpp PkgConfig::OSMESA Threads::Threads glm::glm)
 target_compile_definitions(lfsim_sim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}"
                            LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 

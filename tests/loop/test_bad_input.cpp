@@ -1,17 +1,13 @@
 // Hostile and careless input to the CLI, one row per case: the command, the exit code it
 // must give, a fragment of the one line it must print on stderr, and the files it must not
 // leave behind. Every row has failed once (docs/errors.md states the policy).
+#include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
+
 #include <gtest/gtest.h>
 
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,27 +15,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string err;
-};
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Runs `lfsim ARGS` in `dir` through the shell (ARGS may redirect stdout); stderr is kept.
-Result run(const fs::path& dir, const std::string& args) {
-  const fs::path err = dir / "stderr.txt";
-  std::string cmd = "cd '";
-  cmd.append(dir.string()).append("' && '").append(LFSIM_CLI).append("' ").append(args);
-  cmd.append(" 2>'").append(err.string()).append("'");
-  if (args.find('>') == std::string::npos) cmd.append(" >/dev/null");
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(err)};
+// Runs `lfsim ARGS` in `dir` (ARGS may redirect stdout; otherwise it is discarded).
+lfsim::test::CliResult run(const fs::path& dir, const std::string& args) {
+  std::string line = args;
+  if (args.find('>') == std::string::npos) line.append(" >/dev/null");
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir);
+  const lfsim::test::CliResult r = lfsim::test::run_cli(line, lfsim::test::Stderr::kSeparate);
+  fs::current_path(cwd);
+  return r;
 }
 
 struct Case {
@@ -52,13 +36,11 @@ struct Case {
 class BadInput : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("lfsim_bad_input_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
@@ -80,7 +62,7 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
-    const Result r = run(dir_, c.args);
+    const lfsim::test::CliResult r = run(dir_, c.args);
     EXPECT_EQ(r.code, c.code);
     EXPECT_NE(r.err.find(c.fragment), std::string::npos) << r.err;
     ASSERT_FALSE(r.err.empty());

@@ -80,8 +80,8 @@ TEST(DatasetCheck, FindsImageBytesOfAnotherFormat) {
   cv::imencode(".jpg", cv::imread(image.string(), cv::IMREAD_COLOR), jpeg);
   write_text(image, std::string(jpeg.begin(), jpeg.end()));
   const auto r = check(d);
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_TRUE(mentions(r, "images/000000001.png: the bytes are JPEG, the name says png")) << r.output;
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_TRUE(mentions(r, "images/000000001.png: the bytes are JPEG, the name says png")) << r.out;
 }
 
 TEST(DatasetCheck, FindsAMissingLabel) {

@@ -98,7 +98,7 @@ TEST_F(DetectCli, AnImageTooLargeToDecodeIsRefusedAlone) {
     png[k] = 0, png[k + 1] = 0x01, png[k + 2] = static_cast<char>(0x86), png[k + 3] = static_cast<char>(0xa0);
   }
   std::ofstream((dir_ / "huge.png").string(), std::ios::binary) << png;
-  const CliRun r = run_cli("detect --json " + p("huge.png") + " " + p("frame.png"));
+  const CliResult r = run_cli("detect --json " + p("huge.png") + " " + p("frame.png"));
   EXPECT_EQ(r.code, 1);
   const auto lines = json_lines(r.out);
   ASSERT_EQ(lines.size(), 2u);

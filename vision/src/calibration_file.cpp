@@ -1,6 +1,6 @@
 #include "lfsim/vision/calibration_file.hpp"
 
-#include "lfsim/core/input_file.hpp"
+#include "lfsim/io/input_file.hpp"
 #include "lfsim/io/atomic_file.hpp"
 
 #include <Eigen/LU>

@@ -1,6 +1,6 @@
 #include "lfsim/vision/image_file.hpp"
 
-#include "lfsim/core/input_file.hpp"
+#include "lfsim/io/input_file.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 

@@ -3,7 +3,7 @@
 // parsed beside the code that uses them (parse_render.cpp, parse_cmos.cpp, parse_dataset.cpp).
 #include "lfsim/sim/scene.hpp"
 
-#include "lfsim/core/input_file.hpp"
+#include "lfsim/io/input_file.hpp"
 #include "lfsim/core/angles.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"

@@ -2,7 +2,7 @@
 #include "lfsim/sim/motion.hpp"
 #include "lfsim/core/angles.hpp"
 
-#include "lfsim/core/input_file.hpp"
+#include "lfsim/io/input_file.hpp"
 #include <algorithm>
 #include <charconv>
 #include <cmath>

@@ -1,7 +1,7 @@
 // Reading a file a user named, within a stated size: a directory, a missing file and one
 // larger than the limit are refused with one line "PATH: what is wrong", and a device or
 // FIFO without a size (/dev/zero) is read only up to the limit. The limits of each input
-// are listed in docs/errors.md.
+// are listed in docs/errors.md. Header-only.
 #pragma once
 
 #include <cerrno>
