@@ -11,8 +11,10 @@ if(LFSIM_BUILD_BENCH)
   file(GLOB LFSIM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.hpp)
   add_executable(lfsim_bench ${LFSIM_BENCH_SOURCES})
-  target_link_libraries(lfsim_bench PRIVATE lfsim::harness lfsim::dataset lfsim::test_support lfsim_options
-                        benchmark::benchmark_main)
+  # spng, zlib and libdeflate: the PNG encoders the dataset's own writer is compared with.
+  target_link_libraries(lfsim_bench PRIVATE lfsim::harness lfsim::dataset lfsim_dataset_internals
+                        lfsim::test_support lfsim_options benchmark::benchmark_main
+                        PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB)
   target_compile_definitions(lfsim_bench PRIVATE LFSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 

@@ -8,11 +8,11 @@ target_include_directories(lfsim_dataset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_dataset
   PUBLIC lfsim::sim Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options lfsim::io PkgConfig::SPNG PkgConfig::LIBDEFLATE ZLIB::ZLIB Threads::Threads)
+  PRIVATE lfsim_options lfsim::io PkgConfig::LIBDEFLATE Threads::Threads)
 target_compile_definitions(lfsim_dataset PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
 
 # lfsim_dataset_internals: the private headers of src/ (the encoders' pieces), for
-# white-box tests only, as lfsim_sim_internals is for sim/src.
+# white-box tests and the PNG encoder benchmark only, as lfsim_sim_internals is for sim/src.
 add_library(lfsim_dataset_internals INTERFACE)
 target_include_directories(lfsim_dataset_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_dataset_internals INTERFACE lfsim::dataset)

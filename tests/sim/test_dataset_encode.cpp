@@ -36,17 +36,12 @@ struct Case {
 };
 
 const Case kCases[] = {
-    {"huffman/up", {PngBackend::huffman, 1, PngFilter::up}},
-    {"huffman/sub", {PngBackend::huffman, 1, PngFilter::sub}},
-    {"huffman/none", {PngBackend::huffman, 1, PngFilter::none}},
-    {"libdeflate/up/1", {PngBackend::libdeflate, 1, PngFilter::up}},
-    {"libdeflate/none/0", {PngBackend::libdeflate, 0, PngFilter::none}},
-    {"spng/up/1", {PngBackend::spng, 1, PngFilter::up}},
-    {"spng/up/huffman", {PngBackend::spng, 1, PngFilter::up, PngStrategy::huffman_only}},
-    {"opencv/1", {PngBackend::opencv, 1, PngFilter::up}},
+    {"huffman/up", {PngFilter::up}},
+    {"huffman/sub", {PngFilter::sub}},
+    {"huffman/none", {PngFilter::none}},
 };
 
-TEST(DatasetEncode, PngRoundTripsEveryBackendOnNoisyFrames) {
+TEST(DatasetEncode, PngRoundTripsEveryFilterOnNoisyFrames) {
   SyntheticSampleSource source({}, 3);  // 640x480 gradient + noise + checker
   for (std::uint64_t i = 0; i < 2; ++i) {
     const cv::Mat image = source.make(i).image;
@@ -76,15 +71,14 @@ TEST(DatasetEncode, HuffmanPngIsDeterministicAndNoLargerThanOpenCvOnCameraLikeIm
   const auto a = encode_png(image), b = encode_png(image);
   EXPECT_EQ(a, b);
   // The default must not trade size for speed badly: within 5% of OpenCV's level 1.
-  const auto reference = encode_png(image, {PngBackend::opencv, 1, PngFilter::up});
+  std::vector<std::uint8_t> reference;
+  ASSERT_TRUE(cv::imencode(".png", image, reference, {cv::IMWRITE_PNG_COMPRESSION, 1}));
   EXPECT_LT(static_cast<double>(a.size()), 1.05 * static_cast<double>(reference.size()));
 }
 
 TEST(DatasetEncode, RejectsBadImagesAndSettings) {
   EXPECT_THROW(encode_png(cv::Mat()), std::invalid_argument);
   EXPECT_THROW(encode_png(cv::Mat(4, 4, CV_32FC3, cv::Scalar(0))), std::invalid_argument);
-  EXPECT_THROW(encode_png(cv::Mat(4, 4, CV_8UC3), {PngBackend::libdeflate, 13, PngFilter::up}),
-               std::invalid_argument);
   EXPECT_THROW(encode_jpeg(cv::Mat(4, 4, CV_8UC3), 0), std::invalid_argument);
   EXPECT_THROW(parse_image_codec("bmp"), std::invalid_argument);
 }

@@ -5,10 +5,21 @@
 
 #include "lfsim/sim/dataset/writer.hpp"
 
-#include <benchmark/benchmark.h>
-#include <unistd.h>
+// The library's PNG container, for the comparison encoders (lfsim_dataset_internals).
+#include "png_writer.hpp"
 
+#include <benchmark/benchmark.h>
+#include <libdeflate.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <spng.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cstdlib>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <vector>
 
 namespace {
@@ -22,11 +33,72 @@ const cv::Mat& noisy_frame() {
   return image;
 }
 
-void encode_png_bench(benchmark::State& state, PngOptions options) {
+// ---- The encoders the library's PNG writer was measured against (docs/performance.md).
+// Each must round-trip the frame exactly: a benchmark of a wrong encoder measures nothing.
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+// The library's PNG container with libdeflate's zlib stream at `level` (0 = stored).
+std::vector<std::uint8_t> png_libdeflate(const cv::Mat& image, PngFilter filter, int level) {
+  thread_local std::unique_ptr<libdeflate_compressor, CompressorDeleter> c;
+  thread_local int c_level = -1;
+  if (c_level != level) c.reset(libdeflate_alloc_compressor(level)), c_level = level;
+  return detail::write_png(image, filter, [&](const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& out) {
+    const std::size_t at = out.size(), bound = libdeflate_zlib_compress_bound(c.get(), in.size());
+    out.resize(at + bound);
+    out.resize(at + libdeflate_zlib_compress(c.get(), in.data(), in.size(), out.data() + at, bound));
+  });
+}
+
+struct SpngDeleter {
+  void operator()(spng_ctx* c) const { spng_ctx_free(c); }
+};
+
+// libspng with its bundled zlib, `up` filter, level 1; `huffman_only` selects zlib's
+// Z_HUFFMAN_ONLY strategy (no match search, like the library's writer).
+std::vector<std::uint8_t> png_spng(const cv::Mat& image, bool huffman_only) {
+  cv::Mat rgb;
+  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
+  std::unique_ptr<spng_ctx, SpngDeleter> ctx(spng_ctx_new(SPNG_CTX_ENCODER));
+  spng_set_option(ctx.get(), SPNG_ENCODE_TO_BUFFER, 1);
+  spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_LEVEL, 1);
+  spng_set_option(ctx.get(), SPNG_FILTER_CHOICE, SPNG_FILTER_CHOICE_UP);
+  spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_STRATEGY, huffman_only ? Z_HUFFMAN_ONLY : Z_DEFAULT_STRATEGY);
+  spng_ihdr ihdr{};
+  ihdr.width = static_cast<std::uint32_t>(rgb.cols);
+  ihdr.height = static_cast<std::uint32_t>(rgb.rows);
+  ihdr.bit_depth = 8;
+  ihdr.color_type = SPNG_COLOR_TYPE_TRUECOLOR;
+  spng_set_ihdr(ctx.get(), &ihdr);
+  std::vector<std::uint8_t> out;
+  if (spng_encode_image(ctx.get(), rgb.data, rgb.total() * rgb.elemSize(), SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE) != 0)
+    return out;
+  std::size_t len = 0;
+  int err = 0;
+  void* buf = spng_get_png_buffer(ctx.get(), &len, &err);
+  if (err == 0) out.assign(static_cast<std::uint8_t*>(buf), static_cast<std::uint8_t*>(buf) + len);
+  std::free(buf);
+  return out;
+}
+
+std::vector<std::uint8_t> png_opencv(const cv::Mat& image) {
+  std::vector<std::uint8_t> out;
+  cv::imencode(".png", image, out, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  return out;
+}
+
+void encode_png_bench(benchmark::State& state, const std::function<std::vector<std::uint8_t>(const cv::Mat&)>& encode) {
   const cv::Mat& image = noisy_frame();
+  const cv::Mat decoded = cv::imdecode(encode(image), cv::IMREAD_UNCHANGED);
+  if (decoded.size() != image.size() || cv::norm(decoded, image, cv::NORM_INF) != 0.0) {
+    state.SkipWithError("the encoder does not round-trip the frame");
+    return;
+  }
   std::size_t bytes = 0;
   for (auto _ : state) {
-    auto png = encode_png(image, options);
+    auto png = encode(image);
     bytes = png.size();
     benchmark::DoNotOptimize(png.data());
   }
@@ -34,13 +106,21 @@ void encode_png_bench(benchmark::State& state, PngOptions options) {
   state.counters["ratio"] = static_cast<double>(bytes) / static_cast<double>(image.total() * 3);
 }
 
-void BM_EncodePng_opencv(benchmark::State& s) { encode_png_bench(s, {PngBackend::opencv, 1, PngFilter::up}); }
-void BM_EncodePng_spng(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up}); }
-void BM_EncodePng_spng_huff(benchmark::State& s) { encode_png_bench(s, {PngBackend::spng, 1, PngFilter::up, PngStrategy::huffman_only}); }
-void BM_EncodePng_huffman(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::up}); }
-void BM_EncodePng_huffman_sub(benchmark::State& s) { encode_png_bench(s, {PngBackend::huffman, 1, PngFilter::sub}); }
-void BM_EncodePng_libdeflate(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 1, PngFilter::up}); }
-void BM_EncodePng_libdeflate_stored(benchmark::State& s) { encode_png_bench(s, {PngBackend::libdeflate, 0, PngFilter::none}); }
+void BM_EncodePng_opencv(benchmark::State& s) { encode_png_bench(s, png_opencv); }
+void BM_EncodePng_spng(benchmark::State& s) { encode_png_bench(s, [](const cv::Mat& m) { return png_spng(m, false); }); }
+void BM_EncodePng_spng_huff(benchmark::State& s) { encode_png_bench(s, [](const cv::Mat& m) { return png_spng(m, true); }); }
+void BM_EncodePng_huffman(benchmark::State& s) {
+  encode_png_bench(s, [](const cv::Mat& m) { return encode_png(m, {PngFilter::up}); });
+}
+void BM_EncodePng_huffman_sub(benchmark::State& s) {
+  encode_png_bench(s, [](const cv::Mat& m) { return encode_png(m, {PngFilter::sub}); });
+}
+void BM_EncodePng_libdeflate(benchmark::State& s) {
+  encode_png_bench(s, [](const cv::Mat& m) { return png_libdeflate(m, PngFilter::up, 1); });
+}
+void BM_EncodePng_libdeflate_stored(benchmark::State& s) {
+  encode_png_bench(s, [](const cv::Mat& m) { return png_libdeflate(m, PngFilter::none, 0); });
+}
 
 BENCHMARK(BM_EncodePng_opencv)->Name("BM_EncodePng/opencv")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePng_spng)->Name("BM_EncodePng/spng")->Unit(benchmark::kMillisecond);

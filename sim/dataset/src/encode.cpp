@@ -1,16 +1,14 @@
 #include "lfsim/sim/dataset/encode.hpp"
 
 #include "huffman_deflate.hpp"
+#include "png_writer.hpp"
 
 #include <libdeflate.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <spng.h>
-#include <zlib.h>
 
 #include <array>
 #include <cstring>
-#include <memory>
 #include <stdexcept>
 
 namespace lfsim::sim::dataset {
@@ -21,12 +19,6 @@ void check_image(const cv::Mat& image) {
   if (image.type() != CV_8UC3 && image.type() != CV_8UC1)
     throw std::invalid_argument("encode: image type must be CV_8UC3 (BGR) or CV_8UC1, got type " +
                                 std::to_string(image.type()));
-}
-
-void check_level(int level, int max_level) {
-  if (level < 0 || level > max_level)
-    throw std::invalid_argument("encode: PNG deflate level " + std::to_string(level) +
-                                " out of range (allowed 0.." + std::to_string(max_level) + ")");
 }
 
 void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
@@ -54,22 +46,6 @@ std::size_t begin_chunk(std::vector<std::uint8_t>& out, const char type[4]) {
   put_u32(out, 0);  // length, filled in by finish_chunk
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(type[i]));
   return start;
-}
-
-struct CompressorDeleter {
-  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
-};
-
-// One compressor per thread and level: allocation costs more than compressing a
-// small image, and a compressor may not be shared between threads.
-libdeflate_compressor* compressor_for(int level) {
-  thread_local std::array<std::unique_ptr<libdeflate_compressor, CompressorDeleter>, 13> cache;
-  auto& slot = cache[static_cast<std::size_t>(level)];
-  if (!slot) {
-    slot.reset(libdeflate_alloc_compressor(level));
-    if (!slot) throw std::bad_alloc();
-  }
-  return slot.get();
 }
 
 // Writes the filtered scanlines (filter byte + row) of `image`, converting B,G,R to
@@ -117,20 +93,19 @@ void filter_scanlines(const cv::Mat& image, PngFilter filter, std::vector<std::u
   }
 }
 
-// PNG = signature, IHDR, one IDAT with the zlib stream of the filtered scanlines, IEND.
-std::vector<std::uint8_t> encode_png_own(const cv::Mat& image, const PngOptions& options) {
-  const bool huffman = options.backend == PngBackend::huffman;
-  if (!huffman) check_level(options.level, 12);
-  thread_local std::vector<std::uint8_t> filtered;
-  filter_scanlines(image, options.filter, filtered);
+}  // namespace
 
-  libdeflate_compressor* compressor = huffman ? nullptr : compressor_for(options.level);
-  // Literal-only DEFLATE: at most 15 bits per byte plus ~150 bytes per 128 KiB block.
-  const std::size_t bound = huffman ? filtered.size() * 15 / 8 + 4096
-                                    : libdeflate_zlib_compress_bound(compressor, filtered.size());
+namespace detail {
+
+// PNG = signature, IHDR, one IDAT with the zlib stream of the filtered scanlines, IEND.
+std::vector<std::uint8_t> write_png(const cv::Mat& image, PngFilter filter, const ZlibWriter& zlib) {
+  check_image(image);
+  thread_local std::vector<std::uint8_t> filtered;
+  filter_scanlines(image, filter, filtered);
 
   std::vector<std::uint8_t> out;
-  out.reserve(8 + 25 + 12 + bound + 12);
+  // Literal-only DEFLATE: at most 15 bits per byte plus ~150 bytes per 128 KiB block.
+  out.reserve(8 + 25 + 12 + filtered.size() * 15 / 8 + 4096 + 12);
   static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   for (const std::uint8_t b : kSignature) out.push_back(b);
 
@@ -143,16 +118,7 @@ std::vector<std::uint8_t> encode_png_own(const cv::Mat& image, const PngOptions&
   finish_chunk(out, start);
 
   start = begin_chunk(out, "IDAT");
-  if (huffman) {
-    detail::zlib_huffman_only(filtered.data(), filtered.size(), out);
-  } else {
-    const std::size_t data_at = out.size();
-    out.resize(data_at + bound);
-    const std::size_t n = libdeflate_zlib_compress(compressor, filtered.data(), filtered.size(),
-                                                   out.data() + data_at, bound);
-    if (n == 0) throw std::runtime_error("encode: libdeflate_zlib_compress failed");
-    out.resize(data_at + n);
-  }
+  zlib(filtered, out);
   finish_chunk(out, start);
 
   start = begin_chunk(out, "IEND");
@@ -160,75 +126,13 @@ std::vector<std::uint8_t> encode_png_own(const cv::Mat& image, const PngOptions&
   return out;
 }
 
-struct SpngCtxDeleter {
-  void operator()(spng_ctx* c) const { spng_ctx_free(c); }
-};
-
-void spng_check(int err, const char* what) {
-  if (err != 0) throw std::runtime_error(std::string("encode: ") + what + ": " + spng_strerror(err));
-}
-
-std::vector<std::uint8_t> encode_png_spng(const cv::Mat& image, const PngOptions& options) {
-  check_level(options.level, 9);
-  cv::Mat rgb;
-  if (image.channels() == 3)
-    cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
-  else
-    rgb = image.isContinuous() ? image : image.clone();
-
-  std::unique_ptr<spng_ctx, SpngCtxDeleter> ctx(spng_ctx_new(SPNG_CTX_ENCODER));
-  if (!ctx) throw std::bad_alloc();
-  spng_check(spng_set_option(ctx.get(), SPNG_ENCODE_TO_BUFFER, 1), "SPNG_ENCODE_TO_BUFFER");
-  spng_check(spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_LEVEL, options.level), "level");
-  const int choice = options.filter == PngFilter::none ? SPNG_FILTER_CHOICE_NONE
-                     : options.filter == PngFilter::sub ? SPNG_FILTER_CHOICE_SUB
-                                                        : SPNG_FILTER_CHOICE_UP;
-  spng_check(spng_set_option(ctx.get(), SPNG_FILTER_CHOICE, choice), "SPNG_FILTER_CHOICE");
-  const int strategy = options.strategy == PngStrategy::huffman_only ? Z_HUFFMAN_ONLY
-                       : options.strategy == PngStrategy::rle        ? Z_RLE
-                                                                     : Z_DEFAULT_STRATEGY;
-  spng_check(spng_set_option(ctx.get(), SPNG_IMG_COMPRESSION_STRATEGY, strategy), "strategy");
-
-  spng_ihdr ihdr{};
-  ihdr.width = static_cast<std::uint32_t>(image.cols);
-  ihdr.height = static_cast<std::uint32_t>(image.rows);
-  ihdr.bit_depth = 8;
-  ihdr.color_type = image.channels() == 3 ? SPNG_COLOR_TYPE_TRUECOLOR : SPNG_COLOR_TYPE_GRAYSCALE;
-  spng_check(spng_set_ihdr(ctx.get(), &ihdr), "spng_set_ihdr");
-  spng_check(spng_encode_image(ctx.get(), rgb.data, rgb.total() * rgb.elemSize(), SPNG_FMT_PNG,
-                               SPNG_ENCODE_FINALIZE),
-             "spng_encode_image");
-  std::size_t len = 0;
-  int err = 0;
-  void* buf = spng_get_png_buffer(ctx.get(), &len, &err);
-  spng_check(err, "spng_get_png_buffer");
-  std::vector<std::uint8_t> out(static_cast<std::uint8_t*>(buf), static_cast<std::uint8_t*>(buf) + len);
-  std::free(buf);
-  return out;
-}
-
-std::vector<std::uint8_t> encode_png_opencv(const cv::Mat& image, const PngOptions& options) {
-  check_level(options.level, 9);
-  std::vector<std::uint8_t> out;
-  if (!cv::imencode(".png", image, out, {cv::IMWRITE_PNG_COMPRESSION, options.level}))
-    throw std::runtime_error("encode: cv::imencode(.png) failed");
-  return out;
-}
-
-}  // namespace
+}  // namespace detail
 
 std::vector<std::uint8_t> encode_png(const cv::Mat& image, const PngOptions& options) {
-  check_image(image);
-  switch (options.backend) {
-    case PngBackend::huffman:
-    case PngBackend::libdeflate:
-      return encode_png_own(image, options);
-    case PngBackend::spng:
-      return encode_png_spng(image, options);
-    case PngBackend::opencv:
-      return encode_png_opencv(image, options);
-  }
-  throw std::invalid_argument("encode: unknown PNG backend");
+  return detail::write_png(image, options.filter, [](const std::vector<std::uint8_t>& filtered,
+                                                     std::vector<std::uint8_t>& out) {
+    detail::zlib_huffman_only(filtered.data(), filtered.size(), out);
+  });
 }
 
 std::vector<std::uint8_t> encode_jpeg(const cv::Mat& image, int quality) {

@@ -34,15 +34,10 @@ std::string_view as_bytes(const Bytes& b) {
 
 constexpr std::uint64_t kMaxCount = 1'000'000'000;  // keys are 9 digits
 
+// "huffman/up": the encoder (literal-only DEFLATE) and its scanline filter.
 std::string png_encoder_name(const PngOptions& o) {
-  const char* backend = o.backend == PngBackend::huffman      ? "huffman"
-                        : o.backend == PngBackend::libdeflate ? "libdeflate"
-                        : o.backend == PngBackend::spng       ? "spng"
-                                                              : "opencv";
   const char* filter = o.filter == PngFilter::none ? "none" : o.filter == PngFilter::sub ? "sub" : "up";
-  std::string s = std::string(backend) + "/" + filter;
-  if (o.backend != PngBackend::huffman) s += "/level" + std::to_string(o.level);
-  return s;
+  return std::string("huffman/") + filter;
 }
 
 // Everything that determines the bytes of the samples and the layout: a run into a

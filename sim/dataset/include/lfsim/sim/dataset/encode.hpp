@@ -5,8 +5,8 @@
 // matching, so the default here is a PNG writer of our own: the `up` scanline filter
 // followed by literal-only DEFLATE (Huffman coding of the filtered bytes, no match
 // search), several times faster than any zlib level and about as small
-// (benchmarks: tools/bench/bench_dataset.cpp, figures: docs/performance.md). The
-// libdeflate, spng and OpenCV paths stay for comparison.
+// (benchmarks: tools/bench/bench_dataset.cpp, which also holds the libdeflate, spng and
+// OpenCV encoders it was measured against; figures: docs/performance.md).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -17,28 +17,13 @@
 
 namespace lfsim::sim::dataset {
 
-enum class PngBackend {
-  huffman,     // own chunk writer + literal-only DEFLATE (Huffman coding, no LZ77): default, fastest
-  libdeflate,  // own chunk writer + libdeflate's zlib stream at `level`
-  spng,        // libspng with its bundled zlib
-  opencv,      // cv::imencode(".png")
-};
-
 // PNG scanline filter (PNG spec section 9). `up` predicts each byte from the row above;
 // on camera images with sensor noise it compresses about as well as adaptive filtering
 // and costs one subtraction per byte.
 enum class PngFilter { none, sub, up };
 
-// zlib's match strategy (spng backend). Sensor noise leaves deflate few long matches to
-// find, so searching for them is mostly wasted: Huffman coding of the filtered bytes
-// alone gets most of the gain at a fraction of the cost.
-enum class PngStrategy { normal, huffman_only, rle };
-
 struct PngOptions {
-  PngBackend backend = PngBackend::huffman;
-  int level = 1;  // deflate level of the libdeflate, spng, opencv backends: 0 (stored) .. 9 (libdeflate: 12)
-  PngFilter filter = PngFilter::up;  // huffman, libdeflate and spng backends; opencv chooses its own
-  PngStrategy strategy = PngStrategy::normal;  // spng backend only
+  PngFilter filter = PngFilter::up;
 };
 
 // Encodes an 8-bit image (CV_8UC3 in OpenCV's B,G,R order, or CV_8UC1) as PNG (RGB or
