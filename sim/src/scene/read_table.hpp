@@ -36,7 +36,7 @@ void read_field(const yaml::Reader& r, const core::Field<C, T>& f, T& v) {
     for (std::size_t i = 0; i < v.size(); ++i) {
       if constexpr (std::is_same_v<E, int>) {
         if (x[i] != static_cast<double>(static_cast<int>(x[i])))
-          r.fail(key, "element " + std::to_string(i) + " = " + core::format_number(x[i]) + " is not an integer");
+          r.fail(key, "element " + std::to_string(i) + " = " + format_double(x[i]) + " is not an integer");
       }
       v[i] = static_cast<E>(x[i]);
     }

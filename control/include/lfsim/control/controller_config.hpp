@@ -40,19 +40,18 @@ struct ControllerConfig {
 // The limits that tie one key to another, each blamed on the key a user would change.
 inline void check_controller_rules(const ControllerConfig& c) {
   using core::ConfigError;
-  using core::format_number;
   if (c.max_reverse_v > c.max_v)
-    throw ConfigError("max_reverse_v", "value " + format_number(c.max_reverse_v) + " > max_v = " +
-                                           format_number(c.max_v) + " (allowed <= max_v)");
+    throw ConfigError("max_reverse_v", "value " + format_double(c.max_reverse_v) + " > max_v = " +
+                                           format_double(c.max_v) + " (allowed <= max_v)");
   if (!(c.stop_range_m < c.desired_range_m))
-    throw ConfigError("stop_range_m", "value " + format_number(c.stop_range_m) + " >= desired_range_m = " +
-                                          format_number(c.desired_range_m) + " (allowed < desired_range_m)");
+    throw ConfigError("stop_range_m", "value " + format_double(c.stop_range_m) + " >= desired_range_m = " +
+                                          format_double(c.desired_range_m) + " (allowed < desired_range_m)");
   if (c.search_omega > c.max_omega)
-    throw ConfigError("search_omega", "value " + format_number(c.search_omega) + " > max_omega = " +
-                                          format_number(c.max_omega) + " (allowed <= max_omega)");
+    throw ConfigError("search_omega", "value " + format_double(c.search_omega) + " > max_omega = " +
+                                          format_double(c.max_omega) + " (allowed <= max_omega)");
   if (c.coast_s < c.miss_tolerance_s)
-    throw ConfigError("coast_s", "value " + format_number(c.coast_s) + " < miss_tolerance_s = " +
-                                     format_number(c.miss_tolerance_s) + " (allowed >= miss_tolerance_s)");
+    throw ConfigError("coast_s", "value " + format_double(c.coast_s) + " < miss_tolerance_s = " +
+                                     format_double(c.miss_tolerance_s) + " (allowed >= miss_tolerance_s)");
 }
 
 // Where the two former rule sets disagreed, the physical one won:

@@ -115,7 +115,7 @@ inline const auto& floor() {
 inline void check_dataset(const DatasetRandomisation& c) {
   if (c.out_of_view_share + c.occluded_share > 1.0 + 1e-12)
     throw core::ConfigError("occluded_share", "out_of_view_share + occluded_share = " +
-                                                  core::format_number(c.out_of_view_share + c.occluded_share) +
+                                                  format_double(c.out_of_view_share + c.occluded_share) +
                                                   " > 1 (allowed: shares of all samples, summing to at most 1)");
 }
 inline const auto& config() {

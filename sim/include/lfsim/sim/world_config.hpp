@@ -192,7 +192,7 @@ inline const auto& camera_mount() {
 // The wheels sit on the body's sides: a wheel base much wider than the body is a typo.
 inline void check_robot(const RobotConfig& r) {
   if (r.wheel_base_m > r.footprint[1] + 0.1)
-    throw core::ConfigError("wheel_base_m", "wheel base " + core::format_number(r.wheel_base_m) +
+    throw core::ConfigError("wheel_base_m", "wheel base " + format_double(r.wheel_base_m) +
                                                 " m is wider than the footprint width plus 0.1 m");
 }
 inline const auto& robot() {

@@ -16,6 +16,8 @@
 // key to blame. Header-only and yaml-free, so the deployable follower can use it.
 #pragma once
 
+#include "lfsim/core/format.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -30,13 +32,6 @@
 #include <vector>
 
 namespace lfsim::core {
-
-// Six significant digits, as messages and docs print numbers ("0.05", "1e+06").
-inline std::string format_number(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 // An allowed interval for a number (every element of an array). Default: any finite number.
 struct Range {
@@ -59,10 +54,10 @@ struct Range {
   std::string describe() const {
     const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
     if (has_lo && has_hi)
-      return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
+      return std::string("in ") + (lo_open ? "(" : "[") + format_double(lo) + ", " + format_double(hi) +
              (hi_open ? ")" : "]");
-    if (has_lo) return std::string(lo_open ? "> " : ">= ") + format_number(lo);
-    if (has_hi) return std::string(hi_open ? "< " : "<= ") + format_number(hi);
+    if (has_lo) return std::string(lo_open ? "> " : ">= ") + format_double(lo);
+    if (has_hi) return std::string(hi_open ? "< " : "<= ") + format_double(hi);
     return "a finite number";
   }
 };
@@ -212,7 +207,7 @@ template <class C, class T>
 void check_field(const Field<C, T>& f, const T& v) {
   const std::string key(f.key);
   auto out_of_range = [&](double x) {
-    throw ConfigError(key, "value " + format_number(x) + " out of range (allowed " + f.range.describe() + ")");
+    throw ConfigError(key, "value " + format_double(x) + " out of range (allowed " + f.range.describe() + ")");
   };
   auto check_name = [&](const std::string& n) {
     if (f.names.empty()) return;
@@ -233,7 +228,7 @@ void check_field(const Field<C, T>& f, const T& v) {
     for (auto x : v)
       if (!f.range.contains(double(x))) out_of_range(double(x));
     if (f.ordered && v[0] > v[1])
-      throw ConfigError(key, "min " + format_number(double(v[0])) + " > max " + format_number(double(v[1])) +
+      throw ConfigError(key, "min " + format_double(double(v[0])) + " > max " + format_double(double(v[1])) +
                                  " (allowed [min, max] with min <= max)");
   } else {
     static_assert(std::is_same_v<T, bool>, "unsupported field type");
@@ -294,7 +289,7 @@ struct KeyDoc {
 template <class T>
 std::string describe_value(const T& v) {
   if constexpr (std::is_same_v<T, double> || std::is_same_v<T, int>) {
-    return format_number(double(v));
+    return format_double(double(v));
   } else if constexpr (std::is_same_v<T, bool>) {
     return v ? "true" : "false";
   } else if constexpr (std::is_same_v<T, std::string>) {
@@ -303,7 +298,7 @@ std::string describe_value(const T& v) {
     return "[" + join(v) + "]";
   } else {
     std::string out = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_number(double(v[i]));
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_double(double(v[i]));
     return out + "]";
   }
 }

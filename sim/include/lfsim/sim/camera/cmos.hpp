@@ -46,8 +46,8 @@ inline const auto& exposure() {
 // max_time_scale below min_time_scale would leave the loop no exposure to choose.
 inline void check_auto_exposure(const AutoExposureStage& s) {
   if (s.max_time_scale < s.min_time_scale)
-    throw core::ConfigError("max_time_scale", "value " + core::format_number(s.max_time_scale) +
-                                                  " < min_time_scale = " + core::format_number(s.min_time_scale) +
+    throw core::ConfigError("max_time_scale", "value " + format_double(s.max_time_scale) +
+                                                  " < min_time_scale = " + format_double(s.min_time_scale) +
                                                   " (allowed >= min_time_scale)");
 }
 inline const auto& auto_exposure() {
@@ -166,7 +166,7 @@ inline void check_cmos(const CmosConfig& c) {
     if (c.schedule[i].t < c.schedule[i - 1].t)
       throw core::ConfigError("schedule[" + std::to_string(i) + "].t",
                               "events must be in increasing time (previous t = " +
-                                  core::format_number(c.schedule[i - 1].t) + ")");
+                                  format_double(c.schedule[i - 1].t) + ")");
 }
 inline const auto& config() {
   using C = CmosConfig;
