@@ -80,8 +80,9 @@ inline const auto& colour_cast() {
   using C = ColourCastRandomisation;
   // A gain of 0 would black a channel out; beyond 4 nothing is left of the image but clipping.
   constexpr core::Range gain = core::Range::closed(0.05, 4.0);
-  static const auto t = core::table<C>(core::interval("red", &C::red, "", gain, "gain on R"),
-                                       core::interval("green", &C::green, "", gain, "gain on G"),
+  static const auto t = core::table<C>(core::interval("red", &C::red, "", gain, "gain on R; typical [0.85, 1.15]"),
+                                       core::interval("green", &C::green, "", gain,
+                                                      "gain on G; typical [0.85, 1.25] (a green cast)"),
                                        core::interval("blue", &C::blue, "", gain, "gain on B"));
   return t;
 }
@@ -91,13 +92,15 @@ inline const auto& distractors() {
   static const auto t = core::table<C>(
       // A few hundred triangles each: 64 keeps a sample's render time bounded.
       core::interval("count", &C::count, "", Range::closed(0, 64), "objects per sample, drawn uniformly"),
-      core::names("shapes", &C::shapes, {"box", "sphere", "plate"}, 1, "drawn uniformly (repeat a name to weight it)"),
+      core::names("shapes", &C::shapes, {"box", "sphere", "plate"}, 1,
+                  "sphere: one diameter; plate: upright, 1 cm thick; repeat a name to weight it"),
       core::names("colours", &C::colours, {"red", "green", "other"}, 1,
-                  "colour classes drawn uniformly (docs/datasets.md)"),
-      core::interval("size_m", &C::size_m, "m", Range::closed(0.005, 2.0), "each extent"),
+                  "colour classes drawn uniformly (repeat a name to weight it)"),
+      core::interval("size_m", &C::size_m, "m", Range::closed(0.005, 2.0), "each extent drawn in this range"),
       core::interval("range_m", &C::range_m, "m", Range::closed(0.0, 50.0),
                      "distance of the centre ahead of the follower's front"),
-      core::number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 180.0), "|bearing| of the centre"));
+      core::number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 180.0),
+                   "the centre's bearing is drawn in [-b, b]"));
   return t;
 }
 inline const auto& floor() {
@@ -107,7 +110,8 @@ inline const auto& floor() {
       core::names("patterns", &C::patterns, {"tiles", "carpet", "wood", "plain"}, 0,
                   "drawn uniformly; empty = world.floor unchanged (then the other keys are not allowed)"),
       core::interval("albedo", &C::albedo, "", Range::closed(0.0, 1.0), "mean linear albedo of the three channels"),
-      core::number("tint", &C::tint, "", Range::closed(0.0, 1.0), "relative per-channel deviation"),
+      core::number("tint", &C::tint, "", Range::closed(0.0, 1.0),
+                   "channel c = a (1 + tint u_c), u_c uniform in [-1, 1], clipped to [0, 1]"),
       core::interval("tile_size_m", &C::tile_size_m, "m", Range::closed(0.01, 10.0), "pattern period"));
   return t;
 }
@@ -124,16 +128,20 @@ inline const auto& config() {
   using core::number;
   using core::Range;
   static const auto t = core::table<C>(
-      &check_dataset, interval("range_m", &C::range_m, "m", Range::closed(0.05, 50.0), "identifier distance ahead"),
-      number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 90.0), "|bearing| of positives"),
-      number("yaw_max_deg", &C::yaw_max_deg, "deg", Range::closed(0.0, 90.0), "|relative heading| of the leader"),
+      &check_dataset, interval("range_m", &C::range_m, "m", Range::closed(0.05, 50.0),
+                               "identifier centre's distance from the follower's front-edge centre"),
+      number("bearing_max_deg", &C::bearing_max_deg, "deg", Range::closed(0.0, 90.0),
+             "positives: bearing drawn in [-b, b] (positive = to the left)"),
+      number("yaw_max_deg", &C::yaw_max_deg, "deg", Range::closed(0.0, 90.0),
+             "leader heading relative to the follower's, drawn in [-y, y]"),
       number("out_of_view_share", &C::out_of_view_share, "", Range::closed(0.0, 1.0),
-             "share of samples with the leader turned out of view"),
+             "share of samples with the leader turned out of view (negatives)"),
       number("occluded_share", &C::occluded_share, "", Range::closed(0.0, 1.0),
-             "share of samples with an occluder; out_of_view_share + occluded_share <= 1"),
-      interval("light_scale", &C::light_scale, "", Range::closed(0.0, 100.0), "multiplier on every light"),
+             "share of samples behind an occluder (negatives); out_of_view_share + occluded_share <= 1"),
+      interval("light_scale", &C::light_scale, "", Range::closed(0.0, 100.0), "one factor on every light's intensity"),
       // colour_temperature_rgb()'s fit holds over this span.
-      interval("colour_temperature_k", &C::colour_temperature_k, "K", Range::closed(1667.0, 25000.0), "light colour"),
+      interval("colour_temperature_k", &C::colour_temperature_k, "K", Range::closed(1667.0, 25000.0),
+               "one colour temperature for every light"),
       core::section("colour_cast", &C::colour_cast, colour_cast(), ""),
       core::names("camera_presets", &C::camera_presets, cmos_preset_names(), 1,
                   "CMOS presets drawn uniformly (repeat a name to weight it)"),

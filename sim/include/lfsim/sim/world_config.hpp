@@ -141,7 +141,8 @@ inline const auto& obstacle() {
   using core::number;
   using core::Range;
   static const auto t = core::table<C>(
-      &check_obstacle, core::name("shape", &C::shape, {"box", "circle", "polyline"}, ""),
+      &check_obstacle, core::name("shape", &C::shape, {"box", "circle", "polyline"},
+                                  "polyline: two-sided segments through points"),
       number("size", &C::size, "m", Range::closed(0.001, 100.0), "box full width (x) and depth (y)"),
       number("radius", &C::radius, "m", Range::closed(0.001, 100.0), "circle"),
       number("height", &C::height, "m", Range::closed(0.001, 10.0), "rendered height"),
@@ -154,16 +155,20 @@ inline const auto& world() {
   using core::Range;
   static const auto t = core::table<C>(
       number("size", &C::size, "m", Range::closed(0.5, 1000.0), "arena width (x) and depth (y), centred on 0"),
-      core::flag("walls", &C::walls, "enclose the arena with walls"),
+      core::flag("walls", &C::walls, "enclose the arena; the walls' inner faces lie on the boundary"),
       number("wall_height", &C::wall_height, "m", Range::closed(0.01, 10.0), "rendered height"),
       number("wall_thickness", &C::wall_thickness, "m", Range::closed(0.005, 5.0), "collision and rendered thickness"),
       core::section("floor", &C::floor, material(), "floor surface"),
       core::section("wall", &C::wall, material(), "wall surface"),
       core::list("obstacles", &C::obstacles, obstacle(), "static obstacles"),
-      number("physics_dt", &C::physics_dt, "s", Range::closed(1e-5, 0.05), "fixed physics step"),
-      number("velocity_iterations", &C::velocity_iterations, "", Range::closed(1, 100), "Box2D velocity iterations"),
-      number("position_iterations", &C::position_iterations, "", Range::closed(1, 100), "Box2D position iterations"),
-      number("gravity", &C::gravity, "m/s^2", Range::closed(0.1, 100.0), "only for the wheels' normal force"));
+      number("physics_dt", &C::physics_dt, "s", Range::closed(1e-5, 0.05),
+             "fixed physics step, independent of camera and control rates"),
+      number("velocity_iterations", &C::velocity_iterations, "", Range::closed(1, 100),
+             "Box2D contact solver velocity iterations"),
+      number("position_iterations", &C::position_iterations, "", Range::closed(1, 100),
+             "Box2D contact solver position iterations"),
+      number("gravity", &C::gravity, "m/s^2", Range::closed(0.1, 100.0),
+             "only for the wheels' normal force m g / 2 (the world is top-down)"));
   return t;
 }
 inline const auto& identifier() {
@@ -172,7 +177,8 @@ inline const auto& identifier() {
   using core::Range;
   static const auto t = core::table<C>(
       number("block_size_m", &C::block_size_m, "m", Range::closed(0.001, 1.0), "side of one of the four blocks"),
-      number("centre_height_m", &C::centre_height_m, "m", Range::closed(0.0, 5.0), "checker centre above the floor"),
+      number("centre_height_m", &C::centre_height_m, "m", Range::closed(0.0, 5.0),
+             "checker centre above the floor (the calibration plane height)"),
       number("back_offset_m", &C::back_offset_m, "m", Range::closed(-1.0, 1.0), "extra offset behind the rear edge"),
       number("border_m", &C::border_m, "m", Range::closed(0.0, 1.0), "white border around the checker"));
   return t;
@@ -182,7 +188,8 @@ inline const auto& camera_mount() {
   using core::number;
   using core::Range;
   static const auto t = core::table<C>(
-      number("height_m", &C::height_m, "m", Range::closed(0.0, 5.0), "optical centre above the floor"),
+      number("height_m", &C::height_m, "m", Range::closed(0.0, 5.0),
+             "optical centre above the floor; must differ from the identifier height"),
       number("tilt_deg", &C::tilt_deg, "deg", Range::closed(-89.0, 89.0), "downward pitch of the optical axis"),
       number("forward_m", &C::forward_m, "m", Range::closed(-5.0, 5.0), "along F's Y from the front-edge centre"),
       number("lateral_m", &C::lateral_m, "m", Range::closed(-5.0, 5.0), "along F's X (right)"),
@@ -200,15 +207,18 @@ inline const auto& robot() {
   using core::number;
   using core::Range;
   static const auto t = core::table<C>(
-      &check_robot, number("footprint", &C::footprint, "m", Range::closed(0.02, 5.0), "body length (forward) and width"),
+      &check_robot, number("footprint", &C::footprint, "m", Range::closed(0.02, 5.0),
+                           "body length (forward) and width; the rigid body is this box"),
       number("mass_kg", &C::mass_kg, "kg", Range::closed(0.01, 1000.0), ""),
       number("wheel_base_m", &C::wheel_base_m, "m", Range::closed(0.01, 5.0),
-             "distance between the driven wheels; at most the width + 0.1"),
-      number("wheel_radius_m", &C::wheel_radius_m, "m", Range::closed(0.001, 1.0), "rendered only"),
+             "distance between the driven wheels (axle through the body centre); at most the width + 0.1"),
+      number("wheel_radius_m", &C::wheel_radius_m, "m", Range::closed(0.001, 1.0),
+             "rendered only: speeds are rim speeds"),
       number("max_wheel_speed", &C::max_wheel_speed, "m/s", Range::closed(0.001, 20.0), "rim speed limit"),
       number("max_wheel_accel", &C::max_wheel_accel, "m/s^2", Range::closed(0.001, 1000.0), "rim acceleration limit"),
       number("motor_tau_s", &C::motor_tau_s, "s", Range::closed(0.0, 10.0), "first-order motor lag (0 = none)"),
-      number("friction", &C::friction, "", Range::closed(0.01, 5.0), "tyre-floor friction coefficient"),
+      number("friction", &C::friction, "", Range::closed(0.01, 5.0),
+             "tyre-floor friction mu; traction per wheel <= mu m g / 2"),
       number("body_height_m", &C::body_height_m, "m", Range::closed(0.01, 5.0), "rendered height"),
       number("colour", &C::colour, "linear RGB", Range::closed(0.0, 1.0), "body albedo"),
       core::section("identifier", &C::identifier, identifier(), "the identifier plate (leader)"),
@@ -238,20 +248,23 @@ inline const auto& motion() {
       &check_motion,
       core::name("type", &C::type,
                  {"none", "twist", "straight", "arc", "figure-eight", "stop-and-go", "random-walk", "waypoints", "operator"},
-                 "what drives the robot"),
-      number("v", &C::v, "m/s", Range::closed(-5.0, 5.0), "forward speed"),
-      number("omega", &C::omega, "rad/s", Range::closed(-20.0, 20.0), "turn rate (twist, arc)"),
-      number("radius_m", &C::radius_m, "m", Range::closed(0.05, 100.0), "figure-eight lobe (and arc) radius"),
+                 "what drives the robot (motion types below)"),
+      number("v", &C::v, "m/s", Range::closed(-5.0, 5.0), "forward speed; waypoints and operator set their own"),
+      number("omega", &C::omega, "rad/s", Range::closed(-20.0, 20.0),
+             "turn rate (twist, stop-and-go; arc: 0 = v / radius_m)"),
+      number("radius_m", &C::radius_m, "m", Range::closed(0.05, 100.0),
+             "figure-eight lobe radius; arc radius when omega is 0"),
       number("go_s", &C::go_s, "s", Range::positive(), "stop-and-go: time moving"),
       number("stop_s", &C::stop_s, "s", Range::non_negative(), "stop-and-go: time stopped"),
       number("turn_rate_std", &C::turn_rate_std, "rad/s", Range::closed(0.0, 20.0), "random walk: std of the turn-rate target"),
       number("change_every_s", &C::change_every_s, "s", Range::closed(0.01, 1000.0), "random walk: interval between targets"),
       core::list("waypoints", &C::waypoints, waypoint(), "waypoints: the path"),
       core::flag("loop", &C::loop, "waypoints: start again after the last"),
-      number("lookahead_m", &C::lookahead_m, "m", Range::closed(0.01, 10.0), "waypoints: pure-pursuit look-ahead"),
-      number("reach_m", &C::reach_m, "m", Range::closed(0.001, 10.0), "waypoints: closer than this is reached"),
-      core::name("operator_interp", &C::operator_interp, {"linear", "hold"}, "operator: interpolation of the recording"),
-      number("start_delay_s", &C::start_delay_s, "s", Range::non_negative(), "wait before moving"));
+      number("lookahead_m", &C::lookahead_m, "m", Range::closed(0.01, 10.0),
+             "waypoints: minimum pure-pursuit look-ahead"),
+      number("reach_m", &C::reach_m, "m", Range::closed(0.001, 10.0), "waypoints: a waypoint this close is reached"),
+      core::name("operator_interp", &C::operator_interp, {"linear", "hold"}, "operator: interpolation between samples"),
+      number("start_delay_s", &C::start_delay_s, "s", Range::non_negative(), "stand still this long first"));
   return t;
 }
 }  // namespace world_tables

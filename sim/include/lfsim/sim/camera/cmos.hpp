@@ -57,7 +57,8 @@ inline const auto& auto_exposure() {
   static const auto t = core::table<S>(
       &check_auto_exposure, core::flag("enabled", &S::enabled, "switch the stage on"),
       number("target", &S::target, "", Range::closed(1e-3, 1.0), "wanted mean green signal, fraction of full scale"),
-      number("time_constant_s", &S::time_constant_s, "s", Range::closed(0.0, 60.0), "time constant of the loop's lag"),
+      number("time_constant_s", &S::time_constant_s, "s", Range::closed(0.0, 60.0),
+             "time constant of the loop's lag; 0 = instant"),
       number("min_time_scale", &S::min_time_scale, "", Range::closed(1e-3, 100.0), "shortest exposure / nominal"),
       number("max_time_scale", &S::max_time_scale, "", Range::closed(1e-3, 100.0),
              "longest exposure / nominal; at least min_time_scale"),
@@ -152,7 +153,8 @@ inline const auto& event() {
   using core::number;
   using core::Range;
   static const auto t = core::table<S>(
-      &check_event, number("t", &S::t, "s", Range::non_negative(), "start of the change; required, in increasing order"),
+      &check_event,
+      number("t", &S::t, "s", Range::non_negative(), "start of the change; required, not before the previous event's"),
       number("ramp_s", &S::ramp_s, "s", Range::non_negative(), "duration of the linear blend; 0 = a step"),
       number("white_balance_gains", &S::white_balance_gains, "", Range::closed(1e-3, 100.0),
              "switch white balance to these fixed R G B gains"),

@@ -81,13 +81,16 @@ inline const auto& optics() {
       number("hfov_deg", &C::hfov_deg, "deg", Range::closed(1.0, 179.0), "horizontal field of view; used when fx is 0"),
       number("fx", &C::fx, "px", Range::non_negative(), "focal length; 0 = from hfov_deg (square pixels)"),
       number("fy", &C::fy, "px", Range::non_negative(), "focal length; 0 = fx"),
-      number("cx", &C::cx, "px", {}, "principal point; < 0 = image centre"),
-      number("cy", &C::cy, "px", {}, "principal point; < 0 = image centre"),
-      number("dist", &C::dist, "", Range::closed(-10.0, 10.0), "distortion k1 k2 p1 p2 k3"),
-      number("rate_hz", &C::rate_hz, "Hz", Range::closed(0.1, 1000.0), "frame rate"),
+      number("cx", &C::cx, "px", {}, "principal point; < 0 = image centre (w-1)/2"),
+      number("cy", &C::cy, "px", {}, "principal point; < 0 = image centre (h-1)/2"),
+      number("dist", &C::dist, "", Range::closed(-10.0, 10.0), "Brown distortion k1 k2 p1 p2 k3 (OpenCV)"),
+      number("rate_hz", &C::rate_hz, "Hz", Range::closed(0.1, 1000.0),
+             "frame rate; lfsim sim writes its trajectory at this rate"),
       number("exposure_s", &C::exposure_s, "s", Range::closed(1e-6, 1.0), "nominal exposure time (motion blur, CMOS model)"),
-      number("msaa_samples", &C::msaa_samples, "", Range::closed(1, 4), "GL multisamples per pixel: 1, 2 or 4"),
-      number("supersample", &C::supersample, "", Range::closed(1, 4), "render at this multiple and box-filter"));
+      number("msaa_samples", &C::msaa_samples, "", Range::closed(1, 4),
+             "GL multisamples per pixel: 1, 2 or 4 (4 costs about 5x)"),
+      number("supersample", &C::supersample, "", Range::closed(1, 4),
+             "render at this multiple of the resolution and box-filter down"));
   return t;
 }
 inline const auto& light() {
