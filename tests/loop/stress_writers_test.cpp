@@ -1,6 +1,8 @@
 // The stress sweep's options and text outputs, without running a sweep.
 #include "lfsim/harness/stress.hpp"
 
+#include "lfsim/test/files.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -114,10 +116,10 @@ TEST(StressOptions, BadValuesNameTheKeyAndRange) {
 }
 
 TEST(StressOptions, GridFileSetsOptionsAndReportsTheLine) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path();
-  const std::filesystem::path good = dir / "lfsim_stress_grid_good.yaml", bad = dir / "lfsim_stress_grid_bad.yaml";
-  std::ofstream(good) << "quick: true\nsamples: 3\ndistances: [0.5, 1]\ndetectors: [paper, refined]\n";
-  std::ofstream(bad) << "quick: true\nangles: [0, 95]\n";
+  const test::ScratchDir dir("lfsim-stress-grid");
+  const std::filesystem::path good = dir / "good.yaml", bad = dir / "bad.yaml";
+  test::write_text(good, "quick: true\nsamples: 3\ndistances: [0.5, 1]\ndetectors: [paper, refined]\n");
+  test::write_text(bad, "quick: true\nangles: [0, 95]\n");
   StressOptions o;
   load_stress_grid(good.string(), o);
   EXPECT_TRUE(o.quick);

@@ -4,6 +4,7 @@
 #include "lfsim/sim/world.hpp"
 
 #include "sim_test_util.hpp"
+#include "lfsim/test/files.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -130,10 +131,11 @@ TEST(Motion, WaypointsAreVisitedAndTheLastIsHeld) {
   EXPECT_NEAR(w.twist(RobotId::leader).v, 0.0, 1e-3);
 }
 
+// Operator files of the tests below, in one scratch folder removed at exit.
 std::string write_file(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / ("lfsim_sim_test_" + name);
-  std::ofstream(p) << text;
-  return p.string();
+  static const lfsim::test::ScratchDir dir("lfsim-motion");
+  lfsim::test::write_text(dir / name, text);
+  return (dir / name).string();
 }
 
 TEST(Motion, OperatorReplayInterpolates) {

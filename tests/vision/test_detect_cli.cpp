@@ -1,5 +1,6 @@
 // `lfsim detect` end to end: the binary (LFSIM_CLI) run on files in a temporary directory.
 #include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
 #include "lfsim/test/synth_checker.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -35,9 +37,8 @@ std::vector<nlohmann::json> json_lines(const std::string& s) {
 class DetectCli : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("lfsim_detect_cli_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_ = std::make_unique<lfsim::test::ScratchDir>("lfsim-detect-cli");
+    dir_ = scratch_->path();
     const lfsim::test::SampleFrame f = lfsim::test::make_sample_frame();
     centre_ = f.centre;
     cv::imwrite((dir_ / "frame.png").string(), f.image);
@@ -46,10 +47,11 @@ class DetectCli : public testing::Test {
     cv::imwrite((dir_ / "empty.png").string(), lfsim::test::floor_texture(160, 120, 4));
     std::ofstream((dir_ / "broken.png").string()) << "not an image";
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static void TearDownTestSuite() { scratch_.reset(); }
   void SetUp() override { ASSERT_TRUE(fs::exists(dir_ / "frame.ppm")); }
   static std::string p(const std::string& name) { return quote((dir_ / name).string()); }
 
+  static inline std::unique_ptr<lfsim::test::ScratchDir> scratch_;
   static inline fs::path dir_;
   static inline cv::Point2d centre_;
 };
