@@ -38,6 +38,7 @@ class BadInput : public testing::Test {
   void SetUp() override {
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
+    std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
   }
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
   const fs::path& dir_ = scratch_.path();
@@ -59,6 +60,9 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"dataset --count -5 --out ds", 2, "--count: '-5' is negative", {"ds"}},
       {"sim --duration -1", 2, "lfsim sim: --duration:", {}},
       {"sim --duration 0.1 >/dev/full", 1, "lfsim sim: cannot write standard output", {}},
+      {"stress --grid grid.yaml --out st", 2, "lfsim stress: grid.yaml:2: angles: 95 is outside the allowed range", {"st"}},
+      {"stress --grid d.yaml --out st", 2, "lfsim stress: --grid:", {"st"}},
+      {"scene-keys nosuch", 2, "lfsim scene-keys: section: nosuch not in {world,", {}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
