@@ -1,6 +1,7 @@
 // `lfsim calibrate` and `lfsim measure`: the paper's Section III from the command line.
 // Model, file format and conventions: docs/vision-calibration.md.
 #include "command.hpp"
+#include "common.hpp"
 
 #include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/calibration_file.hpp"
@@ -47,6 +48,9 @@ struct CalibrateArgs {
 int run_calibrate(const CalibrateArgs& a) {
   if (a.width.has_value() != a.height.has_value()) throw UsageError("--width and --height go together");
   if (a.plane_height_m && !std::isfinite(*a.plane_height_m)) throw UsageError("--plane-height must be finite");
+  OutputSet outputs;
+  const std::size_t calibration_out = a.out.empty() ? 0 : outputs.add("--out", a.out, OutputSet::Stdout::allowed);
+  if (a.json && outputs.uses_stdout()) throw UsageError("--out - and --json both write standard output");
   const std::vector<lv::Correspondence> pts = lv::read_correspondences_csv(a.points);
   lv::CalibrationOptions opts;
   opts.objective = a.objective == "image" ? lv::RefineObjective::kReprojectionError : lv::RefineObjective::kPlaneError;
@@ -62,7 +66,8 @@ int run_calibrate(const CalibrateArgs& a) {
     f.image_width = a.width;
     f.image_height = a.height;
     f.plane_height_m = a.plane_height_m;
-    lv::save_calibration(a.out, f);
+    outputs.put(calibration_out, lv::calibration_to_json(f));
+    outputs.commit();
   }
   if (a.json) {
     json j;
@@ -80,23 +85,25 @@ int run_calibrate(const CalibrateArgs& a) {
     std::cout << j.dump() << '\n';
     return kExitOk;
   }
-  std::cout << "calibrated from " << pts.size() << " points (" << a.points << ")\n";
-  std::cout << "m (eq. 3, m9 = 1):";
-  for (double v : r.lm.m) std::cout << ' ' << general(v);
-  std::cout << "\ndepth sign: " << (r.lm.depth_sign > 0 ? "+1" : "-1")
+  // With the calibration file on standard output, the report goes to stderr.
+  std::ostream& report = outputs.uses_stdout() ? std::cerr : std::cout;
+  report << "calibrated from " << pts.size() << " points (" << a.points << ")\n";
+  report << "m (eq. 3, m9 = 1):";
+  for (double v : r.lm.m) report << ' ' << general(v);
+  report << "\ndepth sign: " << (r.lm.depth_sign > 0 ? "+1" : "-1")
             << "   condition number (normalised): " << general(r.condition_number) << '\n';
-  std::cout << "RMS plane error: least squares " << fixed(1000.0 * r.rms_world_ls_m, 3) << " mm, after LM "
+  report << "RMS plane error: least squares " << fixed(1000.0 * r.rms_world_ls_m, 3) << " mm, after LM "
             << fixed(1000.0 * r.rms_world_lm_m, 3) << " mm (" << a.objective << " objective, "
             << r.iterations << " iterations, " << r.stop_reason << ")\n";
-  std::cout << "RMS reprojection error: " << fixed(r.rms_px, 3) << " px\n";
-  std::cout << "  #        x m        y m     err mm     err px\n";
+  report << "RMS reprojection error: " << fixed(r.rms_px, 3) << " px\n";
+  report << "  #        x m        y m     err mm     err px\n";
   for (std::size_t i = 0; i < pts.size(); ++i) {
     char line[128];
     std::snprintf(line, sizeof line, "%3zu %10.4f %10.4f %10.3f %10.3f\n", i + 1, pts[i].x, pts[i].y,
                   1000.0 * r.residuals[i].world_m, r.residuals[i].pixel_px);
-    std::cout << line;
+    report << line;
   }
-  if (!a.out.empty()) std::cout << "wrote " << a.out << '\n';
+  if (!a.out.empty() && !outputs.uses_stdout()) report << "wrote " << a.out << '\n';
   return kExitOk;
 }
 
@@ -144,7 +151,7 @@ const Register calibrate_command(30, [](CLI::App& root) {
       "Calibrate the identifier-plane homography (least squares + Levenberg-Marquardt) from a CSV of "
       "correspondences with header x,y,u,v (x, y in metres in the follower frame, u, v in pixels)");
   app->add_option("POINTS.csv", args->points, "correspondences, header x,y,u,v")->required();
-  app->add_option("--out", args->out, "write the calibration file (JSON) here");
+  app->add_option("--out", args->out, "write the calibration file (JSON) here (- for standard output)");
   app->add_flag("--json", args->json, "print the result as one JSON object");
   app->add_option("--objective", args->objective,
                   "what LM minimises: plane (eq. 9, the paper's; noise in the measured positions) or image "

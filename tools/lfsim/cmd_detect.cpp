@@ -1,5 +1,6 @@
 // `lfsim detect`: find the identifier's centre in image files (PNG, JPEG, PPM, ...).
 #include "command.hpp"
+#include "common.hpp"
 
 #include "lfsim/vision/detector.hpp"
 #include "lfsim/vision/image_file.hpp"
@@ -70,19 +71,23 @@ fs::path draw_path(const fs::path& dir, const std::string& image, std::set<std::
 
 int run_detect(const DetectOptions& opt) {
   const auto detector = vision::make_detector(opt.mode);
+  // Every annotated copy is checked before the first image is read and made visible
+  // together at the end (a failed write leaves none of them).
+  OutputSet outputs;
+  std::vector<std::size_t> draw_out;
   if (!opt.draw_dir.empty()) {
-    std::error_code ec;
-    fs::create_directories(opt.draw_dir, ec);
-    if (ec || !fs::is_directory(opt.draw_dir))
-      throw UsageError("--draw: cannot create directory '" + opt.draw_dir + "'" +
-                       (ec ? ": " + ec.message() : std::string(": not a directory")));
+    ensure_directory("--draw", opt.draw_dir);
+    std::set<std::string> used_names;
+    for (const std::string& path : opt.images)
+      draw_out.push_back(outputs.add("--draw", draw_path(opt.draw_dir, path, used_names).string()));
   }
 
   bool any_failed = false;
-  std::set<std::string> used_names;
+  std::size_t index = 0;
   if (!opt.json)
     std::printf("%-40s %-6s %10s %10s %6s\n", "image", "found", "u", "v", "marks");
   for (const std::string& path : opt.images) {
+    const std::size_t k = index++;
     nlohmann::ordered_json line;
     line["image"] = path;
     std::string error;
@@ -121,14 +126,9 @@ int run_detect(const DetectOptions& opt) {
     } else {
       std::printf("%-40s %-6s %10s %10s %6d\n", path.c_str(), "no", "-", "-", d.marks);
     }
-    if (!opt.draw_dir.empty()) {
-      const fs::path out = draw_path(opt.draw_dir, path, used_names);
-      if (!cv::imwrite(out.string(), annotate(img, d, opt.mode))) {
-        any_failed = true;
-        std::cerr << "lfsim detect: " << out.string() << ": cannot write annotated image\n";
-      }
-    }
+    if (!opt.draw_dir.empty()) outputs.put_image(draw_out[k], annotate(img, d, opt.mode));
   }
+  outputs.commit();
   std::cout.flush();
   return any_failed ? kExitFailed : kExitOk;
 }

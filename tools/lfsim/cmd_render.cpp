@@ -41,6 +41,9 @@ struct RenderOptions {
 int run_render(const RenderOptions& o) {
   const std::string ext = std::filesystem::path(o.out).extension().string();
   if (ext != ".png") throw UsageError("--out " + o.out + ": must end in .png");
+  OutputSet outputs;
+  const std::size_t image_out = outputs.add("--out", o.out);
+  const std::size_t labels_out = o.labels.empty() ? 0 : outputs.add("--labels", o.labels, OutputSet::Stdout::allowed);
   const sim::Scene scene = load_scene(o.scene);
 
   const double rate = scene.camera.rate_hz;
@@ -68,13 +71,14 @@ int run_render(const RenderOptions& o) {
   simulation.run(run);
   if (image.empty()) throw WorkFailed("frame " + std::to_string(frame) + " was not reached");
 
-  write_image_atomic(o.out, image);
+  outputs.put_image(image_out, image);
   if (!o.labels.empty()) {
     labels["scene"] = scene.name;
     labels["seed"] = scene.seed;
-    write_file_atomic(o.labels, labels.dump(2) + "\n");
+    outputs.put(labels_out, labels.dump(2) + "\n");
   }
-  std::cout << "render " << scene.name << ": frame " << frame << " (t = " << t << " s) -> " << o.out
+  outputs.commit();
+  (outputs.uses_stdout() ? std::cerr : std::cout) << "render " << scene.name << ": frame " << frame << " (t = " << t << " s) -> " << o.out
             << (o.labels.empty() ? "" : ", labels -> " + o.labels) << '\n';
   return kExitOk;
 }
@@ -88,7 +92,7 @@ const Register reg(30, [](CLI::App& root) {
                     ->check(CLI::Range(0LL, 100000000LL));
   time->excludes(frame);
   app->add_option("--out", opts->out, "Output image (.png, 8-bit from the CMOS camera)")->required();
-  app->add_option("--labels", opts->labels, "Write the frame's labels as JSON");
+  app->add_option("--labels", opts->labels, "Write the frame's labels as JSON (- for standard output)");
   return Command{app, [opts] { return run_render(*opts); }};
 });
 

@@ -124,8 +124,13 @@ int run(const RunArgs& a) {
   const sim::Scene scene = load_scene(a.scene);
   if (!(a.duration >= 0.0 && a.duration <= 1e5))
     throw UsageError("--duration " + format_double(a.duration) + ": allowed 0 .. 1e5 s");
-  ensure_directory(a.out);
+  ensure_directory("--out", a.out);
   const std::filesystem::path dir(a.out);
+  OutputSet outputs;
+  const auto in_dir = [&](const char* name) { return outputs.add("--out", (dir / name).string()); };
+  const std::size_t frames_out = in_dir("frames.csv"), trajectory_out = in_dir("trajectory.png"),
+                    errors_out = in_dir("errors.png"), metrics_out = in_dir("metrics.json");
+  const std::size_t video_out = a.video ? in_dir("video.avi") : 0;
 
   harness::Simulation simulation(scene);
   nlohmann::json calibration_summary;
@@ -144,6 +149,7 @@ int run(const RunArgs& a) {
   cv::VideoWriter video;
   const std::string video_tmp = (dir / "video.part.avi").string();
   if (a.video) {
+    outputs.adopt(video_out, video_tmp);  // deleted with the rest if the run fails
     composer = std::make_unique<VideoComposer>(scene, scene.camera.height);
     options.on_frame = [&](const harness::FrameView& v) {
       const cv::Mat f = composer->compose(v);
@@ -163,16 +169,12 @@ int run(const RunArgs& a) {
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
 
-  write_file_atomic((dir / "frames.csv").string(), control::frames_csv(result.frames));
-  write_image_atomic((dir / "trajectory.png").string(), trajectory_plot(result.frames));
-  write_image_atomic((dir / "errors.png").string(), error_plot(result.frames, scene.controller.desired_range_m));
-  if (a.video) {
-    video.release();
-    std::error_code ec;
-    std::filesystem::rename(video_tmp, dir / "video.avi", ec);
-    if (ec) throw WorkFailed((dir / "video.avi").string() + ": " + ec.message());
-  }
-  write_file_atomic((dir / "metrics.json").string(), metrics.dump(2) + "\n");
+  if (a.video) video.release();
+  outputs.put(frames_out, control::frames_csv(result.frames));
+  outputs.put_image(trajectory_out, trajectory_plot(result.frames));
+  outputs.put_image(errors_out, error_plot(result.frames, scene.controller.desired_range_m));
+  outputs.put(metrics_out, metrics.dump(2) + "\n");
+  outputs.commit();
 
   if (a.json) {
     std::cout << metrics.dump() << '\n';
@@ -228,6 +230,9 @@ cv::Mat calibration_plot(const harness::CalibrateSimResult& r) {
 
 int calibrate_sim(const CalibrateSimArgs& a) {
   if (a.out.empty()) throw UsageError("--out: required (the calibration file to write)");
+  OutputSet outputs;
+  const std::size_t calibration_out = outputs.add("--out", a.out);
+  const std::size_t plot_out = a.plot.empty() ? 0 : outputs.add_image("--plot", a.plot);
   const sim::Scene scene = load_scene(a.scene);
   harness::CalibrateSimOptions opts;
   opts.points = a.points;
@@ -238,8 +243,9 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   file.image_width = r.width;
   file.image_height = r.height;
   file.plane_height_m = r.plane_height_m;
-  vision::save_calibration(a.out, file);
-  if (!a.plot.empty()) write_image_atomic(a.plot, calibration_plot(r));
+  outputs.put(calibration_out, vision::calibration_to_json(file));
+  if (!a.plot.empty()) outputs.put_image(plot_out, calibration_plot(r));
+  outputs.commit();
 
   nlohmann::json points = nlohmann::json::array();
   for (const harness::CalibrationPoint& p : r.points) {

@@ -40,6 +40,10 @@ struct SimOptions {
 };
 
 int run_sim(const SimOptions& o) {
+  OutputSet outputs;
+  const std::size_t trajectory =
+      o.out.empty() ? 0 : outputs.add("--out", o.out, OutputSet::Stdout::allowed);
+  if (o.json && outputs.uses_stdout()) throw UsageError("--out - and --json both write standard output");
   const sim::Scene scene = load_scene(o.scene);
   const double duration = o.duration >= 0.0 ? o.duration : scene.duration_s;
   if (!std::isfinite(duration) || duration > 1e6)
@@ -63,7 +67,10 @@ int run_sim(const SimOptions& o) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  if (!o.out.empty()) write_file_atomic(o.out, csv);
+  if (!o.out.empty()) {
+    outputs.put(trajectory, csv);
+    outputs.commit();
+  }
 
   const sim::CollisionCounts c = world.collision_counts();
   if (o.json) {
@@ -78,9 +85,10 @@ int run_sim(const SimOptions& o) {
                                {"robot_robot", c.robot_robot}};
     std::cout << j.dump(2) << '\n';
   } else {
-    std::cout << "sim " << scene.name << ": " << world.steps() << " steps, " << world.time()
+    // With the trajectory on standard output, the summary goes to stderr.
+    (outputs.uses_stdout() ? std::cerr : std::cout) << "sim " << scene.name << ": " << world.steps() << " steps, " << world.time()
               << " s simulated in " << wall << " s, " << c.total() << " collisions"
-              << (o.out.empty() ? "" : ", trajectory -> " + o.out) << '\n';
+              << (o.out.empty() || outputs.uses_stdout() ? "" : ", trajectory -> " + o.out) << '\n';
   }
   return kExitOk;
 }
@@ -93,7 +101,7 @@ const Register reg(20, [](CLI::App& root) {
       ->check(CLI::Range(0.0, 1e6));
   app->add_option("--out", opts->out,
                   "Trajectory CSV at the camera rate: t, leader and follower poses in W, "
-                  "identifier centre in F");
+                  "identifier centre in F (- for standard output)");
   app->add_flag("--json", opts->json, "Print a JSON summary (steps, sim_seconds, wall_seconds, collisions)");
   return Command{app, [opts] { return run_sim(*opts); }};
 });

@@ -63,20 +63,27 @@ int stress(StressArgs& a) {
   apply_flags(a.options, opts);
   harness::validate(opts);
   const sim::Scene scene = load_scene(a.scene);
-  ensure_directory(a.out);
+  ensure_directory("--out", a.out);
   const std::filesystem::path dir(a.out);
+  OutputSet outputs;
+  const auto in_dir = [&](const std::string& name) { return outputs.add("--out", (dir / name).string()); };
+  const std::size_t results_out = in_dir("results.csv");
+  std::vector<std::size_t> heatmap_out;
+  for (const std::string& d : opts.detectors) heatmap_out.push_back(in_dir("heatmap-" + d + ".png"));
+  const std::size_t summary_out = in_dir("summary.json"), report_out = in_dir("report.md");
 
   const auto t0 = std::chrono::steady_clock::now();
   const harness::StressResult r = harness::run_stress(scene, opts);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  write_file_atomic((dir / "results.csv").string(), harness::stress_results_csv(r));
-  for (const std::string& d : opts.detectors)
-    write_image_atomic((dir / ("heatmap-" + d + ".png")).string(), cast_illumination_heatmap(r, d));
+  outputs.put(results_out, harness::stress_results_csv(r));
+  for (std::size_t k = 0; k < opts.detectors.size(); ++k)
+    outputs.put_image(heatmap_out[k], cast_illumination_heatmap(r, opts.detectors[k]));
   const nlohmann::json summary = harness::stress_summary(r, opts, seconds);
-  write_file_atomic((dir / "summary.json").string(), summary.dump(2) + "\n");
+  outputs.put(summary_out, summary.dump(2) + "\n");
   const std::string md = harness::stress_report(r, opts, seconds);
-  write_file_atomic((dir / "report.md").string(), md);
+  outputs.put(report_out, md);
+  outputs.commit();
   if (a.json)
     std::cout << summary.dump() << '\n';
   else

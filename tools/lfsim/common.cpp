@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <system_error>
 #include <unistd.h>
 
 namespace lfsim::cli {
@@ -29,15 +31,7 @@ sim::Scene load_scene(const SceneArgs& args) {
   return sim::load_scene_or_default(args.file, overrides);
 }
 
-void write_file_atomic(const std::string& path, const std::string& bytes) {
-  try {
-    io::write_file_atomic(path, bytes);
-  } catch (const std::system_error& e) {
-    throw WorkFailed(path + ": cannot write: " + e.code().message());
-  }
-}
-
-void write_image_atomic(const std::string& path, const cv::Mat& image) {
+std::string encode_image(const std::string& path, const cv::Mat& image) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   const bool jpeg = ext == ".jpg" || ext == ".jpeg";
@@ -46,14 +40,107 @@ void write_image_atomic(const std::string& path, const cv::Mat& image) {
   const std::vector<int> params = jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95}
                                        : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 3};
   if (!cv::imencode(jpeg ? ".jpg" : ".png", image, buf, params)) throw WorkFailed(path + ": cannot encode");
-  write_file_atomic(path, std::string(buf.begin(), buf.end()));
+  return std::string(buf.begin(), buf.end());
 }
 
-void ensure_directory(const std::string& dir) {
+void ensure_directory(const std::string& flag, const std::string& dir) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir))
-    throw WorkFailed(dir + ": cannot create output directory" + (ec ? ": " + ec.message() : ""));
+  fs::create_directories(dir, ec);
+  if (!ec && fs::is_directory(dir)) return;
+  for (fs::path q = dir; !q.empty(); q = q.parent_path()) {
+    std::error_code ignored;
+    if (fs::exists(q, ignored) && !fs::is_directory(q, ignored))
+      throw UsageError(flag + " " + dir + ": '" + q.string() + "' is not a directory (an output directory expected)");
+    if (q == q.parent_path()) break;
+  }
+  throw WorkFailed(dir + ": cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
+}
+
+std::size_t OutputSet::add(const std::string& flag, const std::string& path, Stdout to_stdout) {
+  Output o;
+  o.flag = flag;
+  o.path = path;
+  if (path == "-") {
+    if (to_stdout == Stdout::refused)
+      throw UsageError(flag + " -: standard output is not offered for this output (write ./- for a file named -)");
+    if (uses_stdout()) throw UsageError(flag + " -: standard output is already another output");
+    o.to_stdout = true;
+  } else {
+    o.target = io::resolve_output(path);
+    if (o.target.kind == io::OutputKind::refused) throw UsageError(flag + " " + path + ": " + o.target.problem);
+    // Two outputs on one file: the second rename would destroy the first.
+    if (o.target.kind != io::OutputKind::stream) {
+      std::error_code ec;
+      const std::filesystem::path mine = std::filesystem::weakly_canonical(o.target.path, ec);
+      for (const Output& other : outputs_) {
+        if (other.to_stdout || other.target.kind == io::OutputKind::stream) continue;
+        std::error_code ec2;
+        if (std::filesystem::weakly_canonical(other.target.path, ec2) == mine)
+          throw UsageError(flag + " " + path + ": the same file as " + other.flag + " " + other.path);
+      }
+    }
+  }
+  outputs_.push_back(std::move(o));
+  return outputs_.size() - 1;
+}
+
+std::size_t OutputSet::add_image(const std::string& flag, const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    throw UsageError(flag + " " + path + ": image output must end in .png, .jpg or .jpeg");
+  return add(flag, path);
+}
+
+void OutputSet::put(std::size_t i, const std::string& bytes) {
+  Output& o = outputs_.at(i);
+  if (o.to_stdout) {
+    o.stdout_bytes = bytes;
+    return;
+  }
+  try {
+    o.staged = io::StagedFile(o.path, bytes);
+  } catch (const std::system_error& e) {
+    throw WorkFailed(o.path + ": cannot write: " + e.code().message());
+  }
+}
+
+void OutputSet::put_image(std::size_t i, const cv::Mat& image) { put(i, encode_image(path(i), image)); }
+
+void OutputSet::adopt(std::size_t i, const std::string& tmp) {
+  Output& o = outputs_.at(i);
+  try {
+    o.staged = io::StagedFile::adopt(o.path, tmp);
+  } catch (const std::system_error& e) {
+    throw WorkFailed(o.path + ": cannot write: " + e.code().message());
+  }
+}
+
+void OutputSet::commit() {
+  const auto commit_one = [](Output& o) {
+    try {
+      o.staged.commit();
+    } catch (const std::system_error& e) {
+      throw WorkFailed(o.path + ": cannot write: " + e.code().message());
+    }
+  };
+  // Renames first: they do not fail once staged, short of a crash; the in-place writes
+  // (a full device, a closed pipe) can, and then the files are already whole.
+  for (Output& o : outputs_)
+    if (!o.to_stdout && o.target.kind != io::OutputKind::stream) commit_one(o);
+  for (Output& o : outputs_) {
+    if (o.to_stdout)
+      std::cout << o.stdout_bytes;
+    else if (o.target.kind == io::OutputKind::stream)
+      commit_one(o);
+  }
+}
+
+bool OutputSet::uses_stdout() const {
+  for (const Output& o : outputs_)
+    if (o.to_stdout) return true;
+  return false;
 }
 
 }  // namespace lfsim::cli

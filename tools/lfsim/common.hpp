@@ -1,7 +1,8 @@
-// Pieces shared by the CLI's subcommands: scene arguments and atomic file output.
+// Pieces shared by the CLI's subcommands: scene arguments and the output set.
 #pragma once
 
 #include "lfsim/core/format.hpp"  // format_double
+#include "lfsim/io/atomic_file.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <CLI/CLI.hpp>
@@ -27,14 +28,51 @@ void add_scene_options(CLI::App* app, SceneArgs& args, bool with_camera);
 // Loads the scene with its overrides; bad files or values throw std::invalid_argument.
 sim::Scene load_scene(const SceneArgs& args);
 
-// Writes `bytes` to `path` via a temporary file in the same folder and a rename, so a
-// reader never sees a half-written file; throws WorkFailed naming the path.
-void write_file_atomic(const std::string& path, const std::string& bytes);
+// Encodes `image` as PNG (or JPEG, by the path's extension); UsageError for another
+// extension, WorkFailed when the encoder fails.
+std::string encode_image(const std::string& path, const cv::Mat& image);
 
-// Encodes `image` as PNG (or JPEG, by the path's extension) and writes it atomically.
-void write_image_atomic(const std::string& path, const cv::Mat& image);
+// Creates the output directory `dir` (and parents) if missing. UsageError when `dir`, or
+// a folder on the way to it, is something other than a directory; WorkFailed otherwise.
+void ensure_directory(const std::string& flag, const std::string& dir);
 
-// Creates `dir` (and parents) if missing; throws WorkFailed naming it otherwise.
-void ensure_directory(const std::string& dir);
+// The files one command writes, checked before its work and made visible together after
+// it (docs/errors.md, "Outputs"): every output is staged (its bytes in a temporary file
+// beside it) as soon as they are ready, and commit() renames them all at the end. A
+// command that fails before commit() leaves none of them and no temporary.
+class OutputSet {
+ public:
+  enum class Stdout { refused, allowed };  // whether "-" means standard output
+
+  // Checks option `flag`'s `path` now: "-" where allowed, a regular or absent file in an
+  // existing directory, a character device or FIFO (written in place), or a symbolic link
+  // to one of these. Throws UsageError "FLAG PATH: problem". Returns the output's index.
+  std::size_t add(const std::string& flag, const std::string& path, Stdout to_stdout = Stdout::refused);
+  // As add(), for an image: the path must end in .png, .jpg or .jpeg.
+  std::size_t add_image(const std::string& flag, const std::string& path);
+
+  // Stages output `i`'s bytes; WorkFailed naming the path when the disk refuses them.
+  void put(std::size_t i, const std::string& bytes);
+  void put_image(std::size_t i, const cv::Mat& image);
+  // Stages output `i` as `tmp`, a file the caller writes (now or later) beside it; it is
+  // deleted with the other temporaries if the command fails.
+  void adopt(std::size_t i, const std::string& tmp);
+
+  // Renames every staged file into place, then writes devices, FIFOs and standard output.
+  void commit();
+
+  bool uses_stdout() const;
+  const std::string& path(std::size_t i) const { return outputs_.at(i).path; }
+
+ private:
+  struct Output {
+    std::string flag, path;
+    bool to_stdout = false;
+    io::OutputTarget target;
+    io::StagedFile staged;
+    std::string stdout_bytes;
+  };
+  std::vector<Output> outputs_;
+};
 
 }  // namespace lfsim::cli

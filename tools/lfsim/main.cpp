@@ -1,5 +1,8 @@
 // lfsim: command-line entry point. Subcommands live in cmd_*.cpp (see command.hpp).
 #include "command.hpp"
+#include "lfsim/io/temporaries.hpp"
+
+#include <signal.h>
 
 #include <algorithm>
 #include <cmath>
@@ -55,6 +58,26 @@ bool stdout_ok() {
   return std::fflush(stdout) == 0 && std::cout.good() && !std::ferror(stdout);
 }
 
+// SIGINT, SIGTERM, SIGHUP: delete the temporary files of outputs not yet committed, then
+// die of the signal as if not caught (the shell sees 128 + N). Only async-signal-safe calls.
+extern "C" void on_stop_signal(int sig) {
+  lfsim::io::remove_listed_temporaries();
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    // A signal ignored by whoever started us (nohup, a background job) stays ignored.
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
 }  // namespace
 
 Register::Register(int order, CommandFactory factory) {
@@ -65,6 +88,7 @@ Register::Register(int order, CommandFactory factory) {
 
 int main(int argc, char** argv) {
   using namespace lfsim::cli;
+  install_stop_handlers();
   CLI::App app{"lfsim: simulation and synthetic-data test harness for vision-based "
                "leader-follower robots",
                "lfsim"};

@@ -2,6 +2,7 @@
 
 #include "fs_util.hpp"
 #include "lfsim/io/atomic_file.hpp"
+#include "lfsim/io/temporaries.hpp"
 #include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/tar.hpp"
@@ -78,6 +79,23 @@ void write_json_atomic(const fs::path& path, const json& j, const std::string& t
 }
 
 bool mine(std::uint64_t unit, const RunShard& shard) { return unit % shard.count == shard.index; }
+
+// The dataset's directory, created with its parents. A path that is, or runs through,
+// something other than a directory is bad usage; anything else that fails is failed work.
+void make_output_directory(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!ec && fs::is_directory(dir)) return;
+  if (ec == std::errc::not_a_directory || ec == std::errc::file_exists || !ec) {
+    for (fs::path q = dir; !q.empty(); q = q.parent_path()) {
+      if (fs::exists(q, ec) && !fs::is_directory(q, ec))
+        throw std::invalid_argument("--out " + dir.string() + ": '" + q.string() +
+                                    "' is not a directory (--out names the dataset's directory)");
+      if (q == q.parent_path()) break;
+    }
+  }
+  throw std::runtime_error(dir.string() + ": cannot create the dataset directory: " + ec.message());
+}
 
 void remove_if_exists(const fs::path& p) {
   std::error_code ec;
@@ -187,9 +205,22 @@ class WebDatasetWriter final : public DatasetWriter {
     return todo;
   }
 
+  // A run that failed or stopped deletes the shard it was writing (a kill leaves it for
+  // pending() of the next run).
+  ~WebDatasetWriter() override {
+    if (!tar_) return;
+    tar_.reset();
+    remove_if_exists(part_path(open_shard_));
+  }
+
   void write(const EncodedSample& s) override {
     const std::uint64_t j = s.index / per_shard_;
     if (!tar_ || j != open_shard_) {
+      if (tar_) {
+        tar_.reset();
+        remove_if_exists(part_path(open_shard_));
+      }
+      part_listed_ = io::TemporaryRegistration(part_path(j));
       tar_ = std::make_unique<TarWriter>(part_path(j));
       open_shard_ = j;
     }
@@ -198,6 +229,7 @@ class WebDatasetWriter final : public DatasetWriter {
     tar_->add(key + "." + ext_, s.image);
     if (written_++ == hooks_.abandon_after) {
       tar_.reset();  // the partial .part stays behind, as after a kill
+      part_listed_.release();
       throw RunAbandoned("run abandoned at sample " + std::to_string(s.index) + " (test hook)");
     }
     tar_->add(key + ".json", reinterpret_cast<const std::uint8_t*>(s.labels.data()), s.labels.size());
@@ -210,6 +242,7 @@ class WebDatasetWriter final : public DatasetWriter {
       tar_->finish(c_.fsync);
       tar_.reset();
       fs::rename(part_path(j), final_path(j));
+      part_listed_.release();
     }
   }
 
@@ -227,6 +260,7 @@ class WebDatasetWriter final : public DatasetWriter {
   std::uint64_t per_shard_;
   RunHooks hooks_;
   std::string ext_;
+  io::TemporaryRegistration part_listed_;  // the open shard's .part, for signal cleanup
   std::unique_ptr<TarWriter> tar_;
   std::uint64_t open_shard_ = 0;
   std::uint64_t written_ = 0;
@@ -345,7 +379,7 @@ std::unique_ptr<DatasetWriter> make_dataset_writer(const DatasetConfig& config, 
 DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& factory, const RunHooks& hooks) {
   validate_config(config);
   const auto start = std::chrono::steady_clock::now();
-  fs::create_directories(config.out_dir);
+  make_output_directory(config.out_dir);
 
   const std::optional<json> existing = read_manifest(config.out_dir);
   std::uint64_t per_shard = config.samples_per_shard;
