@@ -30,3 +30,5 @@ endforeach()
 # DEFLATE Huffman coder (sim, dataset encoders).
 target_link_libraries(lfsim_sim_tests PRIVATE lfsim_sim_internals lfsim_dataset_internals)
 target_link_libraries(lfsim_camera_tests PRIVATE lfsim_sim_internals)
+# The output layer (atomic files, the temporaries a signal deletes), tested directly.
+target_link_libraries(lfsim_control_tests PRIVATE lfsim::io)

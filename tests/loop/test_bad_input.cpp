@@ -4,11 +4,20 @@
 #include "lfsim/test/cli.hpp"
 #include "lfsim/test/files.hpp"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -39,7 +48,21 @@ class BadInput : public testing::Test {
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
+    // Outputs: a regular file where a directory is expected, a full device (/dev/full's
+    // numbers, made here and never on /dev) as an annotated copy and as a calibration
+    // file, and correspondences to calibrate from.
+    std::ofstream(dir_ / "file") << "x\n";
+    fs::create_directories(dir_ / "drawn");
+    has_devices_ = ::mknod((dir_ / "full").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0 &&
+                   ::mknod((dir_ / "drawn/sample.detect.png").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0;
+    std::ofstream pts(dir_ / "pts.csv");
+    pts << "x,y,u,v\n";
+    for (int i = 0; i < 12; ++i) {  // on the homography u = (320 + 400 x + 256 y) / w, v = (320 + 50 y) / w
+      const double x = -0.3 + 0.1 * (i % 6), y = 0.8 + 0.4 * (i / 6), w = 1 + 0.8 * y;
+      pts << x << ',' << y << ',' << (320 + 400 * x + 256 * y) / w << ',' << (320 + 50 * y) / w << '\n';
+    }
   }
+  bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
   const fs::path& dir_ = scratch_.path();
 };
@@ -63,8 +86,31 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"stress --grid grid.yaml --out st", 2, "lfsim stress: grid.yaml:2: angles: 95 is outside the allowed range", {"st"}},
       {"stress --grid d.yaml --out st", 2, "lfsim stress: --grid:", {"st"}},
       {"scene-keys nosuch", 2, "lfsim scene-keys: section: nosuch not in {world,", {}},
+      // Outputs: checked before the work, every output of a command or none, no temporaries.
+      {"sim --duration 0.1 --out d.yaml", 2, "lfsim sim: --out d.yaml: is a directory", {}},
+      {"sim --duration 0.1 --out nodir/t.csv", 2, "--out nodir/t.csv: no such directory: 'nodir'", {"nodir"}},
+      {"sim --duration 0.1 --out file/t.csv", 2, "--out file/t.csv: 'file' is not a directory", {}},
+      {"sim --duration 0.1 --out - --json", 2, "--out - and --json both write standard output", {}},
+      {"dataset --count 1 --out file", 2, "lfsim dataset: --out file: 'file' is not a directory", {}},
+      {"run --duration 0.1 --out file", 2, "lfsim run: --out file: 'file' is not a directory", {}},
+      {"stress --quick --out file", 2, "lfsim stress: --out file: 'file' is not a directory", {}},
+      {"render --frame 0 --out ok.png --labels nodir/l.json", 2, "--labels nodir/l.json: no such directory", {"ok.png"}},
+      {"render --frame 0 --out ok.png --labels ok.png", 2, "--labels ok.png: the same file as --out ok.png", {"ok.png"}},
+      {"render --frame 0 --out - ", 2, "--out -: must end in .png", {}},
+      {"calibrate-sim --points 4 --out f.json --plot nodir/f.png", 2, "--plot nodir/f.png: no such directory", {"f.json"}},
+      {"calibrate-sim --points 4 --out - ", 2, "--out -: standard output is not offered", {}},
+      {"detect --draw file " LFSIM_TEST_DATA_DIR "/sample.png", 2, "--draw file: 'file' is not a directory", {}},
   };
-  for (const Case& c : cases) {
+  // Full devices (root only): failed work, exit 1, and no other output of the command.
+  const Case full_cases[] = {
+      {"calibrate pts.csv --out full", 1, "lfsim calibrate: full: cannot write: No space left on device", {}},
+      {"detect --draw drawn " LFSIM_TEST_DATA_DIR "/sample.png " LFSIM_TEST_DATA_DIR "/sample.png", 1,
+       "drawn/sample.detect.png: cannot write: No space left on device", {"drawn/sample-2.detect.png"}},
+      {"sim --duration 0.1 --out full", 1, "lfsim sim: full: cannot write: No space left on device", {}},
+  };
+  std::vector<Case> all(std::begin(cases), std::end(cases));
+  if (has_devices_) all.insert(all.end(), std::begin(full_cases), std::end(full_cases));
+  for (const Case& c : all) {
     SCOPED_TRACE(c.args);
     const lfsim::test::CliResult r = run(dir_, c.args);
     EXPECT_EQ(r.code, c.code);
@@ -72,6 +118,108 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
     ASSERT_FALSE(r.err.empty());
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
     for (const char* p : c.not_left) EXPECT_FALSE(fs::exists(dir_ / p)) << p;
+  }
+  for (const auto& e : fs::recursive_directory_iterator(dir_)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_FALSE(name.ends_with(".tmp") || name.ends_with(".part") || name.rfind(".", 0) == 0)
+        << "temporary left: " << e.path();
+  }
+  if (has_devices_) {
+    struct stat st;
+    EXPECT_TRUE(::lstat((dir_ / "full").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
+    EXPECT_TRUE(::lstat((dir_ / "drawn/sample.detect.png").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
+  }
+}
+
+// Outputs that are not regular files: a device and a FIFO are written in place and stay
+// what they were, a symbolic link stays a link and its target gets the bytes, and "-"
+// is standard output where offered. Each gets the bytes a regular file would.
+TEST_F(BadInput, SpecialOutputsGetTheBytesAndKeepTheirKind) {
+  const std::string sim = "sim --duration 0.2 --out ";
+  ASSERT_EQ(run(dir_, sim + "plain.csv").code, 0);
+  const std::string plain = lfsim::test::read_text(dir_ / "plain.csv");
+  ASSERT_FALSE(plain.empty());
+
+  fs::create_directories(dir_ / "sub");
+  fs::create_symlink("sub/target.csv", dir_ / "link");
+  lfsim::test::write_text(dir_ / "sub/target.csv", "old\n");
+  EXPECT_EQ(run(dir_, sim + "link").code, 0);
+  EXPECT_TRUE(fs::is_symlink(dir_ / "link"));
+  EXPECT_EQ(lfsim::test::read_text(dir_ / "sub/target.csv"), plain);
+
+  fs::create_symlink("sub/new.csv", dir_ / "dangling");
+  EXPECT_EQ(run(dir_, sim + "dangling").code, 0);
+  EXPECT_TRUE(fs::is_symlink(dir_ / "dangling"));
+  EXPECT_EQ(lfsim::test::read_text(dir_ / "sub/new.csv"), plain);
+
+  ASSERT_EQ(::mkfifo((dir_ / "fifo").c_str(), 0600), 0);
+  // Held open for reading and writing, the FIFO has a reader and the CLI's open does not
+  // block; the trajectory fits in the pipe's buffer (64 KiB on Linux).
+  const int fd = ::open((dir_ / "fifo").c_str(), O_RDWR | O_NONBLOCK);
+  ASSERT_GE(fd, 0);
+  EXPECT_EQ(run(dir_, sim + "fifo").code, 0);
+  std::string piped(plain.size() + 1, '\0');
+  const ssize_t n = ::read(fd, piped.data(), piped.size());
+  ::close(fd);
+  piped.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+  EXPECT_EQ(piped, plain);
+  struct stat st;
+  EXPECT_TRUE(::lstat((dir_ / "fifo").c_str(), &st) == 0 && S_ISFIFO(st.st_mode));
+
+  EXPECT_EQ(run(dir_, sim + "- >stdout.csv").code, 0);
+  EXPECT_EQ(lfsim::test::read_text(dir_ / "stdout.csv"), plain);
+
+  ASSERT_EQ(run(dir_, "calibrate pts.csv --out c.json").code, 0);
+  EXPECT_EQ(run(dir_, "calibrate pts.csv --out - >c-stdout.json").code, 0);
+  EXPECT_EQ(lfsim::test::read_text(dir_ / "c-stdout.json"), lfsim::test::read_text(dir_ / "c.json"));
+
+  if (has_devices_) {
+    ASSERT_EQ(::mknod((dir_ / "null").c_str(), S_IFCHR | 0600, makedev(1, 3)), 0);
+    EXPECT_EQ(run(dir_, sim + "null").code, 0);
+    EXPECT_TRUE(::lstat((dir_ / "null").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
+  }
+  for (const auto& e : fs::recursive_directory_iterator(dir_))
+    EXPECT_NE(e.path().filename().string().rfind(".", 0), 0u) << "temporary left: " << e.path();
+}
+
+// `lfsim dataset` stopped by SIGTERM part-way: it dies of the signal (the shell's 143),
+// leaves no temporary (*.tmp, *.part), and the same command again completes the dataset to
+// the bytes of a run that was never stopped.
+TEST_F(BadInput, DatasetStoppedBySigtermLeavesNoTemporariesAndResumes) {
+  struct Layout {
+    const char* args;
+    const char* first_done;  // exists once the run is part-way through
+  } layouts[] = {{"--format folder", "stopped/labels/000000010.json"},
+                 {"--format webdataset --shard-samples 8", "stopped/shard-000001.tar"}};
+  for (const Layout& l : layouts) {
+    SCOPED_TRACE(l.args);
+    fs::remove_all(dir_ / "whole");
+    fs::remove_all(dir_ / "stopped");
+    const std::string common = std::string("dataset --count 80 --jobs 1 --quiet ") + l.args + " --out ";
+    ASSERT_EQ(run(dir_, common + "whole").code, 0);
+
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      ::chdir(dir_.c_str());
+      const std::string line = "exec " + lfsim::test::quote(LFSIM_CLI) + " " + common + "stopped";
+      ::execl("/bin/sh", "sh", "-c", line.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    for (int i = 0; i < 5000 && !fs::exists(dir_ / l.first_done); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ::kill(child, SIGTERM);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before the signal; raise --count";
+    EXPECT_EQ(WTERMSIG(status), SIGTERM);
+    for (const auto& e : fs::recursive_directory_iterator(dir_ / "stopped")) {
+      const std::string name = e.path().filename().string();
+      EXPECT_FALSE(name.ends_with(".tmp") || name.ends_with(".part")) << "temporary left: " << e.path();
+    }
+
+    ASSERT_EQ(run(dir_, common + "stopped").code, 0);
+    EXPECT_EQ(lfsim::test::tree(dir_ / "stopped"), lfsim::test::tree(dir_ / "whole"));
   }
 }
 

@@ -138,7 +138,7 @@ TEST_F(CalibrateCli, BadInputExitsTwoWithOneLine) {
       {"calibrate " + q("bad.csv"), "bad.csv:2: column 'u': 'three' is not a number"},
       {"calibrate " + q("few.csv"), "few.csv: need at least 4 correspondences, got 3"},
       {"calibrate " + q("pts.csv") + " --width 640", "--width and --height go together"},
-      {"calibrate " + q("pts.csv") + " --out " + q("no/dir/c.json"), "no/dir/c.json: cannot write"},
+      {"calibrate " + q("pts.csv") + " --out " + q("no/dir/c.json"), "no/dir/c.json: no such directory"},
       {"calibrate", "POINTS.csv"},
       {"measure --calibration " + q("bad.json") + " 1 2", "key 'm': expected an array of 8 numbers, got 2"},
       {"measure --calibration " + q("missing.json") + " 1 2", "missing.json: cannot open"},

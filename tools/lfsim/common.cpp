@@ -125,16 +125,17 @@ void OutputSet::commit() {
       throw WorkFailed(o.path + ": cannot write: " + e.code().message());
     }
   };
-  // Renames first: they do not fail once staged, short of a crash; the in-place writes
-  // (a full device, a closed pipe) can, and then the files are already whole.
-  for (Output& o : outputs_)
-    if (!o.to_stdout && o.target.kind != io::OutputKind::stream) commit_one(o);
+  // In-place writes first: they are what fails in practice (a full device, a closed
+  // pipe), and then no file has been renamed into place yet. A rename of a staged file
+  // fails only when the folder changed under the command.
   for (Output& o : outputs_) {
     if (o.to_stdout)
       std::cout << o.stdout_bytes;
     else if (o.target.kind == io::OutputKind::stream)
       commit_one(o);
   }
+  for (Output& o : outputs_)
+    if (!o.to_stdout && o.target.kind != io::OutputKind::stream) commit_one(o);
 }
 
 bool OutputSet::uses_stdout() const {

@@ -58,7 +58,7 @@ class OutputSet {
   // deleted with the other temporaries if the command fails.
   void adopt(std::size_t i, const std::string& tmp);
 
-  // Renames every staged file into place, then writes devices, FIFOs and standard output.
+  // Writes devices, FIFOs and standard output, then renames every staged file into place.
   void commit();
 
   bool uses_stdout() const;

@@ -115,6 +115,10 @@ OutputTarget resolve_output(const fs::path& path) {
     t.problem = folder_problem(path);
     return t;
   }
+  if (error == ELOOP) {
+    t.problem = "too many levels of symbolic links";
+    return t;
+  }
   if (error != ENOENT) {
     t.problem = std::strerror(error);
     return t;
