@@ -100,6 +100,8 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"calibrate-sim --points 4 --out f.json --plot nodir/f.png", 2, "--plot nodir/f.png: no such directory", {"f.json"}},
       {"calibrate-sim --points 4 --out - ", 2, "--out -: standard output is not offered", {}},
       {"detect --draw file " LFSIM_TEST_DATA_DIR "/sample.png", 2, "--draw file: 'file' is not a directory", {}},
+      {"run --duration 0.1 --out -", 2, "lfsim run: --out -: an output directory expected", {"-"}},
+      {"dataset --count 1 --out -", 2, "lfsim dataset: --out -: an output directory expected", {"-"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

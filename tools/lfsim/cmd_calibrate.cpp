@@ -66,7 +66,7 @@ int run_calibrate(const CalibrateArgs& a) {
     f.image_width = a.width;
     f.image_height = a.height;
     f.plane_height_m = a.plane_height_m;
-    outputs.put(calibration_out, lv::calibration_to_json(f));
+    outputs.put(calibration_out, lv::calibration_to_json(f), /*fsync=*/true);
     outputs.commit();
   }
   if (a.json) {

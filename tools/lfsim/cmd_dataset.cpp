@@ -41,6 +41,7 @@ struct DatasetArgs {
 };
 
 int run_dataset(const DatasetArgs& a) {
+  if (a.out == "-") throw UsageError("--out -: an output directory expected, not standard output (./- names a directory called -)");
   ds::DatasetConfig config;
   config.out_dir = a.out;
   config.format = ds::parse_dataset_format(a.format);

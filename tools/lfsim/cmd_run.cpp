@@ -243,7 +243,7 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   file.image_width = r.width;
   file.image_height = r.height;
   file.plane_height_m = r.plane_height_m;
-  outputs.put(calibration_out, vision::calibration_to_json(file));
+  outputs.put(calibration_out, vision::calibration_to_json(file), /*fsync=*/true);
   if (!a.plot.empty()) outputs.put_image(plot_out, calibration_plot(r));
   outputs.commit();
 

@@ -45,6 +45,7 @@ std::string encode_image(const std::string& path, const cv::Mat& image) {
 
 void ensure_directory(const std::string& flag, const std::string& dir) {
   namespace fs = std::filesystem;
+  if (dir == "-") throw UsageError(flag + " -: an output directory expected, not standard output (./- names a directory called -)");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!ec && fs::is_directory(dir)) return;
@@ -93,14 +94,14 @@ std::size_t OutputSet::add_image(const std::string& flag, const std::string& pat
   return add(flag, path);
 }
 
-void OutputSet::put(std::size_t i, const std::string& bytes) {
+void OutputSet::put(std::size_t i, const std::string& bytes, bool fsync) {
   Output& o = outputs_.at(i);
   if (o.to_stdout) {
     o.stdout_bytes = bytes;
     return;
   }
   try {
-    o.staged = io::StagedFile(o.path, bytes);
+    o.staged = io::StagedFile(o.path, bytes, {.tmp = {}, .fsync = fsync});
   } catch (const std::system_error& e) {
     throw WorkFailed(o.path + ": cannot write: " + e.code().message());
   }

@@ -51,8 +51,9 @@ class OutputSet {
   // As add(), for an image: the path must end in .png, .jpg or .jpeg.
   std::size_t add_image(const std::string& flag, const std::string& path);
 
-  // Stages output `i`'s bytes; WorkFailed naming the path when the disk refuses them.
-  void put(std::size_t i, const std::string& bytes);
+  // Stages output `i`'s bytes (with `fsync`, synced before the rename: survives a power
+  // loss); WorkFailed naming the path when the disk refuses them.
+  void put(std::size_t i, const std::string& bytes, bool fsync = false);
   void put_image(std::size_t i, const cv::Mat& image);
   // Stages output `i` as `tmp`, a file the caller writes (now or later) beside it; it is
   // deleted with the other temporaries if the command fails.

@@ -159,10 +159,14 @@ std::string calibration_to_json(const CalibrationFile& f) {
 
 void save_calibration(const std::string& path, const CalibrationFile& file) {
   const std::string text = calibration_to_json(file);
+  const io::OutputTarget target = io::resolve_output(path);
+  if (target.kind == io::OutputKind::refused) bad(path, "cannot write: " + target.problem);
   try {
     io::write_file_atomic(path, text, {.tmp = {}, .fsync = true});
   } catch (const std::system_error& e) {
-    bad(path, "cannot write: " + e.code().message());
+    std::string what = path;
+    what.append(": cannot write: ").append(e.code().message());
+    throw std::runtime_error(what);
   }
 }
 

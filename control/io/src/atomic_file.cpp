@@ -159,7 +159,7 @@ void write_file(const fs::path& path, const void* data, std::size_t size, bool f
 }
 
 StagedFile::StagedFile(const fs::path& path, std::string_view bytes, const AtomicWrite& how)
-    : target_(resolve_output(path)), fsync_(how.fsync) {
+    : target_(resolve_output(path)) {
   if (target_.kind == OutputKind::refused)
     throw std::system_error(std::make_error_code(std::errc::invalid_argument),
                             cat("cannot write ", path.string(), ": ", target_.problem));
@@ -224,7 +224,6 @@ StagedFile::StagedFile(StagedFile&& other) noexcept
       tmp_(std::exchange(other.tmp_, {})),
       listed_(std::move(other.listed_)),
       stream_bytes_(std::move(other.stream_bytes_)),
-      fsync_(other.fsync_),
       pending_(std::exchange(other.pending_, false)) {}
 
 StagedFile& StagedFile::operator=(StagedFile&& other) noexcept {
@@ -234,7 +233,6 @@ StagedFile& StagedFile::operator=(StagedFile&& other) noexcept {
     tmp_ = std::exchange(other.tmp_, {});
     listed_ = std::move(other.listed_);
     stream_bytes_ = std::move(other.stream_bytes_);
-    fsync_ = other.fsync_;
     pending_ = std::exchange(other.pending_, false);
   }
   return *this;

@@ -32,8 +32,10 @@ struct CalibrationFile {
 CalibrationFile make_calibration_file(const CalibrationResult& result);
 
 // Writes `file` to `path` atomically (a temporary file beside it, then a rename), so
-// that a reader never sees half a file. Throws std::invalid_argument naming the path if
-// it cannot be written.
+// that a reader never sees half a file (a device or FIFO is written in place, a symbolic
+// link leads to its target: lfsim/io/atomic_file.hpp). Throws std::invalid_argument
+// naming the path when it cannot name an output (a directory, a missing folder), and
+// std::runtime_error naming it when the write fails (a full disk).
 void save_calibration(const std::string& path, const CalibrationFile& file);
 
 // The same contents as save_calibration() writes, as text (pretty-printed JSON).

@@ -79,7 +79,6 @@ class StagedFile {
   std::filesystem::path tmp_;  // empty for a stream, and once committed or discarded
   TemporaryRegistration listed_;
   std::string stream_bytes_;
-  bool fsync_ = false;
   bool pending_ = false;
 };
 
