@@ -54,7 +54,9 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "file") << "x\n";
     fs::create_directories(dir_ / "drawn");
     has_devices_ = ::mknod((dir_ / "full").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0 &&
-                   ::mknod((dir_ / "drawn/sample.detect.png").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0;
+                   ::mknod((dir_ / "drawn/sample.detect.png").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0 &&
+                   fs::create_directories(dir_ / "rundir") &&
+                   ::mknod((dir_ / "rundir/metrics.json").c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0;
     std::ofstream pts(dir_ / "pts.csv");
     pts << "x,y,u,v\n";
     for (int i = 0; i < 12; ++i) {  // on the homography u = (320 + 400 x + 256 y) / w, v = (320 + 50 y) / w
@@ -109,6 +111,10 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"detect --draw drawn " LFSIM_TEST_DATA_DIR "/sample.png " LFSIM_TEST_DATA_DIR "/sample.png", 1,
        "drawn/sample.detect.png: cannot write: No space left on device", {"drawn/sample-2.detect.png"}},
       {"sim --duration 0.1 --out full", 1, "lfsim sim: full: cannot write: No space left on device", {}},
+      {"run --duration 0.2 --video --out rundir", 1, "rundir/metrics.json: cannot write: No space left on device",
+       {"rundir/frames.csv", "rundir/trajectory.png", "rundir/errors.png", "rundir/video.avi", "rundir/video.part.avi"}},
+      {"calibrate-sim --points 4 --out full --plot plot.png", 1, "full: cannot write: No space left on device",
+       {"plot.png"}},
   };
   std::vector<Case> all(std::begin(cases), std::end(cases));
   if (has_devices_) all.insert(all.end(), std::begin(full_cases), std::end(full_cases));
@@ -130,6 +136,7 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
     struct stat st;
     EXPECT_TRUE(::lstat((dir_ / "full").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
     EXPECT_TRUE(::lstat((dir_ / "drawn/sample.detect.png").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
+    EXPECT_TRUE(::lstat((dir_ / "rundir/metrics.json").c_str(), &st) == 0 && S_ISCHR(st.st_mode));
   }
 }
 
