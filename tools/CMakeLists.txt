@@ -23,3 +23,7 @@ if(TARGET lfsim_test_support)
   add_executable(lfsim_make_sample_frame ${CMAKE_CURRENT_SOURCE_DIR}/testdata/make_sample_frame.cpp)
   target_link_libraries(lfsim_make_sample_frame PRIVATE lfsim::test_support lfsim_options)
 endif()
+
+# Evaluation tools: print the numbers the docs quote (docs/vision-calibration.md).
+add_executable(lfsim_eval_calibration ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_calibration.cpp)
+target_link_libraries(lfsim_eval_calibration PRIVATE lfsim::vision lfsim::core lfsim_options CLI11::CLI11)

@@ -49,6 +49,13 @@ PlaneHomography generic_homography() {
   return plane_homography_from_pinhole(cam, kPlaneHeightM);
 }
 
+// The paper's objective, F of eq. (9), for the tests about it.
+CalibrationOptions plane_fit() {
+  CalibrationOptions o;
+  o.objective = RefineObjective::kPlaneError;
+  return o;
+}
+
 std::string refusal(const std::vector<Correspondence>& pts, const CalibrationOptions& opts = {}) {
   try {
     calibrate(pts, opts);
@@ -91,7 +98,8 @@ TEST(CalibrationExact, RecoversKnownHomographyTo1e9) {
       EXPECT_EQ(r.ls.depth_sign, truth.depth_sign);
       EXPECT_EQ(r.lm.depth_sign, truth.depth_sign);
       EXPECT_LT(r.rms_world_ls_m, 1e-9);
-      EXPECT_LE(r.rms_world_lm_m, r.rms_world_ls_m);
+      EXPECT_LT(r.rms_world_lm_m, 1e-9);
+      EXPECT_LE(r.objective_lm, r.objective_ls);
       EXPECT_LT(r.rms_px, 1e-8);
       ASSERT_EQ(r.residuals.size(), pts.size());
       for (const PointResidual& pr : r.residuals) {
@@ -174,9 +182,9 @@ TEST(CalibrationNoisy, PlaneNoiseErrorFallsWithPointsAndLmBeatsLs) {
   // The noise model of eq. (9): hand-measured positions (5 mm), exact pixels. F is then
   // the likelihood, so LM improves on LS (measured: by 25-35 % in the mean).
   constexpr double kSigmaM = 0.005;
-  const NoisyRun r10 = noisy_run(10, 0.0, kSigmaM, kNoiseTrials, 100);
-  const NoisyRun r100 = noisy_run(100, 0.0, kSigmaM, kNoiseTrials, 200);
-  const NoisyRun r1000 = noisy_run(1000, 0.0, kSigmaM, kNoiseTrials, 300);
+  const NoisyRun r10 = noisy_run(10, 0.0, kSigmaM, kNoiseTrials, 100, plane_fit());
+  const NoisyRun r100 = noisy_run(100, 0.0, kSigmaM, kNoiseTrials, 200, plane_fit());
+  const NoisyRun r1000 = noisy_run(1000, 0.0, kSigmaM, kNoiseTrials, 300, plane_fit());
   EXPECT_LT(r100.lm_m, kMaxRatioPerDecade * r10.lm_m) << r10.lm_m << " " << r100.lm_m;
   EXPECT_LT(r1000.lm_m, kMaxRatioPerDecade * r100.lm_m) << r100.lm_m << " " << r1000.lm_m;
   EXPECT_LT(r100.lm_m, 0.9 * r100.ls_m);
@@ -206,7 +214,7 @@ TEST(CalibrationNoisy, PixelNoiseErrorFallsWithPointsForLsAndReprojectionLm) {
   EXPECT_LT(r1000.lm_m, 0.9 * r1000.ls_m);
   EXPECT_LT(r1000.lm_m, 0.0015);  // measured 0.93 mm
   // The plane objective on the same data: worse than LS at n = 1000 (the bias above).
-  const NoisyRun plane1000 = noisy_run(1000, kSigmaPx, 0.0, kNoiseTrials, 600);
+  const NoisyRun plane1000 = noisy_run(1000, kSigmaPx, 0.0, kNoiseTrials, 600, plane_fit());
   EXPECT_GT(plane1000.lm_m, r1000.lm_m);
 }
 
@@ -215,7 +223,7 @@ TEST(CalibrationLm, ReducesFMonotonicallyToAStationaryPoint) {
   for (int seed = 0; seed < 5; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const auto pts = make_points(truth, 50, 1.0, 200u + static_cast<unsigned>(seed));
-    const CalibrationResult r = calibrate(pts);
+    const CalibrationResult r = calibrate(pts, plane_fit());
     ASSERT_GE(r.f_history.size(), 2u);
     EXPECT_EQ(r.f_history.front(), r.f_ls);
     EXPECT_EQ(r.f_history.back(), r.f_lm);
@@ -242,7 +250,7 @@ TEST(CalibrationLm, NeverEndsWorseThanLsWhateverTheSettings) {
   for (double lambda0 : {1e-9, 1e-3, 1.0, 1e6}) {
     for (int iters : {0, 1, 2, 5, 100}) {
       SCOPED_TRACE("lambda0 " + std::to_string(lambda0) + ", iterations " + std::to_string(iters));
-      CalibrationOptions o;
+      CalibrationOptions o = plane_fit();
       o.initial_lambda = lambda0;
       o.max_iterations = iters;
       const CalibrationResult r = calibrate(pts, o);
@@ -317,12 +325,145 @@ TEST(CalibrationLm, ReprojectionObjectiveLowersTheReprojectionError) {
   CalibrationOptions image;
   image.objective = RefineObjective::kReprojectionError;
   const CalibrationResult ri = calibrate(pts, image);
-  const CalibrationResult rp = calibrate(pts);
+  const CalibrationResult rp = calibrate(pts, plane_fit());
   EXPECT_LT(ri.objective_lm, ri.objective_ls);
   EXPECT_NEAR(ri.objective_lm, 0.5 * ri.rms_px * ri.rms_px * 60, 1e-9 * ri.objective_lm);
   for (std::size_t i = 1; i < ri.f_history.size(); ++i) EXPECT_LT(ri.f_history[i], ri.f_history[i - 1]);
   EXPECT_LT(ri.rms_px, rp.rms_px);                  // each wins on its own objective
   EXPECT_LT(rp.rms_world_lm_m, ri.rms_world_lm_m);
+}
+
+// --- Errors in both: RefineObjective::kJoint ---
+
+CalibrationOptions joint_fit(double sigma_px, double sigma_m) {
+  CalibrationOptions o;
+  o.objective = RefineObjective::kJoint;
+  o.sigma = {sigma_px, sigma_m};
+  return o;
+}
+
+// The 2n latent positions move the points off their measured ones: a case with noise on
+// both sides, as noisy_run() makes it.
+std::vector<Correspondence> doubly_noisy_points(int n, double sigma_px, double sigma_m, unsigned seed) {
+  auto pts = make_points(true_homography(), n, sigma_px, seed);
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (Correspondence& c : pts) {
+    c.x += sigma_m * noise(rng);
+    c.y += sigma_m * noise(rng);
+  }
+  return pts;
+}
+
+TEST(CalibrationJoint, JacobianMatchesCentralDifferences) {
+  // Every column, m1..m8 and each latent x, y; steps and tolerance as for eqs. (10)-(11).
+  const auto pts = doubly_noisy_points(12, 0.5, 0.004, 31);
+  const PlaneHomography h = fit_linear(pts);
+  std::vector<Eigen::Vector2d> latent;
+  for (const Correspondence& c : pts) latent.emplace_back(c.x + 0.002, c.y - 0.003);
+  std::vector<PointSigma> sig(pts.size(), PointSigma{0.5, 0.004});
+  sig[3] = {0.2, 0.01};
+  const PlaneResiduals pr = joint_residuals(h.m, h.depth_sign, latent, pts, sig);
+  ASSERT_TRUE(pr.ok);
+  ASSERT_EQ(pr.J.cols(), 8 + 2 * static_cast<long>(pts.size()));
+  for (long k = 0; k < pr.J.cols(); ++k) {
+    SCOPED_TRACE("column " + std::to_string(k));
+    auto mp = h.m, mm = h.m;
+    auto lp = latent, lm = latent;
+    double value = 0.0;
+    if (k < 8) {
+      value = h.m[static_cast<std::size_t>(k)];
+    } else {
+      value = latent[static_cast<std::size_t>((k - 8) / 2)]((k - 8) % 2);
+    }
+    const double step = 1e-5 * (value != 0.0 ? std::abs(value) : 1.0);
+    if (k < 8) {
+      mp[static_cast<std::size_t>(k)] += step;
+      mm[static_cast<std::size_t>(k)] -= step;
+    } else {
+      lp[static_cast<std::size_t>((k - 8) / 2)]((k - 8) % 2) += step;
+      lm[static_cast<std::size_t>((k - 8) / 2)]((k - 8) % 2) -= step;
+    }
+    const Eigen::VectorXd fd = (joint_residuals(mp, h.depth_sign, lp, pts, sig).r -
+                                joint_residuals(mm, h.depth_sign, lm, pts, sig).r) /
+                               (2.0 * step);
+    const Eigen::VectorXd an = pr.J.col(k);
+    const double tol = 1e-6 * (an.cwiseAbs().maxCoeff() + pr.r.cwiseAbs().maxCoeff() / std::max(std::abs(value), 1.0));
+    EXPECT_LT((fd - an).cwiseAbs().maxCoeff(), tol);
+  }
+}
+
+TEST(CalibrationJoint, EndsAtAStationaryPointOfItsObjective) {
+  for (unsigned seed = 0; seed < 5; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const auto pts = doubly_noisy_points(30, 0.6, 0.004, 400 + seed);
+    const CalibrationOptions o = joint_fit(0.6, 0.004);
+    const CalibrationResult r = calibrate(pts, o);
+    ASSERT_EQ(r.latent_positions.size(), pts.size());
+    EXPECT_LT(r.objective_lm, r.objective_ls);
+    for (std::size_t i = 1; i < r.f_history.size(); ++i) EXPECT_LT(r.f_history[i], r.f_history[i - 1]);
+    const std::vector<PointSigma> sig(pts.size(), o.sigma);
+    std::vector<Eigen::Vector2d> measured;
+    for (const Correspondence& c : pts) measured.emplace_back(c.x, c.y);
+    const PlaneResiduals at_start = joint_residuals(r.ls.m, r.ls.depth_sign, measured, pts, sig);
+    const PlaneResiduals at_end = joint_residuals(r.lm.m, r.lm.depth_sign, r.latent_positions, pts, sig);
+    ASSERT_TRUE(at_start.ok && at_end.ok);
+    EXPECT_NEAR(0.5 * at_end.r.squaredNorm(), r.objective_lm, 1e-12 * r.objective_lm);
+    // The gradient, each component scaled by its Jacobian column, falls by orders of magnitude.
+    const Eigen::VectorXd col = at_end.J.colwise().norm().transpose();
+    const Eigen::VectorXd g0 = (at_start.J.transpose() * at_start.r).cwiseQuotient(col);
+    const Eigen::VectorXd g1 = (at_end.J.transpose() * at_end.r).cwiseQuotient(col);
+    EXPECT_LT(g1.norm(), 1e-4 * g0.norm());
+    // The latent positions sit between the measured ones and the truth: within a few sigma_m.
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      EXPECT_LT((r.latent_positions[i] - measured[i]).norm(), 5 * 0.004 * std::sqrt(2.0));
+  }
+}
+
+TEST(CalibrationJoint, ExactPositionsGiveTheReprojectionFitAndExactPixelsThePlaneFit) {
+  const auto pts = doubly_noisy_points(40, 0.5, 0.004, 51);
+  CalibrationOptions image;
+  image.objective = RefineObjective::kReprojectionError;
+  const CalibrationResult ri = calibrate(pts, image), rj0m = calibrate(pts, joint_fit(0.5, 0.0));
+  const CalibrationResult rp = calibrate(pts, plane_fit()), rj0px = calibrate(pts, joint_fit(0.0, 0.004));
+  // The same minimum, reached by another path: the stop rules (relative change in the
+  // objective 1e-12) leave about 1e-6 of relative spread in m.
+  EXPECT_LT(row_relative_error(rj0m.lm, ri.lm), 1e-6);
+  EXPECT_LT(row_relative_error(rj0px.lm, rp.lm), 1e-6);
+  // ... and neither is the fit with both sigmas stated (measured: 5e-2 away; 1e-8 and 6e-13 above).
+  EXPECT_GT(row_relative_error(calibrate(pts, joint_fit(0.5, 0.004)).lm, ri.lm), 1e-4);
+  // With exact pixels the latent positions are where the pixels put them (eq. (8)).
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const PlaneMeasurement pm = measure(rj0px.lm, pts[i].u, pts[i].v);
+    ASSERT_TRUE(pm.ok);
+    EXPECT_LT((pm.p_follower - rj0px.latent_positions[i]).norm(), 1e-12);
+  }
+}
+
+TEST(CalibrationJoint, MeasuresTheAreaBetterThanEitherOneSidedFitWhenBothAreNoisy) {
+  // 0.5 px and 4 mm, 10 points, the test camera: mean grid error over 100 calibrations
+  // (docs/vision-calibration.md has the held-out table of lfsim_eval_calibration).
+  // Measured with these seeds: joint 17.4 mm, plane 23.5 mm, image 23.4 mm.
+  constexpr int kTrials = 100;
+  CalibrationOptions image;
+  image.objective = RefineObjective::kReprojectionError;
+  const NoisyRun plane = noisy_run(10, 0.5, 0.004, kTrials, 700, plane_fit());
+  const NoisyRun img = noisy_run(10, 0.5, 0.004, kTrials, 700, image);
+  const NoisyRun joint = noisy_run(10, 0.5, 0.004, kTrials, 700, joint_fit(0.5, 0.004));
+  EXPECT_LT(joint.lm_m, std::min(plane.lm_m, img.lm_m)) << joint.lm_m << " " << plane.lm_m << " " << img.lm_m;
+}
+
+TEST(CalibrationJoint, EachPointIsWeighedByItsOwnSigmas) {
+  // One position recorded 20 cm off: stated as such it barely moves the fit; stated as
+  // precise as the rest it drags the fit away (measured: 7.2 mm against 22.6 mm).
+  auto pts = doubly_noisy_points(15, 0.3, 0.002, 61);
+  pts[4].y += 0.2;
+  CalibrationOptions stated = joint_fit(0.3, 0.002), naive = stated;
+  stated.point_sigmas.assign(pts.size(), stated.sigma);
+  stated.point_sigmas[4].m = 0.2;
+  const double err_stated = grid_error_m(calibrate(pts, stated).lm, true_homography());
+  const double err_naive = grid_error_m(calibrate(pts, naive).lm, true_homography());
+  EXPECT_LT(err_stated, 0.5 * err_naive) << err_stated << " " << err_naive;
 }
 
 // --- Degenerate input ---
@@ -457,6 +598,12 @@ TEST(CalibrationDegenerate, BadOptions) {
   CalibrationOptions o;
   o.lambda_up = 0.5;
   EXPECT_THAT(refusal(pts, o), HasSubstr("calibration options"));
+  EXPECT_THAT(refusal(pts, joint_fit(0.0, 0.0)), HasSubstr("point 1: sigma_px 0 px and sigma_m 0 m"));
+  EXPECT_THAT(refusal(pts, joint_fit(-1.0, 0.004)), HasSubstr("each must be finite and >= 0"));
+  EXPECT_THAT(refusal(pts, joint_fit(std::nan(""), 0.004)), HasSubstr("each must be finite"));
+  CalibrationOptions short_list = joint_fit(0.5, 0.004);
+  short_list.point_sigmas.resize(3);
+  EXPECT_THAT(refusal(pts, short_list), HasSubstr("3 point sigmas for 6 correspondences"));
 }
 
 }  // namespace

@@ -211,14 +211,26 @@ TEST(CorrespondenceCsv, ParsesWithWhitespaceBlankLinesAndCrlf) {
   EXPECT_EQ(read_correspondences_csv(path).size(), 1u);
 }
 
+TEST(CorrespondenceCsv, ReadsEachPointsStatedSigmas) {
+  const CorrespondenceTable t =
+      parse_correspondence_table("x,y,u,v,sigma_px,sigma_m\n0.1,1.5,320,200,0.3,0.004\n0,1,300,250,0,0.01\n", "pts.csv");
+  ASSERT_EQ(t.points.size(), 2u);
+  ASSERT_EQ(t.sigmas.size(), 2u);
+  EXPECT_EQ(t.points[1].v, 250.0);
+  EXPECT_EQ(t.sigmas[0].px, 0.3);
+  EXPECT_EQ(t.sigmas[0].m, 0.004);
+  EXPECT_EQ(t.sigmas[1].px, 0.0);
+  EXPECT_TRUE(parse_correspondence_table("x,y,u,v\n1,2,3,4\n", "pts.csv").sigmas.empty());
+}
+
 TEST(CorrespondenceCsv, EachErrorNamesFileLineAndColumn) {
   const struct {
     std::string text, expect;
   } cases[] = {
       {"", "pts.csv: empty file; expected the header 'x,y,u,v'"},
       {"x,y,u,v\n", "pts.csv: no data rows after the header"},
-      {"x,y,u\n1,2,3\n", "pts.csv:1: header must be 'x,y,u,v', got 'x,y,u'"},
-      {"u,v,x,y\n1,2,3,4\n", "pts.csv:1: header must be 'x,y,u,v', got 'u,v,x,y'"},
+      {"x,y,u\n1,2,3\n", "pts.csv:1: header must be 'x,y,u,v' or 'x,y,u,v,sigma_px,sigma_m', got 'x,y,u'"},
+      {"u,v,x,y\n1,2,3,4\n", "pts.csv:1: header must be 'x,y,u,v' or 'x,y,u,v,sigma_px,sigma_m', got 'u,v,x,y'"},
       {"x,y,u,v,w\n", "pts.csv:1: header must be 'x,y,u,v'"},
       {"x,y,u,v\n1,2,3,4\n\n1,2,3\n", "pts.csv:4: expected 4 columns (x,y,u,v), got 3"},
       {"x,y,u,v\n1,2,3,4,5\n", "pts.csv:2: expected 4 columns (x,y,u,v), got 5"},
@@ -228,6 +240,11 @@ TEST(CorrespondenceCsv, EachErrorNamesFileLineAndColumn) {
       {"x,y,u,v\n1,nan,3,4\n", "pts.csv:2: column 'y': 'nan' is not a finite number"},
       {"x,y,u,v\n1,2,inf,4\n", "pts.csv:2: column 'u': 'inf' is not a finite number"},
       {"x,y,u,v\n1,2,1e999,4\n", "pts.csv:2: column 'u': '1e999' is not a number"},
+      {"x,y,u,v,sigma_m,sigma_px\n", "pts.csv:1: header must be"},
+      {"x,y,u,v,sigma_px,sigma_m\n1,2,3,4\n", "pts.csv:2: expected 6 columns (x,y,u,v,sigma_px,sigma_m), got 4"},
+      {"x,y,u,v,sigma_px,sigma_m\n1,2,3,4,-0.5,0.004\n", "pts.csv:2: column 'sigma_px': -0.5 is negative"},
+      {"x,y,u,v,sigma_px,sigma_m\n1,2,3,4,0.5,nan\n", "pts.csv:2: column 'sigma_m': 'nan' is not a finite number"},
+      {"x,y,u,v,sigma_px,sigma_m\n1,2,3,4,0,0\n", "pts.csv:2: sigma_px and sigma_m are both 0"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.text);

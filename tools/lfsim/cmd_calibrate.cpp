@@ -41,15 +41,28 @@ struct CalibrateArgs {
   bool json = false;
   std::optional<int> width, height;
   std::optional<double> plane_height_m;
-  std::string objective = "plane";
+  std::string objective = "joint";
+  double sigma_px = 0.5, sigma_m = 0.004;
 };
+
+lv::RefineObjective objective_named(const std::string& name) {
+  if (name == "plane") return lv::RefineObjective::kPlaneError;
+  if (name == "image") return lv::RefineObjective::kReprojectionError;
+  return lv::RefineObjective::kJoint;
+}
 
 int run_calibrate(const CalibrateArgs& a) {
   if (a.width.has_value() != a.height.has_value()) throw UsageError("--width and --height go together");
   if (a.plane_height_m && !std::isfinite(*a.plane_height_m)) throw UsageError("--plane-height must be finite");
-  const std::vector<lv::Correspondence> pts = lv::read_correspondences_csv(a.points);
+  if (!(a.sigma_px >= 0.0 && a.sigma_px <= 100.0)) throw UsageError("--sigma-px " + general(a.sigma_px) + ": allowed 0 .. 100 px");
+  if (!(a.sigma_m >= 0.0 && a.sigma_m <= 10.0)) throw UsageError("--sigma-m " + general(a.sigma_m) + ": allowed 0 .. 10 m");
+  if (a.sigma_px == 0.0 && a.sigma_m == 0.0) throw UsageError("--sigma-px and --sigma-m: at most one may be 0");
+  const lv::CorrespondenceTable table = lv::read_correspondence_table(a.points);
+  const std::vector<lv::Correspondence>& pts = table.points;
   lv::CalibrationOptions opts;
-  opts.objective = a.objective == "image" ? lv::RefineObjective::kReprojectionError : lv::RefineObjective::kPlaneError;
+  opts.objective = objective_named(a.objective);
+  opts.sigma = {a.sigma_px, a.sigma_m};
+  opts.point_sigmas = table.sigmas;
   lv::CalibrationResult r;
   try {
     r = lv::calibrate(pts, opts);
@@ -142,14 +155,21 @@ const Register calibrate_command(30, [](CLI::App& root) {
   CLI::App* app = root.add_subcommand(
       "calibrate",
       "Calibrate the identifier-plane homography (least squares + Levenberg-Marquardt) from a CSV of "
-      "correspondences with header x,y,u,v (x, y in metres in the follower frame, u, v in pixels)");
-  app->add_option("POINTS.csv", args->points, "correspondences, header x,y,u,v")->required();
+      "correspondences with header x,y,u,v (x, y in metres in the follower frame, u, v in pixels; "
+      "optional columns sigma_px,sigma_m state each point's noise)");
+  app->add_option("POINTS.csv", args->points, "correspondences, header x,y,u,v or x,y,u,v,sigma_px,sigma_m")
+      ->required();
   app->add_option("--out", args->out, "write the calibration file (JSON) here");
   app->add_flag("--json", args->json, "print the result as one JSON object");
   app->add_option("--objective", args->objective,
-                  "what LM minimises: plane (eq. 9, the paper's; noise in the measured positions) or image "
-                  "(reprojection error; noise in the pixels)")
-      ->check(CLI::IsMember({"plane", "image"}));
+                  "what LM minimises: joint (default: noise in both the pixels and the measured positions, "
+                  "weighted by their sigmas), plane (eq. 9, the paper's; noise in the positions only) or image "
+                  "(reprojection error; noise in the pixels only)")
+      ->check(CLI::IsMember({"joint", "plane", "image"}));
+  app->add_option("--sigma-px", args->sigma_px,
+                  "joint: the pixel noise (px, default 0.5) of points whose row states none");
+  app->add_option("--sigma-m", args->sigma_m,
+                  "joint: the measured positions' noise (m, default 0.004) of points whose row states none");
   app->add_option("--width", args->width, "image width in pixels, stored in the file")
       ->check(CLI::Range(1, 1000000));
   app->add_option("--height", args->height, "image height in pixels, stored in the file")

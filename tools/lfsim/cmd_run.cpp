@@ -209,6 +209,7 @@ struct CalibrateSimArgs {
   SceneArgs scene;
   std::string out;
   int points = 10;
+  double position_noise_m = 0.0;
   std::string plot;
   bool json = false;
 };
@@ -232,6 +233,9 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   harness::CalibrateSimOptions opts;
   opts.points = a.points;
   if (a.points < 4 || a.points > 1000) throw UsageError("--points " + std::to_string(a.points) + ": allowed 4 .. 1000");
+  if (!(a.position_noise_m >= 0.0 && a.position_noise_m <= 0.1))
+    throw UsageError("--position-noise " + format_double(a.position_noise_m) + ": allowed 0 .. 0.1 m");
+  opts.position_noise_m = a.position_noise_m;
   const harness::CalibrateSimResult r = harness::calibrate_in_sim(scene, opts);
 
   vision::CalibrationFile file = vision::make_calibration_file(r.calibration);
@@ -244,7 +248,7 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   nlohmann::json points = nlohmann::json::array();
   for (const harness::CalibrationPoint& p : r.points) {
     auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
-    points.push_back({{"x", p.x}, {"y", p.y}, {"found", p.found}, {"u", num(p.u)}, {"v", num(p.v)},
+    points.push_back({{"x", p.x}, {"y", p.y}, {"recorded", {p.recorded_x, p.recorded_y}}, {"found", p.found}, {"u", num(p.u)}, {"v", num(p.v)},
                       {"true_u", num(p.true_u)}, {"true_v", num(p.true_v)},
                       {"measured_ls", {num(p.meas_ls_x), num(p.meas_ls_y)}},
                       {"measured_lm", {num(p.meas_lm_x), num(p.meas_lm_y)}}});
@@ -258,6 +262,8 @@ int calibrate_sim(const CalibrateSimArgs& a) {
       {"rms_world_lm_m", r.calibration.rms_world_lm_m},
       {"rms_px", r.calibration.rms_px},
       {"iterations", r.calibration.iterations},
+      {"objective", "joint"},
+      {"position_noise_m", a.position_noise_m},
       {"true_max_px", r.true_max_px},
       {"true_rms_world_m", r.true_rms_world_m}};
   if (a.json) {
@@ -284,6 +290,9 @@ const Register calibrate_sim_command(90, [](CLI::App& root) {
   add_scene_options(app, args->scene, true);
   app->add_option("--out", args->out, "Calibration file to write (JSON)")->required();
   app->add_option("--points", args->points, "Number of leader positions (default 10)");
+  app->add_option("--position-noise", args->position_noise_m,
+                  "Noise of the recorded leader positions, as a tape measure gives them (m, default 0: exact); "
+                  "the fit weighs it against 0.5 px of detector noise");
   app->add_option("--plot", args->plot, "Also write the actual-vs-measured plot (PNG)");
   app->add_flag("--json", args->json, "Print the report as JSON");
   return Command{app, [args] { return calibrate_sim(*args); }};

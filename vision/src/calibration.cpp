@@ -140,6 +140,49 @@ struct NormalEquations {
   Vec8 g = Vec8::Zero();
 };
 
+// One point's plane residual (X_m - x, Y_m - y) of eq. (9) and its two Jacobian rows
+// d/dm from eq. (11). False if the pixel has no position (w = 0, not finite, or behind
+// the camera).
+bool plane_point(const std::array<double, 8>& m, int depth_sign, const Correspondence& c, Eigen::Vector2d& r,
+                 Vec8* row_x, Vec8* row_y) {
+  const Eq10Partials p = eq10_partials(m, c.u, c.v);
+  const double d = m[6] * p.X + m[7] * p.Y + 1.0;
+  if (p.w == 0.0 || !std::isfinite(p.X) || !std::isfinite(p.Y) || !(d * depth_sign > 0.0)) return false;
+  r(0) = p.X - c.x;
+  r(1) = p.Y - c.y;
+  if (!row_x) return true;
+  // Eq. (11) applied per residual: da1/dm1 = 1, db1/dm2 = 1, dc1/dm3 = -1, da2/dm4 = 1,
+  // db2/dm5 = 1, dc2/dm6 = -1, d(a1, a2)/dm7 = (-u, -v), d(b1, b2)/dm8 = (-u, -v).
+  for (int k = 0; k < 2; ++k) {
+    const auto d10 = p.d.row(k);  // a1 b1 c1 a2 b2 c2
+    Vec8& row = k == 0 ? *row_x : *row_y;
+    row << d10(0), d10(1), -d10(2), d10(3), d10(4), -d10(5), -(c.u * d10(0) + c.v * d10(3)),
+        -(c.u * d10(1) + c.v * d10(4));
+  }
+  return true;
+}
+
+// One plane point's reprojection residual (u_hat - u, v_hat - v) of eq. (3) and its
+// derivatives: du_hat/dm = (x, y, 1, 0, 0, 0, -u_hat x, -u_hat y) / D and dv_hat/dm =
+// (0, 0, 0, x, y, 1, -v_hat x, -v_hat y) / D with D = m7 x + m8 y + 1; if `dp` is given,
+// also d(u_hat, v_hat)/d(x, y) = [m1 - u_hat m7, m2 - u_hat m8; m4 - v_hat m7,
+// m5 - v_hat m8] / D. False for a plane point behind the camera.
+bool image_point(const std::array<double, 8>& m, int depth_sign, double x, double y, double u, double v,
+                 Eigen::Vector2d& r, Vec8* ru, Vec8* rv, Eigen::Matrix2d* dp = nullptr) {
+  const double D = m[6] * x + m[7] * y + 1.0;
+  if (!(D * depth_sign > 0.0)) return false;
+  const double iD = 1.0 / D;
+  const double uh = (m[0] * x + m[1] * y + m[2]) * iD, vh = (m[3] * x + m[4] * y + m[5]) * iD;
+  r(0) = uh - u;
+  r(1) = vh - v;
+  if (ru) {
+    *ru << x * iD, y * iD, iD, 0.0, 0.0, 0.0, -uh * x * iD, -uh * y * iD;
+    *rv << 0.0, 0.0, 0.0, x * iD, y * iD, iD, -vh * x * iD, -vh * y * iD;
+  }
+  if (dp) *dp << (m[0] - uh * m[6]) * iD, (m[1] - uh * m[7]) * iD, (m[3] - vh * m[6]) * iD, (m[4] - vh * m[7]) * iD;
+  return true;
+}
+
 // Residuals and, optionally, the Jacobian of eqs. (9)-(11) and/or the normal equations.
 // Returns the index of the first point without a position (w = 0, not finite, or
 // behind the camera), or -1.
@@ -149,53 +192,41 @@ long evaluate(const std::array<double, 8>& m, int depth_sign, const std::vector<
   r.resize(2 * n);
   if (J) J->resize(2 * n, 8);
   if (ne) *ne = NormalEquations{};
+  const bool rows = J || ne;
+  Eigen::Vector2d ri;
+  Vec8 row[2];
   for (long i = 0; i < n; ++i) {
-    const Correspondence& c = pts[static_cast<std::size_t>(i)];
-    const Eq10Partials p = eq10_partials(m, c.u, c.v);
-    const double d = m[6] * p.X + m[7] * p.Y + 1.0;
-    if (p.w == 0.0 || !std::isfinite(p.X) || !std::isfinite(p.Y) || !(d * depth_sign > 0.0)) return i;
-    r(2 * i) = p.X - c.x;
-    r(2 * i + 1) = p.Y - c.y;
-    if (!J && !ne) continue;
-    // Eq. (11) applied per residual: da1/dm1 = 1, db1/dm2 = 1, dc1/dm3 = -1, da2/dm4 = 1,
-    // db2/dm5 = 1, dc2/dm6 = -1, d(a1, a2)/dm7 = (-u, -v), d(b1, b2)/dm8 = (-u, -v).
+    if (!plane_point(m, depth_sign, pts[static_cast<std::size_t>(i)], ri, rows ? &row[0] : nullptr, &row[1]))
+      return i;
+    r.segment<2>(2 * i) = ri;
+    if (!rows) continue;
     for (int k = 0; k < 2; ++k) {
-      const auto d10 = p.d.row(k);  // a1 b1 c1 a2 b2 c2
-      Vec8 row;
-      row << d10(0), d10(1), -d10(2), d10(3), d10(4), -d10(5), -(c.u * d10(0) + c.v * d10(3)),
-          -(c.u * d10(1) + c.v * d10(4));
-      if (J) J->row(2 * i + k) = row.transpose();
+      if (J) J->row(2 * i + k) = row[k].transpose();
       if (ne) {
-        ne->H.noalias() += row * row.transpose();
-        ne->g += r(2 * i + k) * row;
+        ne->H.noalias() += row[k] * row[k].transpose();
+        ne->g += r(2 * i + k) * row[k];
       }
     }
   }
   return -1;
 }
 
-// Reprojection residuals (u_hat - u, v_hat - v) of eq. (3) and their derivatives,
-// for RefineObjective::kReprojectionError: du_hat/dm = (x, y, 1, 0, 0, 0, -u_hat x,
-// -u_hat y) / D and dv_hat/dm = (0, 0, 0, x, y, 1, -v_hat x, -v_hat y) / D with
-// D = m7 x + m8 y + 1. Fails for a plane point behind the camera.
+// Reprojection residuals of every point (image_point()), for
+// RefineObjective::kReprojectionError. Fails for a plane point behind the camera.
 long evaluate_image(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& pts,
                     Eigen::VectorXd& r, Eigen::MatrixXd* J, NormalEquations* ne = nullptr) {
   const long n = static_cast<long>(pts.size());
   r.resize(2 * n);
   if (J) J->resize(2 * n, 8);
   if (ne) *ne = NormalEquations{};
+  const bool rows = J || ne;
+  Eigen::Vector2d ri;
+  Vec8 ru, rv;
   for (long i = 0; i < n; ++i) {
     const Correspondence& c = pts[static_cast<std::size_t>(i)];
-    const double D = m[6] * c.x + m[7] * c.y + 1.0;
-    if (!(D * depth_sign > 0.0)) return i;
-    const double iD = 1.0 / D;
-    const double uh = (m[0] * c.x + m[1] * c.y + m[2]) * iD, vh = (m[3] * c.x + m[4] * c.y + m[5]) * iD;
-    r(2 * i) = uh - c.u;
-    r(2 * i + 1) = vh - c.v;
-    if (!J && !ne) continue;
-    Vec8 ru, rv;
-    ru << c.x * iD, c.y * iD, iD, 0.0, 0.0, 0.0, -uh * c.x * iD, -uh * c.y * iD;
-    rv << 0.0, 0.0, 0.0, c.x * iD, c.y * iD, iD, -vh * c.x * iD, -vh * c.y * iD;
+    if (!image_point(m, depth_sign, c.x, c.y, c.u, c.v, ri, rows ? &ru : nullptr, &rv)) return i;
+    r.segment<2>(2 * i) = ri;
+    if (!rows) continue;
     if (J) {
       J->row(2 * i) = ru.transpose();
       J->row(2 * i + 1) = rv.transpose();
@@ -214,6 +245,232 @@ std::string point_text(const std::vector<Correspondence>& pts, long i) {
   os << "point " << i + 1 << " (x " << c.x << " m, y " << c.y << " m, u " << c.u << " px, v " << c.v
      << " px)";
   return os.str();
+}
+
+// --- RefineObjective::kJoint: errors in both the pixels and the positions ---
+//
+// The unknowns are m and, for every point with both sigmas > 0, its true position p_i
+// (a "free" point). A point with sigma_m = 0 has p_i = (x_i, y_i) exactly and keeps only
+// its image residual; a point with sigma_px = 0 has p_i fixed by its exact pixel through
+// eq. (8) and keeps only its plane residual. Each free point couples with m alone, so the
+// Gauss-Newton system is an arrow matrix [U W; W^T V] with 2x2 blocks V_i, which LM
+// solves by the Schur complement on m (Hartley and Zisserman, sec. A6.3): O(n) per step.
+enum class PointKind : unsigned char { kFree, kExactPosition, kExactPixel };
+
+struct JointSystem {
+  Mat8 U = Mat8::Zero();  // sum A_i^T A_i over every residual's m-derivatives
+  Vec8 g = Vec8::Zero();  // d F / d m
+  std::vector<Eigen::Matrix2d> V;                 // per free point: B_i^T B_i
+  std::vector<Eigen::Matrix<double, 8, 2>> W;     // per free point: A_i^T B_i
+  std::vector<Eigen::Vector2d> gp;                // per free point: d F / d p_i
+};
+
+struct JointProblem {
+  const std::vector<Correspondence>& pts;
+  std::vector<PointKind> kind;
+  std::vector<double> w_px, w_m;  // 1 / sigma (0 where the sigma is 0)
+};
+
+// F = 1/2 sum of squared weighted residuals at (m, p), and optionally its system.
+// Points of kind kExactPixel get p_i written (their position through eq. (8)). Returns
+// the index of the first point without a valid position, or -1.
+long evaluate_joint(const std::array<double, 8>& m, int depth_sign, const JointProblem& jp,
+                    std::vector<Eigen::Vector2d>& p, double& F, JointSystem* sys) {
+  const std::size_t n = jp.pts.size();
+  F = 0.0;
+  if (sys) {
+    sys->U.setZero();
+    sys->g.setZero();
+    sys->V.assign(n, Eigen::Matrix2d::Zero());
+    sys->W.assign(n, Eigen::Matrix<double, 8, 2>::Zero());
+    sys->gp.assign(n, Eigen::Vector2d::Zero());
+  }
+  Eigen::Vector2d r;
+  Vec8 a[2];
+  Eigen::Matrix2d B;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Correspondence& c = jp.pts[i];
+    if (jp.kind[i] == PointKind::kExactPixel) {
+      if (!plane_point(m, depth_sign, c, r, sys ? &a[0] : nullptr, &a[1])) return static_cast<long>(i);
+      p[i] = Eigen::Vector2d(c.x, c.y) + r;
+      r *= jp.w_m[i];
+      F += 0.5 * r.squaredNorm();
+      if (!sys) continue;
+      for (int k = 0; k < 2; ++k) {
+        a[k] *= jp.w_m[i];
+        sys->U.noalias() += a[k] * a[k].transpose();
+        sys->g += r(k) * a[k];
+      }
+      continue;
+    }
+    const bool free = jp.kind[i] == PointKind::kFree;
+    if (!image_point(m, depth_sign, p[i].x(), p[i].y(), c.u, c.v, r, sys ? &a[0] : nullptr, &a[1],
+                     sys && free ? &B : nullptr))
+      return static_cast<long>(i);
+    r *= jp.w_px[i];
+    F += 0.5 * r.squaredNorm();
+    if (free) {
+      const Eigen::Vector2d rp = jp.w_m[i] * (p[i] - Eigen::Vector2d(c.x, c.y));
+      F += 0.5 * rp.squaredNorm();
+      if (sys) {
+        B *= jp.w_px[i];
+        const double wm2 = jp.w_m[i] * jp.w_m[i];
+        sys->V[i] = B.transpose() * B + wm2 * Eigen::Matrix2d::Identity();
+        sys->gp[i] = B.transpose() * r + jp.w_m[i] * rp;
+      }
+    }
+    if (!sys) continue;
+    for (int k = 0; k < 2; ++k) {
+      a[k] *= jp.w_px[i];
+      sys->U.noalias() += a[k] * a[k].transpose();
+      sys->g += r(k) * a[k];
+      if (free) sys->W[i].noalias() += a[k] * B.row(k);
+    }
+  }
+  return -1;
+}
+
+// The resolved sigmas of every point; refuses bad ones.
+JointProblem joint_problem(const std::vector<Correspondence>& pts, const CalibrationOptions& opts) {
+  JointProblem jp{pts, {}, {}, {}};
+  if (!opts.point_sigmas.empty() && opts.point_sigmas.size() != pts.size()) {
+    std::ostringstream os;
+    os << "calibration options: " << opts.point_sigmas.size() << " point sigmas for " << pts.size()
+       << " correspondences";
+    refuse(os.str());
+  }
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const PointSigma& s = opts.point_sigmas.empty() ? opts.sigma : opts.point_sigmas[i];
+    if (!(std::isfinite(s.px) && s.px >= 0.0 && std::isfinite(s.m) && s.m >= 0.0) || (s.px == 0.0 && s.m == 0.0)) {
+      std::ostringstream os;
+      os << "point " << i + 1 << ": sigma_px " << s.px << " px and sigma_m " << s.m
+         << " m: each must be finite and >= 0, and not both 0";
+      refuse(os.str());
+    }
+    jp.kind.push_back(s.m == 0.0 ? PointKind::kExactPosition : s.px == 0.0 ? PointKind::kExactPixel : PointKind::kFree);
+    jp.w_px.push_back(s.px > 0.0 ? 1.0 / s.px : 0.0);
+    jp.w_m.push_back(s.m > 0.0 ? 1.0 / s.m : 0.0);
+  }
+  return jp;
+}
+
+// Levenberg-Marquardt on the joint objective from m (the LS fit) and p = the measured
+// positions; the same damping, scaling and stopping rules as the 8-parameter loop in
+// calibrate(). Fills res.lm, objective_ls/lm, f_history, iterations, accepted_steps,
+// stop_reason and latent_positions.
+void refine_joint(const std::vector<Correspondence>& pts, const CalibrationOptions& opts, CalibrationResult& res) {
+  const JointProblem jp = joint_problem(pts, opts);
+  const int ds = res.ls.depth_sign;
+  const std::size_t n = pts.size();
+  std::array<double, 8> m = res.ls.m;
+  std::vector<Eigen::Vector2d> p(n), p_new(n);
+  for (std::size_t i = 0; i < n; ++i) p[i] = Eigen::Vector2d(pts[i].x, pts[i].y);
+  double F = 0.0, F_new = 0.0;
+  JointSystem sys, sys_new;
+  if (const long bad = evaluate_joint(m, ds, jp, p, F, &sys); bad >= 0) {
+    refuse("inconsistent correspondences: under the least-squares fit " + point_text(pts, bad) +
+           " has no position on the plane (its pixel is at or beyond the horizon)");
+  }
+  res.objective_ls = F;
+  res.f_history.push_back(F);
+  const auto diag_or_one = [](double d) { return d > 0.0 ? d : 1.0; };
+  double lambda = opts.initial_lambda;
+  res.stop_reason = opts.refine ? "iteration limit" : "refinement off";
+  while (opts.refine && res.iterations < opts.max_iterations) {
+    if (F == 0.0) {
+      res.stop_reason = "zero error";
+      break;
+    }
+    // Marquardt's scaling: every unknown in units of its own curvature.
+    Vec8 scale;
+    for (int k = 0; k < 8; ++k) scale(k) = 1.0 / std::sqrt(diag_or_one(sys.U(k, k)));
+    double grad = scale.cwiseProduct(sys.g).lpNorm<Eigen::Infinity>();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (jp.kind[i] != PointKind::kFree) continue;
+      for (int k = 0; k < 2; ++k) grad = std::max(grad, std::abs(sys.gp[i](k)) / std::sqrt(diag_or_one(sys.V[i](k, k))));
+    }
+    if (grad <= opts.gradient_tolerance) {
+      res.stop_reason = "small gradient";
+      break;
+    }
+    ++res.iterations;
+    // Damped system, reduced to m: S dm = b with S = U* - sum W_i V_i*^-1 W_i^T and
+    // b = -g + sum W_i V_i*^-1 g_i; then dp_i = V_i*^-1 (-g_i - W_i^T dm).
+    Mat8 S = sys.U;
+    S.diagonal() += lambda * sys.U.diagonal().unaryExpr(diag_or_one);
+    Vec8 b = -sys.g;
+    std::vector<Eigen::Matrix2d> Vinv(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (jp.kind[i] != PointKind::kFree) continue;
+      Eigen::Matrix2d Vd = sys.V[i];
+      Vd.diagonal() += lambda * sys.V[i].diagonal().unaryExpr(diag_or_one);
+      Vinv[i] = Vd.inverse();
+      const Eigen::Matrix<double, 8, 2> WV = sys.W[i] * Vinv[i];
+      S.noalias() -= WV * sys.W[i].transpose();
+      b.noalias() += WV * sys.gp[i];
+    }
+    const Mat8 Ss = scale.asDiagonal() * S * scale.asDiagonal();
+    const Vec8 dm = scale.cwiseProduct(Ss.ldlt().solve(scale.cwiseProduct(b)));
+    double step_norm2 = (dm.cwiseQuotient(scale)).squaredNorm(), param_norm2 = 0.0;
+    for (int k = 0; k < 8; ++k) param_norm2 += std::pow(m[static_cast<std::size_t>(k)] / scale(k), 2);
+    // The decrease the Gauss-Newton model predicts: -(g . d) - 1/2 d^T H d.
+    double predicted = -sys.g.dot(dm) - 0.5 * dm.dot(sys.U * dm);
+    bool finite = dm.allFinite();
+    for (std::size_t i = 0; i < n; ++i) {
+      p_new[i] = p[i];
+      if (jp.kind[i] != PointKind::kFree) continue;
+      const Eigen::Vector2d dp = Vinv[i] * (-sys.gp[i] - sys.W[i].transpose() * dm);
+      finite = finite && dp.allFinite();
+      p_new[i] += dp;
+      const Eigen::Vector2d curv = sys.V[i].diagonal().unaryExpr(diag_or_one).cwiseSqrt();
+      step_norm2 += dp.cwiseProduct(curv).squaredNorm();
+      param_norm2 += p[i].cwiseProduct(curv).squaredNorm();
+      predicted -= sys.gp[i].dot(dp) + dm.dot(sys.W[i] * dp) + 0.5 * dp.dot(sys.V[i] * dp);
+    }
+    const bool small_step =
+        !finite || std::sqrt(step_norm2) <= opts.step_tolerance * (std::sqrt(param_norm2) + opts.step_tolerance);
+    const bool small_prediction = predicted <= opts.f_tolerance * F;
+
+    std::array<double, 8> m_new = m;
+    for (int k = 0; k < 8; ++k) m_new[static_cast<std::size_t>(k)] += dm(k);
+    const bool valid = finite && evaluate_joint(m_new, ds, jp, p_new, F_new, &sys_new) < 0;
+    if (valid && F_new < F) {
+      const double decrease = F - F_new;
+      m = m_new;
+      p.swap(p_new);
+      std::swap(sys, sys_new);
+      F = F_new;
+      ++res.accepted_steps;
+      res.f_history.push_back(F);
+      lambda = std::max(lambda * opts.lambda_down, 1e-300);
+      if (decrease <= opts.f_tolerance * (F + decrease) || small_prediction) {
+        res.stop_reason = "small change in F";
+        break;
+      }
+      if (small_step) {
+        res.stop_reason = "small step";
+        break;
+      }
+    } else {
+      if (small_step) {
+        res.stop_reason = "small step";
+        break;
+      }
+      if (small_prediction) {
+        res.stop_reason = "small change in F";
+        break;
+      }
+      lambda *= opts.lambda_up;
+      if (lambda > opts.max_lambda) {
+        res.stop_reason = "damping limit";
+        break;
+      }
+    }
+  }
+  res.lm.m = m;
+  res.lm.depth_sign = ds;
+  res.objective_lm = F;
+  res.latent_positions = p;
 }
 
 }  // namespace
@@ -361,6 +618,36 @@ PlaneResiduals image_residuals(const std::array<double, 8>& m, int depth_sign,
   return out;
 }
 
+PlaneResiduals joint_residuals(const std::array<double, 8>& m, int depth_sign,
+                               const std::vector<Eigen::Vector2d>& latent,
+                               const std::vector<Correspondence>& points,
+                               const std::vector<PointSigma>& sigmas) {
+  if (latent.size() != points.size() || sigmas.size() != points.size())
+    refuse("joint_residuals: need one latent position and one sigma per point");
+  const long n = static_cast<long>(points.size());
+  PlaneResiduals out;
+  out.r.resize(4 * n);
+  out.J = Eigen::MatrixXd::Zero(4 * n, 8 + 2 * n);
+  Eigen::Vector2d r;
+  Vec8 ru, rv;
+  Eigen::Matrix2d B;
+  for (long i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Correspondence& c = points[k];
+    if (!(sigmas[k].px > 0.0 && sigmas[k].m > 0.0)) refuse("joint_residuals: every sigma must be > 0");
+    if (!image_point(m, depth_sign, latent[k].x(), latent[k].y(), c.u, c.v, r, &ru, &rv, &B)) return out;
+    const double wp = 1.0 / sigmas[k].px, wm = 1.0 / sigmas[k].m;
+    out.r.segment<2>(4 * i) = wp * r;
+    out.r.segment<2>(4 * i + 2) = wm * (latent[k] - Eigen::Vector2d(c.x, c.y));
+    out.J.block<1, 8>(4 * i, 0) = wp * ru.transpose();
+    out.J.block<1, 8>(4 * i + 1, 0) = wp * rv.transpose();
+    out.J.block<2, 2>(4 * i, 8 + 2 * i) = wp * B;
+    out.J.block<2, 2>(4 * i + 2, 8 + 2 * i) = wm * Eigen::Matrix2d::Identity();
+  }
+  out.ok = true;
+  return out;
+}
+
 double plane_error(const std::array<double, 8>& m, int depth_sign, const std::vector<Correspondence>& points) {
   Eigen::VectorXd r;
   if (evaluate(m, depth_sign, points, r, nullptr) >= 0) return std::numeric_limits<double>::infinity();
@@ -374,6 +661,38 @@ Eigen::Matrix<double, 8, 1> plane_error_gradient(const std::array<double, 8>& m,
   return pr.J.transpose() * pr.r;
 }
 
+namespace {
+
+// The plane error of the refined m and every point's residuals, whatever the objective.
+void finish(const std::vector<Correspondence>& points, CalibrationResult& res) {
+  Eigen::VectorXd r;
+  if (evaluate(res.lm.m, res.lm.depth_sign, points, r, nullptr) >= 0) {
+    refuse("inconsistent correspondences: after refinement some pixel has no position on the plane");
+  }
+  const double n = static_cast<double>(points.size());
+  res.f_lm = 0.5 * r.squaredNorm();
+  res.rms_world_ls_m = std::sqrt(2.0 * res.f_ls / n);
+  res.rms_world_lm_m = std::sqrt(2.0 * res.f_lm / n);
+  double sum_px2 = 0.0;
+  res.residuals.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Correspondence& c = points[i];
+    PointResidual pr;
+    pr.dx_m = r(2 * static_cast<long>(i));
+    pr.dy_m = r(2 * static_cast<long>(i) + 1);
+    pr.world_m = std::hypot(pr.dx_m, pr.dy_m);
+    const Eigen::Vector2d uv = res.lm.project(c.x, c.y);
+    pr.du_px = uv.x() - c.u;
+    pr.dv_px = uv.y() - c.v;
+    pr.pixel_px = std::hypot(pr.du_px, pr.dv_px);
+    sum_px2 += pr.pixel_px * pr.pixel_px;
+    res.residuals.push_back(pr);
+  }
+  res.rms_px = std::sqrt(sum_px2 / n);
+}
+
+}  // namespace
+
 CalibrationResult calibrate(const std::vector<Correspondence>& points, const CalibrationOptions& opts) {
   if (opts.max_iterations < 0 || !(opts.initial_lambda > 0.0) || !(opts.lambda_up > 1.0) ||
       !(opts.lambda_down > 0.0 && opts.lambda_down < 1.0) || !(opts.max_lambda > 0.0)) {
@@ -383,7 +702,6 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
   CalibrationResult res;
   res.ls = fit_linear(points, opts, &res.condition_number);
   const int ds = res.ls.depth_sign;
-  const double n = static_cast<double>(points.size());
 
   Eigen::VectorXd r;
   NormalEquations ne;
@@ -392,6 +710,11 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
            " has no position on the plane (its pixel is at or beyond the horizon)");
   }
   res.f_ls = 0.5 * r.squaredNorm();
+  if (opts.objective == RefineObjective::kJoint) {
+    refine_joint(points, opts, res);
+    finish(points, res);
+    return res;
+  }
   const bool image_objective = opts.objective == RefineObjective::kReprojectionError;
   const auto eval = image_objective ? &evaluate_image : &evaluate;
   if (image_objective) eval(res.ls.m, ds, points, r, nullptr, &ne);  // cannot fail: LS kept depth signs
@@ -484,28 +807,7 @@ CalibrationResult calibrate(const std::vector<Correspondence>& points, const Cal
   res.lm.m = m;
   res.lm.depth_sign = ds;
   res.objective_lm = F;
-  if (image_objective && evaluate(m, ds, points, r, nullptr) >= 0) {
-    refuse("inconsistent correspondences: after refinement some pixel has no position on the plane");
-  }
-  res.f_lm = 0.5 * r.squaredNorm();
-  res.rms_world_ls_m = std::sqrt(2.0 * res.f_ls / n);
-  res.rms_world_lm_m = std::sqrt(2.0 * res.f_lm / n);
-  double sum_px2 = 0.0;
-  res.residuals.reserve(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Correspondence& c = points[i];
-    PointResidual pr;
-    pr.dx_m = r(2 * static_cast<long>(i));
-    pr.dy_m = r(2 * static_cast<long>(i) + 1);
-    pr.world_m = std::hypot(pr.dx_m, pr.dy_m);
-    const Eigen::Vector2d uv = res.lm.project(c.x, c.y);
-    pr.du_px = uv.x() - c.u;
-    pr.dv_px = uv.y() - c.v;
-    pr.pixel_px = std::hypot(pr.du_px, pr.dv_px);
-    sum_px2 += pr.pixel_px * pr.pixel_px;
-    res.residuals.push_back(pr);
-  }
-  res.rms_px = std::sqrt(sum_px2 / n);
+  finish(points, res);
   return res;
 }
 

@@ -245,33 +245,34 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
 
 CalibrationFile load_calibration(const std::string& path) { return parse_calibration(read_input_file(path, kMaxCalibrationFileBytes, "calibration file"), path); }
 
-std::vector<Correspondence> parse_correspondences_csv(const std::string& text, const std::string& name) {
-  static const char* const kColumns[4] = {"x", "y", "u", "v"};
-  std::vector<Correspondence> out;
+CorrespondenceTable parse_correspondence_table(const std::string& text, const std::string& name) {
+  static const char* const kColumns[6] = {"x", "y", "u", "v", "sigma_px", "sigma_m"};
+  CorrespondenceTable out;
   std::istringstream in(text);
   std::string line;
   long line_no = 0;
-  bool header_seen = false;
+  std::size_t columns = 0;  // 4, or 6 with the sigma columns
   while (std::getline(in, line)) {
     ++line_no;
     if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
     const std::string where = name + ":" + std::to_string(line_no);
-    if (!header_seen) {
+    if (columns == 0) {
       const auto cols = split_commas(line);
-      if (cols.size() != 4 || cols[0] != "x" || cols[1] != "y" || cols[2] != "u" || cols[3] != "v") {
-        bad(where, "header must be 'x,y,u,v', got '" + trim(line) + "'");
-      }
-      header_seen = true;
+      bool header = cols.size() == 4 || cols.size() == 6;
+      for (std::size_t k = 0; header && k < cols.size(); ++k) header = cols[k] == kColumns[k];
+      if (!header) bad(where, "header must be 'x,y,u,v' or 'x,y,u,v,sigma_px,sigma_m', got '" + trim(line) + "'");
+      columns = cols.size();
       continue;
     }
     if (trim(line).empty()) continue;
     const auto cols = split_commas(line);
-    if (cols.size() != 4) {
-      bad(where, "expected 4 columns (x,y,u,v), got " + std::to_string(cols.size()));
+    if (cols.size() != columns) {
+      bad(where, "expected " + std::to_string(columns) + " columns (" +
+                     (columns == 4 ? "x,y,u,v" : "x,y,u,v,sigma_px,sigma_m") + "), got " + std::to_string(cols.size()));
     }
-    double vals[4];
-    for (int k = 0; k < 4; ++k) {
-      const std::string& s = cols[static_cast<std::size_t>(k)];
+    double vals[6];
+    for (std::size_t k = 0; k < columns; ++k) {
+      const std::string& s = cols[k];
       double d = 0.0;
       const char* first = s.data();
       if (!s.empty() && s[0] == '+') ++first;
@@ -282,17 +283,30 @@ std::vector<Correspondence> parse_correspondences_csv(const std::string& text, c
       if (!std::isfinite(d)) {
         bad(where, std::string("column '") + kColumns[k] + "': '" + s + "' is not a finite number");
       }
+      if (k >= 4 && d < 0.0) bad(where, std::string("column '") + kColumns[k] + "': " + s + " is negative");
       vals[k] = d;
     }
-    out.push_back({vals[0], vals[1], vals[2], vals[3]});
+    if (columns == 6 && vals[4] == 0.0 && vals[5] == 0.0) {
+      bad(where, "sigma_px and sigma_m are both 0 (at most one side of a point can be exact)");
+    }
+    out.points.push_back({vals[0], vals[1], vals[2], vals[3]});
+    if (columns == 6) out.sigmas.push_back({vals[4], vals[5]});
   }
-  if (!header_seen) bad(name, "empty file; expected the header 'x,y,u,v'");
-  if (out.empty()) bad(name, "no data rows after the header");
+  if (columns == 0) bad(name, "empty file; expected the header 'x,y,u,v'");
+  if (out.points.empty()) bad(name, "no data rows after the header");
   return out;
 }
 
+CorrespondenceTable read_correspondence_table(const std::string& path) {
+  return parse_correspondence_table(read_input_file(path, kMaxCorrespondenceFileBytes, "correspondence file"), path);
+}
+
+std::vector<Correspondence> parse_correspondences_csv(const std::string& text, const std::string& name) {
+  return parse_correspondence_table(text, name).points;
+}
+
 std::vector<Correspondence> read_correspondences_csv(const std::string& path) {
-  return parse_correspondences_csv(read_input_file(path, kMaxCorrespondenceFileBytes, "correspondence file"), path);
+  return read_correspondence_table(path).points;
 }
 
 }  // namespace lfsim::vision

@@ -1,5 +1,7 @@
 #include "lfsim/harness/calibrate_sim.hpp"
 
+#include "lfsim/core/angles.hpp"
+#include "lfsim/core/splitmix.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/pinhole.hpp"
@@ -32,6 +34,10 @@ lfsim::Pose2 leader_pose_for(const sim::Scene& scene, const lfsim::Pose2& follow
 
 CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimOptions& options) {
   if (options.points < 4) throw std::invalid_argument("calibrate-sim: --points must be >= 4");
+  if (!(std::isfinite(options.position_noise_m) && options.position_noise_m >= 0.0 && options.position_noise_m <= 0.1))
+    throw std::invalid_argument("calibrate-sim: position noise must be 0 .. 0.1 m");
+  if (!(std::isfinite(options.sigma_px) && options.sigma_px > 0.0 && options.sigma_px <= 10.0))
+    throw std::invalid_argument("calibrate-sim: the stated pixel sigma must be > 0 and <= 10 px");
   if (!(options.min_range_m > 0.0 && options.max_range_m > options.min_range_m))
     throw std::invalid_argument("calibrate-sim: need 0 < min_range_m < max_range_m");
 
@@ -76,6 +82,15 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
     placed += in_row;
   }
 
+  // The recorded positions' noise: standard normal draws (Box-Muller) keyed by the
+  // scene's seed and a counter, so they change nothing else and are the same everywhere.
+  const std::uint64_t noise_key = lfsim::splitmix64(scene.seed ^ 0x706f736e6f697365ULL);
+  std::uint64_t draws = 0;
+  const auto position_noise = [&] {
+    const double u1 = lfsim::unit_interval(lfsim::splitmix64(noise_key + draws++));
+    const double u2 = lfsim::unit_interval(lfsim::splitmix64(noise_key + draws++));
+    return std::sqrt(-2.0 * std::log1p(-u1)) * std::cos(2.0 * lfsim::kPi * u2);
+  };
   std::vector<vision::Correspondence> found;
   std::uint64_t frame = 0;
   for (const Eigen::Vector2d& p : targets) {
@@ -88,19 +103,24 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
     const vision::Detection d = detector->detect(image);
     CalibrationPoint cp;
     cp.x = p.x(), cp.y = p.y();
+    cp.recorded_x = p.x() + options.position_noise_m * position_noise();
+    cp.recorded_y = p.y() + options.position_noise_m * position_noise();
     cp.true_u = r.labels.centre_px ? r.labels.centre_px->x() : kNaN;
     cp.true_v = r.labels.centre_px ? r.labels.centre_px->y() : kNaN;
     cp.found = d.found;
     cp.u = d.found ? d.u : kNaN;
     cp.v = d.found ? d.v : kNaN;
-    if (d.found) found.push_back({p.x(), p.y(), d.u, d.v});
+    if (d.found) found.push_back({cp.recorded_x, cp.recorded_y, d.u, d.v});
     out.points.push_back(cp);
   }
   if (found.size() < 4)
     throw std::runtime_error("calibrate-sim: the identifier was detected in only " +
                              std::to_string(found.size()) + " of " + std::to_string(targets.size()) +
                              " calibration shots (need 4)");
-  out.calibration = vision::calibrate(found);
+  vision::CalibrationOptions fit;
+  fit.objective = options.objective;
+  fit.sigma = {options.sigma_px, options.position_noise_m};
+  out.calibration = vision::calibrate(found, fit);
 
   for (CalibrationPoint& cp : out.points) {
     cp.meas_ls_x = cp.meas_ls_y = cp.meas_lm_x = cp.meas_lm_y = kNaN;

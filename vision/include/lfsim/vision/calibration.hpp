@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <array>
 #include <vector>
 
 namespace lfsim::vision {
@@ -26,18 +27,41 @@ enum class LinearMethod {
 // What Levenberg-Marquardt minimises.
 enum class RefineObjective {
   // F of eq. (9): the error in the plane, metres. The paper's choice, and the maximum-
-  // likelihood fit when the noise is in the measured positions (x, y). The default.
+  // likelihood fit when the noise is in the measured positions (x, y) only.
   kPlaneError,
   // The reprojection error in the image, pixels: the maximum-likelihood fit when the
   // noise is in the pixels (u, v) and the positions are exact, as in the simulator.
   // F of noisy pixels is biased by the curvature of eq. (8), so under pixel noise
   // kPlaneError stops improving with more points; this does not.
   kReprojectionError,
+  // Errors in both (the gold-standard estimator of Hartley and Zisserman, sec. 4.2.5,
+  // extended to errors in the plane; the default): the true plane positions are unknowns beside m,
+  // and LM minimises
+  //   1/2 sum_i |project(m, p_i) - (u_i, v_i)|^2 / sigma_px_i^2 + |p_i - (x_i, y_i)|^2 / sigma_m_i^2
+  // over m and every p_i: the maximum-likelihood fit when both the pixels and the
+  // measured positions carry independent Gaussian noise of the stated sigmas. With every
+  // sigma_m = 0 it is kReprojectionError, with every sigma_px = 0 it is kPlaneError
+  // (the latent positions are then fixed by the exact pixels).
+  kJoint,
+};
+
+// The noise stated for one correspondence (RefineObjective::kJoint).
+struct PointSigma {
+  double px = 0.5;    // px, standard deviation of u and of v
+  double m = 0.004;   // m, standard deviation of x and of y
 };
 
 struct CalibrationOptions {
   LinearMethod linear_method = LinearMethod::kNormalizedSvd;
-  RefineObjective objective = RefineObjective::kPlaneError;
+  RefineObjective objective = RefineObjective::kJoint;
+
+  // --- The stated noise, for RefineObjective::kJoint ---
+  // Every point's sigmas when `point_sigmas` is empty (defaults: a detector's sub-pixel
+  // centre, 0.5 px; a tape-measured position, 4 mm). Only their ratio changes the fit.
+  PointSigma sigma;
+  // One entry per correspondence, or empty. A sigma must be finite and >= 0, and a
+  // point's two may not both be 0.
+  std::vector<PointSigma> point_sigmas;
 
   // --- Levenberg-Marquardt on F (eq. (9)) ---
   // Iteration cap (each iteration solves one damped system). Count; typical 100.
@@ -94,8 +118,9 @@ struct CalibrationResult {
   PlaneHomography ls;  // the linear least-squares solution
   PlaneHomography lm;  // after Levenberg-Marquardt (equals ls when refinement is off)
   double f_ls = 0, f_lm = 0;  // m^2, F of eq. (9) for ls and lm; f_lm <= f_ls for kPlaneError
-  // The refined objective for ls and lm (F in m^2, or half the sum of squared
-  // reprojection errors in px^2); objective_lm <= objective_ls always.
+  // The refined objective for ls and lm (F in m^2, half the sum of squared reprojection
+  // errors in px^2, or for kJoint the dimensionless weighted sum, at ls with the latent
+  // positions at the measured ones); objective_lm <= objective_ls always.
   double objective_ls = 0, objective_lm = 0;
   double rms_world_ls_m = 0;  // m, sqrt(2 F / n) for ls
   double rms_world_lm_m = 0;  // m, sqrt(2 F / n) for lm
@@ -106,6 +131,8 @@ struct CalibrationResult {
   double condition_number = 0;  // sigma_1 / sigma_8 of the normalised design matrix
   std::vector<double> f_history;  // the objective after the LS stage and after each accepted step
   std::vector<PointResidual> residuals;  // per input point, after LM
+  // RefineObjective::kJoint only: the fitted true positions p_i (m), one per point.
+  std::vector<Eigen::Vector2d> latent_positions;
 };
 
 // Calibrates from >= 4 correspondences. Throws std::invalid_argument with a message
@@ -138,6 +165,15 @@ struct PlaneResiduals {
 };
 PlaneResiduals plane_residuals(const std::array<double, 8>& m, int depth_sign,
                                const std::vector<Correspondence>& points);
+
+// The residuals of RefineObjective::kJoint at (m, latent positions): per point
+// (u_hat - u) / s_px, (v_hat - v) / s_px, (x_hat - x) / s_m, (y_hat - y) / s_m (4n; every
+// sigma must be > 0), and J (4n x (8 + 2n)), columns m1..m8 then x_hat_1, y_hat_1, ...
+// ok = false if some latent position is behind the camera.
+PlaneResiduals joint_residuals(const std::array<double, 8>& m, int depth_sign,
+                               const std::vector<Eigen::Vector2d>& latent,
+                               const std::vector<Correspondence>& points,
+                               const std::vector<PointSigma>& sigmas);
 
 // The same for the reprojection residuals (2n: u_hat - u, v_hat - v, px) of
 // RefineObjective::kReprojectionError; ok = false if some plane point is behind the camera.

@@ -47,13 +47,22 @@ CalibrationFile load_calibration(const std::string& path);
 // Parses JSON text as load_calibration() does; `name` is used in error messages.
 CalibrationFile parse_calibration(const std::string& text, const std::string& name);
 
-// Reads correspondences from a CSV file: a header line exactly `x,y,u,v` (whitespace
-// around fields allowed), then one point per line, x and y in metres, u and v in
-// pixels; blank lines are skipped. Throws std::invalid_argument naming file:line and
-// the column and value at fault.
-std::vector<Correspondence> read_correspondences_csv(const std::string& path);
+// Correspondences from a CSV file: a header line `x,y,u,v` or
+// `x,y,u,v,sigma_px,sigma_m` (whitespace around fields allowed), then one point per line,
+// x and y in metres, u and v in pixels, and the point's stated noise if the header has
+// it (px, m; finite, >= 0, not both 0); blank lines are skipped. Throws
+// std::invalid_argument naming file:line and the column and value at fault.
+struct CorrespondenceTable {
+  std::vector<Correspondence> points;
+  std::vector<PointSigma> sigmas;  // one per point, or empty when the file states none
+};
+CorrespondenceTable read_correspondence_table(const std::string& path);
 
-// Parses CSV text as read_correspondences_csv() does; `name` is used in error messages.
+// Parses CSV text as read_correspondence_table() does; `name` is used in error messages.
+CorrespondenceTable parse_correspondence_table(const std::string& text, const std::string& name);
+
+// The points alone (any sigma columns are read, checked and dropped).
+std::vector<Correspondence> read_correspondences_csv(const std::string& path);
 std::vector<Correspondence> parse_correspondences_csv(const std::string& text,
                                                       const std::string& name);
 

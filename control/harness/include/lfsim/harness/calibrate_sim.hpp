@@ -21,10 +21,20 @@ struct CalibrateSimOptions {
   double fov_margin = 0.8;    // fraction of the half field of view the positions span
   std::string detector = "refined";  // detector used for the calibration shots
   int msaa_samples = 4;       // at least this many samples per pixel for the shots (1, 2, 4)
+  // The error of a hand-measured leader position: Gaussian noise of this standard
+  // deviation is added to each recorded x and y before the fit (seeded by the scene's
+  // seed). m; 0 = the sim's exact positions; the paper's tape measure: 0.003-0.005.
+  double position_noise_m = 0.0;
+  // The fit: RefineObjective::kJoint states the noise it was given, sigma_px for the
+  // detector's centre (px) and position_noise_m for the positions; with exact positions
+  // it is the reprojection-error fit. Other objectives: vision::RefineObjective.
+  vision::RefineObjective objective = vision::RefineObjective::kJoint;
+  double sigma_px = 0.5;
 };
 
 struct CalibrationPoint {
   double x = 0, y = 0;     // m, actual identifier centre in F
+  double recorded_x = 0, recorded_y = 0;  // m, the position given to the fit (x, y plus position_noise_m)
   bool found = false;      // detected in its shot
   double u = 0, v = 0;     // px, detected centre
   double true_u = 0, true_v = 0;  // px, labelled centre
