@@ -121,7 +121,7 @@ TEST(CalibrateSim, TenPositionsReproduceTheTrueHomography) {
   EXPECT_EQ(r.calibration.residuals.size(), 10u);
   EXPECT_LT(r.true_max_px, 2.0);            // px, worst point of the area
   EXPECT_LT(r.true_rms_world_m, 0.01);      // m, RMS plane error over the area
-  EXPECT_LE(r.calibration.rms_world_lm_m, r.calibration.rms_world_ls_m + 1e-12);
+  EXPECT_LE(r.calibration.objective_lm, r.calibration.objective_ls);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // `lfsim calibrate` and `lfsim measure` run as a user would: exit codes, output, files.
 #include "calib_test_camera.hpp"
 
+#include "lfsim/core/format.hpp"
 #include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/calibration_file.hpp"
 
@@ -68,12 +69,52 @@ TEST_F(CalibrateCli, JsonOutputHasTheDocumentedKeys) {
   EXPECT_LT(j.at("rms_px").get<double>(), 1e-6);
   const PlaneHomography truth = testing::true_homography();
   EXPECT_NEAR(j.at("m")[0].get<double>(), truth.m[0], 1e-6 * truth.m[0]);
-  EXPECT_EQ(j.at("lm").at("objective").get<std::string>(), "plane");
+  EXPECT_EQ(j.at("lm").at("objective").get<std::string>(), "joint");
 
-  const CliResult img = run("calibrate " + q("pts.csv") + " --json --objective image");
-  ASSERT_EQ(img.code, 0) << img.err;
-  EXPECT_EQ(nlohmann::json::parse(img.out).at("lm").at("objective").get<std::string>(), "image");
+  for (const char* objective : {"image", "plane", "joint"}) {
+    const CliResult other = run("calibrate " + q("pts.csv") + " --json --objective " + objective);
+    ASSERT_EQ(other.code, 0) << other.err;
+    EXPECT_EQ(nlohmann::json::parse(other.out).at("lm").at("objective").get<std::string>(), objective);
+  }
   EXPECT_EQ(run("calibrate " + q("pts.csv") + " --objective sky").code, 2);
+}
+
+TEST_F(CalibrateCli, StatedSigmasComeFromTheFileOrTheFlags) {
+  // The same points with noise on both sides: each way of stating the sigmas gives the
+  // fit the library gives with them.
+  std::vector<Correspondence> pts = testing::make_points(testing::true_homography(), 12, 0.5, 5);
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i].y += (i % 2 ? 0.004 : -0.003);
+  std::string flat = "x,y,u,v\n", with = "x,y,u,v,sigma_px,sigma_m\n";
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Correspondence& c = pts[i];
+    const std::string row = format_double(c.x) + "," + format_double(c.y) + "," + format_double(c.u) + "," + format_double(c.v);
+    flat += row + "\n";
+    with += row + (i == 0 ? ",0.5,0.05\n" : ",0.5,0.004\n");
+  }
+  write("flat.csv", flat);
+  write("with.csv", with);
+  CalibrationOptions o;
+  o.objective = RefineObjective::kJoint;
+  o.sigma = {0.8, 0.002};
+  const CalibrationResult by_flags = calibrate(pts, o);
+  o.sigma = {0.5, 0.004};
+  o.point_sigmas.assign(pts.size(), o.sigma);
+  o.point_sigmas[0].m = 0.05;
+  const CalibrationResult by_file = calibrate(pts, o);
+  const auto m_of = [&](const std::string& args) {
+    const CliResult r = run("calibrate " + args + " --json");
+    EXPECT_EQ(r.code, 0) << r.err;
+    return nlohmann::json::parse(r.out).at("m").get<std::vector<double>>();
+  };
+  const std::vector<double> flags = m_of(q("flat.csv") + " --sigma-px 0.8 --sigma-m 0.002");
+  const std::vector<double> file = m_of(q("with.csv") + " --sigma-px 0.8 --sigma-m 0.002");  // the file's win
+  for (std::size_t k = 0; k < 8; ++k) {
+    EXPECT_DOUBLE_EQ(flags[k], by_flags.lm.m[k]);
+    EXPECT_DOUBLE_EQ(file[k], by_file.lm.m[k]);
+  }
+  EXPECT_NE(flags, file);
+  EXPECT_EQ(run("calibrate " + q("flat.csv") + " --sigma-px 0 --sigma-m 0").code, 2);
+  EXPECT_EQ(run("calibrate " + q("flat.csv") + " --sigma-m -1").code, 2);
 }
 
 TEST_F(CalibrateCli, WritesAFileThatMeasureUses) {

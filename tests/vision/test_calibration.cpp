@@ -221,7 +221,7 @@ TEST(CalibrationNoisy, PixelNoiseErrorFallsWithPointsForLsAndReprojectionLm) {
 TEST(CalibrationLm, ReducesFMonotonicallyToAStationaryPoint) {
   const PlaneHomography truth = true_homography();
   for (int seed = 0; seed < 5; ++seed) {
-    SCOPED_TRACE("seed " + std::to_string(seed));
+    SCOPED_TRACE(std::string("seed ") + std::to_string(seed));
     const auto pts = make_points(truth, 50, 1.0, 200u + static_cast<unsigned>(seed));
     const CalibrationResult r = calibrate(pts, plane_fit());
     ASSERT_GE(r.f_history.size(), 2u);
@@ -249,7 +249,7 @@ TEST(CalibrationLm, NeverEndsWorseThanLsWhateverTheSettings) {
   pts[3].u += 25.0;  // one gross outlier
   for (double lambda0 : {1e-9, 1e-3, 1.0, 1e6}) {
     for (int iters : {0, 1, 2, 5, 100}) {
-      SCOPED_TRACE("lambda0 " + std::to_string(lambda0) + ", iterations " + std::to_string(iters));
+      SCOPED_TRACE(std::string("lambda0 ") + std::to_string(lambda0) + ", iterations " + std::to_string(iters));
       CalibrationOptions o = plane_fit();
       o.initial_lambda = lambda0;
       o.max_iterations = iters;
@@ -278,7 +278,7 @@ TEST(CalibrationLm, AnalyticJacobianMatchesCentralDifferences) {
   const PlaneResiduals pr = plane_residuals(h.m, h.depth_sign, pts);
   ASSERT_TRUE(pr.ok);
   for (int k = 0; k < 8; ++k) {
-    SCOPED_TRACE("m" + std::to_string(k + 1));
+    SCOPED_TRACE(std::string("m") + std::to_string(k + 1));
     const double mk = h.m[static_cast<std::size_t>(k)];
     const double step = 1e-5 * (mk != 0.0 ? std::abs(mk) : 1.0);
     auto plus = h.m, minus = h.m;
@@ -306,7 +306,7 @@ TEST(CalibrationLm, ReprojectionJacobianMatchesCentralDifferences) {
   const PlaneResiduals pr = image_residuals(h.m, h.depth_sign, pts);
   ASSERT_TRUE(pr.ok);
   for (int k = 0; k < 8; ++k) {
-    SCOPED_TRACE("m" + std::to_string(k + 1));
+    SCOPED_TRACE(std::string("m") + std::to_string(k + 1));
     const double mk = h.m[static_cast<std::size_t>(k)];
     const double step = 1e-5 * (mk != 0.0 ? std::abs(mk) : 1.0);
     auto plus = h.m, minus = h.m;
@@ -367,7 +367,7 @@ TEST(CalibrationJoint, JacobianMatchesCentralDifferences) {
   ASSERT_TRUE(pr.ok);
   ASSERT_EQ(pr.J.cols(), 8 + 2 * static_cast<long>(pts.size()));
   for (long k = 0; k < pr.J.cols(); ++k) {
-    SCOPED_TRACE("column " + std::to_string(k));
+    SCOPED_TRACE(std::string("column ") + std::to_string(k));
     auto mp = h.m, mm = h.m;
     auto lp = latent, lm = latent;
     double value = 0.0;
@@ -395,7 +395,7 @@ TEST(CalibrationJoint, JacobianMatchesCentralDifferences) {
 
 TEST(CalibrationJoint, EndsAtAStationaryPointOfItsObjective) {
   for (unsigned seed = 0; seed < 5; ++seed) {
-    SCOPED_TRACE("seed " + std::to_string(seed));
+    SCOPED_TRACE(std::string("seed ") + std::to_string(seed));
     const auto pts = doubly_noisy_points(30, 0.6, 0.004, 400 + seed);
     const CalibrationOptions o = joint_fit(0.6, 0.004);
     const CalibrationResult r = calibrate(pts, o);
