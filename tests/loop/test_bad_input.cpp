@@ -39,6 +39,8 @@ class BadInput : public testing::Test {
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
+    std::ofstream(dir_ / "sig.csv") << "x,y,u,v,sigma_px,sigma_m\n0,1,300,200,-0.5,0.004\n";
+    std::ofstream(dir_ / "pts.csv") << "x,y,u,v\n0,1,300,200\n0.3,1,400,200\n0,2,300,150\n0.4,2,380,150\n";
   }
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
   const fs::path& dir_ = scratch_.path();
@@ -62,6 +64,11 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"sim --duration 0.1 >/dev/full", 1, "lfsim sim: cannot write standard output", {}},
       {"stress --grid grid.yaml --out st", 2, "lfsim stress: grid.yaml:2: angles: 95 is outside the allowed range", {"st"}},
       {"stress --grid d.yaml --out st", 2, "lfsim stress: --grid:", {"st"}},
+      // The joint calibration objective's stated noise.
+      {"calibrate pts.csv --sigma-px 0 --sigma-m 0", 2, "lfsim calibrate: --sigma-px and --sigma-m: at most one may be 0", {}},
+      {"calibrate pts.csv --sigma-m 20", 2, "--sigma-m 20: allowed 0 .. 10 m", {}},
+      {"calibrate sig.csv", 2, "sig.csv:2: column 'sigma_px': -0.5 is negative", {}},
+      {"calibrate-sim --out c.json --position-noise 0.5", 2, "--position-noise 0.5: allowed 0 .. 0.1 m", {"c.json"}},
       {"scene-keys nosuch", 2, "lfsim scene-keys: section: nosuch not in {world,", {}},
   };
   for (const Case& c : cases) {
