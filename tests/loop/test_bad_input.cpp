@@ -63,6 +63,7 @@ class BadInput : public testing::Test {
       const double x = -0.3 + 0.1 * (i % 6), y = 0.8 + 0.4 * (i / 6), w = 1 + 0.8 * y;
       pts << x << ',' << y << ',' << (320 + 400 * x + 256 * y) / w << ',' << (320 + 50 * y) / w << '\n';
     }
+    std::ofstream(dir_ / "sig.csv") << "x,y,u,v,sigma_px,sigma_m\n0,1,300,200,-0.5,0.004\n";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -87,6 +88,11 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"sim --duration 0.1 >/dev/full", 1, "lfsim sim: cannot write standard output", {}},
       {"stress --grid grid.yaml --out st", 2, "lfsim stress: grid.yaml:2: angles: 95 is outside the allowed range", {"st"}},
       {"stress --grid d.yaml --out st", 2, "lfsim stress: --grid:", {"st"}},
+      // The joint calibration objective's stated noise.
+      {"calibrate pts.csv --sigma-px 0 --sigma-m 0", 2, "lfsim calibrate: --sigma-px and --sigma-m: at most one may be 0", {}},
+      {"calibrate pts.csv --sigma-m 20", 2, "--sigma-m 20: allowed 0 .. 10 m", {}},
+      {"calibrate sig.csv", 2, "sig.csv:2: column 'sigma_px': -0.5 is negative", {}},
+      {"calibrate-sim --out c.json --position-noise 0.5", 2, "--position-noise 0.5: allowed 0 .. 0.1 m", {"c.json"}},
       {"scene-keys nosuch", 2, "lfsim scene-keys: section: nosuch not in {world,", {}},
       // Outputs: checked before the work, every output of a command or none, no temporaries.
       {"sim --duration 0.1 --out d.yaml", 2, "lfsim sim: --out d.yaml: is a directory", {}},
