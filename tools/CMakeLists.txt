@@ -23,3 +23,10 @@ if(TARGET lfsim_test_support)
   add_executable(lfsim_make_sample_frame ${CMAKE_CURRENT_SOURCE_DIR}/testdata/make_sample_frame.cpp)
   target_link_libraries(lfsim_make_sample_frame PRIVATE lfsim::test_support lfsim_options)
 endif()
+
+# Detector accuracy on photo composites (docs/vision-detection.md): vision and the photo
+# corpus generator of lfsim_test_support only, no simulator.
+if(TARGET lfsim_test_support)
+  add_executable(lfsim_eval_detect_photos ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_photos.cpp)
+  target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::test_support lfsim_options)
+endif()

@@ -223,6 +223,7 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
 struct RingResult {
   bool ok = false;
   double contrast = 0;
+  std::array<double, 4> boundary_rad{};  // angles of the four sector boundaries
 };
 
 // Structural check of the 2x2 checker on a ring of radius rho around (u, v): exactly four
@@ -234,6 +235,12 @@ struct RingResult {
 // bilinearly from the image, must reach min_level() (a multiple of the image's chroma noise
 // sigma, computed on first use). D is relative to brightness, so where the image is nearly
 // black its noise alone reaches any contrast in D; in levels it stays at the noise's size.
+// Largest departure of two opposite sector boundaries from half a turn, in ring samples
+// (of 40): 3 samples = 27 deg, which blur, noise and the bilinear samples stay within.
+constexpr double kMaxBoundaryAsymmetrySamples = 3.0;
+// Smallest ratio of the mean |D| of two opposite (same-colour) sectors.
+constexpr double kMinOppositeContrastRatio = 0.35;
+
 template <class MinLevel>
 RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const ChromaPatch& patch,
                      double u, double v, double rho, double min_contrast, MinLevel&& min_level) {
@@ -275,6 +282,8 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   if (start < 0) return res;  // no sign change at all
   std::vector<int> run_len;
   std::vector<double> run_abs;
+  std::vector<int> run_first;  // position (m, from `start`) of each run's first sample
+  int run_last_m = 0;
   std::array<int, kN> run_of{};  // run index of each sample, -1 for zeros
   run_of.fill(-1);
   int cur = 0;
@@ -285,16 +294,47 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
       cur = sgn[n];
       run_len.push_back(0);
       run_abs.push_back(0);
+      run_first.push_back(m);
     }
+    run_last_m = m;
     ++run_len.back();
     run_abs.back() += std::abs(d[n]);
     run_of[n] = static_cast<int>(run_len.size()) - 1;
   }
   if (run_len.size() != 4) return res;
+  // The checker's two block edges are straight lines through the saddle (a homography keeps
+  // lines straight), so on a ring centred there the four sector boundaries come in
+  // antipodal pairs, whatever the perspective. Boundary r lies between run r - 1's last
+  // sample and run r's first (the gap of zeros split in half); boundaries r and r + 2 must
+  // be half a turn apart. A stripe's end, a disc beside a pair, a corner of two patches
+  // over a coloured background have four sectors too, but boundaries that are not.
+  {
+    std::array<double, 4> boundary{};
+    std::array<int, 4> last{};
+    for (std::size_t r = 0; r < 4; ++r) last[r] = (r + 1 < 4 ? run_first[r + 1] : run_last_m + 1) - 1;
+    for (std::size_t r = 0; r < 4; ++r) {
+      const int prev_last = r == 0 ? last[3] - kN : last[r - 1];
+      boundary[r] = 0.5 * (prev_last + run_first[r]) + 0.5;
+      res.boundary_rad[r] = 2.0 * std::numbers::pi * (boundary[r] + start) / kN;
+    }
+    for (std::size_t r = 0; r < 2; ++r) {
+      const double gap = std::abs(boundary[r + 2] - boundary[r] - kN / 2.0);
+      if (gap > kMaxBoundaryAsymmetrySamples) return res;
+    }
+  }
   double worst = 1e9;
   for (std::size_t r = 0; r < 4; ++r) {
     if (run_len[r] < kN / 10) return res;
     worst = std::min(worst, run_abs[r] / run_len[r]);
+  }
+  // Both red blocks are the same ink under nearly the same light, and so are both green
+  // ones: opposite sectors have similar contrast. A background that only happens to lean
+  // red or green beside a painted patch does not match the patch.
+  for (std::size_t r = 0; r < 2; ++r) {
+    const double a = run_abs[r] / run_len[r], b = run_abs[r + 2] / run_len[r + 2];
+    if (std::min(a, b) < kMinOppositeContrastRatio * std::max(a, b)) {
+      return res;
+    }
   }
   if (worst < min_contrast) return res;
   std::array<double, 4> run_lv{};
@@ -499,6 +539,13 @@ struct VerifiedCentre {
 
 // Refines candidate `c` and verifies it; ring.ok is false when either step fails. Window and
 // ring are sized from the candidate's largest passing offset (DetectorConfig).
+// The second, smaller ring: this fraction of the first one's radius, used where that is at
+// least kInnerRingMinPx (smaller rings sample the blur of the centre); its boundaries must
+// lie within kMaxInnerBoundaryShiftRad (20 deg) of the outer ring's.
+constexpr double kInnerRingFraction = 0.6;
+constexpr double kInnerRingMinPx = 3.0;
+constexpr double kMaxInnerBoundaryShiftRad = 20.0 * std::numbers::pi / 180.0;
+
 VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
                                  const Candidate& c, RingSignalFloor& min_level) {
   // Samples around the window for the central differences and the bilinear reads.
@@ -521,6 +568,23 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
     const double du = out.u - c.u(), dv = out.v - c.v();
     if (du * du + dv * dv > max_shift * max_shift) continue;
     out.ring = ring_test(bgr8, cls, patch, out.u, out.v, rho, cfg.min_ring_contrast, min_level);
+    if (out.ring.ok && rho * kInnerRingFraction >= kInnerRingMinPx) {
+      // The block edges pass through the centre, so a smaller ring sees the same boundary
+      // angles; parallel stripes, whose edges pass beside it, show them elsewhere or not
+      // at all.
+      const RingResult inner = ring_test(bgr8, cls, patch, out.u, out.v, rho * kInnerRingFraction,
+                                         0.5 * cfg.min_ring_contrast, [] { return 0.0; });
+      bool same = inner.ok;
+      for (const double a : out.ring.boundary_rad) {
+        double nearest = 1e9;
+        for (const double b : inner.boundary_rad)
+          nearest = std::min(nearest, std::abs(std::remainder(a - b, 2.0 * std::numbers::pi)));
+        same = same && nearest <= kMaxInnerBoundaryShiftRad;
+      }
+      if (!same) {
+        out.ring.ok = false;
+      }
+    }
   }
   return out;
 }
@@ -553,10 +617,9 @@ Detection best_verified(const cv::Mat& bgr8, const ChromaClassifier& cls, const 
   return best;
 }
 
-}  // namespace
-
-Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
-  const ChromaClassifier cls(estimate_white_balance(bgr8, cfg.white_balance), cfg.chroma);
+// One detection pass with the colour test on pixels balanced by `wb`.
+Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const WhiteBalance& wb) {
+  const ChromaClassifier cls(wb, cfg.chroma);
   RingSignalFloor min_level(bgr8, cls, cfg);
   CandidateSearch search(bgr8, cls, cfg);
 
@@ -571,6 +634,30 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   search.scan(cfg.refined_dense_interval_px, cfg.refined_dense_max_offset_px);
   best = best_verified(bgr8, cls, cfg, search.candidates(), min_level);
   best.candidates += sparse_candidates;
+  return best;
+}
+
+// Gains this close to 1 leave every pixel's class as it is without them.
+constexpr double kUnitGainTolerance = 0.02;
+
+}  // namespace
+
+Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
+  // Grey world first: it removes a camera's cast where the scene is grey on average. A
+  // photograph often is not (foliage, sky, a red wall): there the estimate can reach its
+  // clamp and turn a printed, bluish green blue or a red grey, so that no pixel of the
+  // identifier passes the colour test. The camera's own balance, which a camera sets for the
+  // scene, is then the better guess, and the search is repeated on the unbalanced pixels.
+  // The structural check is the same in both passes, so the second adds no looser test.
+  const WhiteBalance grey_world = estimate_white_balance(bgr8, cfg.white_balance);
+  Detection best = detect_balanced(bgr8, cfg, grey_world);
+  if (best.found || !cfg.refined_unbalanced_retry) return best;
+  const bool unit = std::all_of(grey_world.gain_bgr.begin(), grey_world.gain_bgr.end(),
+                                [](double g) { return std::abs(g - 1.0) < kUnitGainTolerance; });
+  if (unit) return best;
+  const int first_candidates = best.candidates;
+  best = detect_balanced(bgr8, cfg, WhiteBalance{});
+  best.candidates += first_candidates;
   return best;
 }
 

@@ -58,6 +58,10 @@ struct DetectorConfig {
   std::vector<double> refined_probe_angles_deg{0, -30, 30};  // deg; rotations of the P_mark
                                   // probe square (each covers about +-15 deg of identifier roll)
   WhiteBalanceConfig white_balance{};  // grey-world estimate (colour.hpp)
+  bool refined_unbalanced_retry = true;  // when no checker verifies on the grey-world balanced
+                                         // pixels, search again on the pixels as the camera
+                                         // balanced them (photographs are often not grey on
+                                         // average; docs/vision-detection.md)
   ChromaConfig chroma{};               // refined colour test (colour.hpp)
   double merge_radius_px = 6;   // px; coarse marks closer than this to a candidate join it (typ. 6)
   int max_candidates = 24;      // 1; candidates refined and verified per frame, most marks first
