@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
       Outcome o;
       o.us = std::chrono::duration<double, std::micro>(t1 - t0).count();
       o.found = d.found;
+      if (d.found && s.has_identifier) o.err = std::hypot(d.u - s.u, d.v - s.v);
       out[modes[m]] = o;
     }
     bool dump = false;

@@ -637,8 +637,11 @@ Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const 
   return best;
 }
 
-// Gains this close to 1 leave every pixel's class as it is without them.
-constexpr double kUnitGainTolerance = 0.02;
+// The retry runs only where grey world moved some channel by more than this (1): a milder
+// correction cannot have turned the printed colours into others (measured on photo
+// composites: the misses it fixes had gains of 0.6-0.7 and 2.0-2.5), and a frame without
+// the identifier then pays for one search, not two.
+constexpr double kRetryGainDeparture = 0.25;
 
 }  // namespace
 
@@ -652,9 +655,9 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   const WhiteBalance grey_world = estimate_white_balance(bgr8, cfg.white_balance);
   Detection best = detect_balanced(bgr8, cfg, grey_world);
   if (best.found || !cfg.refined_unbalanced_retry) return best;
-  const bool unit = std::all_of(grey_world.gain_bgr.begin(), grey_world.gain_bgr.end(),
-                                [](double g) { return std::abs(g - 1.0) < kUnitGainTolerance; });
-  if (unit) return best;
+  const bool mild = std::all_of(grey_world.gain_bgr.begin(), grey_world.gain_bgr.end(),
+                                [](double g) { return std::abs(g - 1.0) <= kRetryGainDeparture; });
+  if (mild) return best;
   const int first_candidates = best.candidates;
   best = detect_balanced(bgr8, cfg, WhiteBalance{});
   best.candidates += first_candidates;
