@@ -24,6 +24,14 @@ if(TARGET lfsim_test_support)
   target_link_libraries(lfsim_make_sample_frame PRIVATE lfsim::test_support lfsim_options)
 endif()
 
-# Evaluation tools: print the numbers the docs quote (docs/vision-calibration.md).
+# Evaluation tools: print the numbers the docs quote. Calibration objectives on held-out
+# points (docs/vision-calibration.md).
 add_executable(lfsim_eval_calibration ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_calibration.cpp)
 target_link_libraries(lfsim_eval_calibration PRIVATE lfsim::vision lfsim::core lfsim_options CLI11::CLI11)
+
+# Detector accuracy on photo composites (docs/vision-detection.md): vision and the photo
+# corpus generator of lfsim_test_support only, no simulator.
+if(TARGET lfsim_test_support)
+  add_executable(lfsim_eval_detect_photos ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_photos.cpp)
+  target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::test_support lfsim_options)
+endif()
