@@ -1,6 +1,7 @@
 // StressOptions: the quick and full grids, their limits, and grid files (docs/stress.md).
 #include "lfsim/harness/stress.hpp"
 #include "lfsim/core/format.hpp"
+#include "lfsim/io/input_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -120,11 +121,15 @@ void validate(const StressOptions& o) {
 }
 
 void load_stress_grid(const std::string& path, StressOptions& o) {
+  // 1 MiB: a grid file is a few lines; /dev/zero or a mistaken video is refused.
+  constexpr std::uint64_t kMaxGridFileBytes = 1ull << 20;
+  parse_stress_grid(read_input_file(path, kMaxGridFileBytes, "grid file"), path, o);
+}
+
+void parse_stress_grid(const std::string& text, const std::string& path, StressOptions& o) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw std::invalid_argument(path + ": cannot be read");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }

@@ -194,7 +194,11 @@ double figure_eight_period(const MotionConfig& c) { return 4.0 * kPi * c.radius_
 std::vector<OperatorSample> load_operator_csv(const std::string& path) {
   // 64 MiB: over a million samples, hours of driving at 100 Hz.
   constexpr std::uint64_t kMaxOperatorFileBytes = 64ull << 20;
-  std::istringstream in(read_input_file(path, kMaxOperatorFileBytes, "operator file"));
+  return parse_operator_csv(read_input_file(path, kMaxOperatorFileBytes, "operator file"), path);
+}
+
+std::vector<OperatorSample> parse_operator_csv(const std::string& text, const std::string& path) {
+  std::istringstream in(text);
   std::vector<OperatorSample> out;
   std::string line;
   int lineno = 0;

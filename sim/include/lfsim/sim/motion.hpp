@@ -33,6 +33,9 @@ std::unique_ptr<MotionSource> make_motion_source(const MotionConfig& config, std
 // std::invalid_argument("FILE:LINE: problem") on any malformed line.
 std::vector<OperatorSample> load_operator_csv(const std::string& path);
 
+// Parses CSV text as load_operator_csv() does; `name` stands for the file in messages.
+std::vector<OperatorSample> parse_operator_csv(const std::string& text, const std::string& name);
+
 // The figure-eight's period: two full lobes of radius R at speed v, 4 pi R / v.
 double figure_eight_period(const MotionConfig& config);
 

@@ -81,6 +81,9 @@ void validate(const StressOptions& options);
 // throws std::invalid_argument naming the file, line and key.
 void load_stress_grid(const std::string& path, StressOptions& options);
 
+// Parses grid-file text as load_stress_grid() does; `name` stands for the file in messages.
+void parse_stress_grid(const std::string& text, const std::string& name, StressOptions& options);
+
 // One (sweep cell, detector) result.
 struct StressCell {
   std::string sweep;     // cast_illumination | temperature | noise | blur | jpeg | distance | angle
