@@ -241,7 +241,7 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   RingResult res;
   std::array<float, kN> d{};
   std::array<double, kN> px_u{}, px_v{};
-  double cx = 0, cy = 0;  // sum of D e^{2i alpha}: points to the red diagonal's doubled angle
+  double cy = 0;  // Im of the sum of D e^{2i alpha}, the red diagonal's doubled angle
   for (int n = 0; n < kN; ++n) {
     const double a = 2.0 * std::numbers::pi * n / kN;
     const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
@@ -249,11 +249,10 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
     d[static_cast<std::size_t>(n)] = patch.at(x, y);
     px_u[static_cast<std::size_t>(n)] = x;
     px_v[static_cast<std::size_t>(n)] = y;
-    cx += d[static_cast<std::size_t>(n)] * std::cos(2 * a);
     cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
   }
-  // Red diagonal top-right (alpha = -45 deg) doubles to -90 deg: cy must be negative and
-  // dominate cx (|doubled angle + 90| < 90 deg).
+  // Red diagonal top-right (alpha = -45 deg) doubles to -90 deg: cy must be negative
+  // (|doubled angle + 90| < 90 deg; the real part does not enter).
   if (!(cy < 0)) return res;
   const float t = static_cast<float>(0.5 * min_contrast);
   std::array<int, kN> sgn{};
