@@ -13,6 +13,7 @@ option(LFSIM_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
 option(LFSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LFSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(LFSIM_BUILD_BENCH "Build the lfsim_bench Google Benchmark executable" ON)
+option(LFSIM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; docs/fuzzing.md)" OFF)
 
 # Warnings and sanitizers are attached to our own targets only, never globally,
 # so that third-party headers pulled in as SYSTEM stay quiet.
@@ -25,6 +26,21 @@ endif()
 if(LFSIM_SANITIZE)
   target_compile_options(lfsim_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
+  target_link_options(lfsim_options INTERFACE -fsanitize=address,undefined)
+endif()
+# The libraries get the fuzzer's coverage instrumentation without its main(); only the
+# targets of tests/fuzz link the fuzzer runtime (-fsanitize=fuzzer, there).
+if(LFSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LFSIM_FUZZ=ON needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with -DCMAKE_CXX_COMPILER=clang++-15 (docs/fuzzing.md)")
+  endif()
+  if(LFSIM_SANITIZE)
+    message(FATAL_ERROR "LFSIM_FUZZ=ON brings its own sanitizers: leave LFSIM_SANITIZE off")
+  endif()
+  # -O1 and line tables only: reports keep their file:line, the build takes half the time.
+  target_compile_options(lfsim_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -gline-tables-only)
   target_link_options(lfsim_options INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -104,6 +120,10 @@ if(TARGET lfsim_test_support)
   # tests/deploy links it: it must not bring the simulator with it.
   lfsim_forbid_dependencies(lfsim_test_support lfsim_sim lfsim_harness lfsim_dataset box2d::box2d
                             yaml-cpp PkgConfig::OSMESA)
+endif()
+
+if(LFSIM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(LFSIM_BUILD_TESTS)

@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libspng-dev libdeflate-dev zlib1g-dev
+  clang-15 libfuzzer-15-dev
 )
 
 missing=()

@@ -1,0 +1,2 @@
+quick: true
+angles: [0, 95]
