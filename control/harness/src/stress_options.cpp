@@ -157,7 +157,9 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       {&kNoises, &o.grid.noises}, {&kBlurs, &o.grid.blurs},                 {&kJpegs, &o.grid.jpegs},
       {&kDistances, &o.grid.distances}, {&kAngles, &o.grid.angles}};
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
+    if (!entry.first.IsScalar())
+      throw std::invalid_argument(where(entry.first) + "a key is a name (quick, samples, ...), not a list or map");
+    const std::string key = entry.first.Scalar();
     const YAML::Node& value = entry.second;
     bool known = false;
     for (const auto& [limits, target] : axes)
@@ -181,7 +183,11 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       if (!value.IsSequence() || value.size() == 0)
         throw std::invalid_argument(where(value) + "detectors: expected a non-empty list of paper, refined, opencv");
       o.detectors.clear();
-      for (const YAML::Node& d : value) o.detectors.push_back(d.as<std::string>());
+      for (const YAML::Node& d : value) {
+        if (!d.IsScalar())
+          throw std::invalid_argument(where(d) + "detectors: expected names of paper, refined, opencv, not a list or map");
+        o.detectors.push_back(d.Scalar());
+      }
       try {
         validate(o);
       } catch (const std::invalid_argument& e) {

@@ -1,0 +1,1 @@
+detectors: [paper, {refined: 1}]
