@@ -173,9 +173,15 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // The parser quotes what it last read: keep the message one printable line.
+  } catch (const json::exception& e) {
+    // A syntax error, or a number beyond a double (out_of_range 406, "1e999"). The parser
+    // quotes what it last read: keep the message one printable line of bounded length.
+    constexpr std::size_t kMaxShown = 200;
     std::string what = e.what();
+    if (what.size() > kMaxShown) {
+      what.resize(kMaxShown);
+      what.append("...");
+    }
     for (char& c : what)
       if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
     bad(name, "not valid JSON: " + what);
