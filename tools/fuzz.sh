@@ -12,12 +12,14 @@
 #   --out DIR     logs, artifacts and the working corpora (default build-fuzz/fuzz-runs);
 #                 a corpus there grows from run to run; the committed one is only read
 #   --no-build    use the fuzzers already built
+#   --bin DIR     run the fuzzers in DIR (default build-fuzz/tests/fuzz; implies --no-build),
+#                 e.g. copies, so that build-fuzz can be rebuilt while they run
 #   TARGET        scene, calibration_csv, ... (default: all of tests/fuzz/fuzz_*.cpp)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 src=$PWD
 
-seconds=600 jobs=1 parallel=1 out=build-fuzz/fuzz-runs build=1 targets=()
+seconds=600 jobs=1 parallel=1 out=build-fuzz/fuzz-runs build=1 bin=build-fuzz/tests/fuzz targets=()
 while (($#)); do
   case $1 in
     --seconds) seconds=$2; shift 2 ;;
@@ -25,11 +27,13 @@ while (($#)); do
     --parallel) parallel=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --no-build) build=0; shift ;;
+    --bin) bin=$2; build=0; shift 2 ;;
     -h|--help) sed -n '2,/^set -e/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (--help lists them)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
+bin=$(realpath -m "$bin")
 if ((${#targets[@]} == 0)); then
   for f in tests/fuzz/fuzz_*.cpp; do targets+=("$(basename "$f" .cpp | sed 's/^fuzz_//')"); done
 fi
@@ -62,7 +66,7 @@ run_one() {
   ((jobs > 1)) && args+=(-jobs="$jobs" -workers="$jobs")
   local rc=0
   (cd "$dir" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$src/build-fuzz/tests/fuzz/fuzz_$t" "${args[@]}" corpus >"$t.log" 2>&1) || rc=$?
+    "$bin/fuzz_$t" "${args[@]}" corpus >"$t.log" 2>&1) || rc=$?
   ((jobs > 1)) && cat "$dir"/fuzz-*.log >>"$dir/$t.log" 2>/dev/null
   echo "$rc" >"$dir/rc"
 }
@@ -86,7 +90,7 @@ summary() {
 echo "fuzz.sh: ${#targets[@]} targets, ${seconds} s each, $parallel at a time, logs in $out" >&2
 running=0
 for t in "${targets[@]}"; do
-  [[ -x build-fuzz/tests/fuzz/fuzz_$t ]] || { echo "fuzz.sh: no fuzzer fuzz_$t (build-fuzz/tests/fuzz)" >&2; exit 2; }
+  [[ -x $bin/fuzz_$t ]] || { echo "fuzz.sh: no fuzzer $bin/fuzz_$t" >&2; exit 2; }
   mkdir -p "$out/$t" && touch "$out/$t/rc.start"
   run_one "$t" &
   if ((++running >= parallel)); then wait -n || true; ((running--)); fi

@@ -39,6 +39,9 @@ class BadInput : public testing::Test {
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
+    std::ofstream(dir_ / "overflow.json") << R"({"format": "lfsim-calibration", "version": 1, "m": [1e999]})";
+    std::ofstream(dir_ / "grid-list-key.yaml") << "[a]: 1\n";
+    std::ofstream(dir_ / "grid-map-detector.yaml") << "detectors: [paper, {refined: 1}]\n";
   }
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
   const fs::path& dir_ = scratch_.path();
@@ -63,6 +66,12 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"stress --grid grid.yaml --out st", 2, "lfsim stress: grid.yaml:2: angles: 95 is outside the allowed range", {"st"}},
       {"stress --grid d.yaml --out st", 2, "lfsim stress: --grid:", {"st"}},
       {"scene-keys nosuch", 2, "lfsim scene-keys: section: nosuch not in {world,", {}},
+      // Fuzzed inputs (docs/fuzzing.md): a number beyond a double in a calibration file; grid
+      // files with a list for a key or a detector, or without an end.
+      {"measure --calibration overflow.json 1 2", 2, "overflow.json: not valid JSON: [json.exception.out_of_range.406] number overflow parsing '1e999'", {}},
+      {"stress --grid grid-list-key.yaml --out st", 2, "grid-list-key.yaml:1: a key is a name", {"st"}},
+      {"stress --grid grid-map-detector.yaml --out st", 2, "grid-map-detector.yaml:1: detectors: expected names", {"st"}},
+      {"stress --grid /dev/zero --out st", 2, "/dev/zero: grid file larger than 1048576 bytes", {"st"}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);

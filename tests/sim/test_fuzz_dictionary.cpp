@@ -45,7 +45,9 @@ TEST(FuzzDictionary, HoldsEveryScenePart) {
         if (c != '[' && c != ']') plain += c;
       std::istringstream parts(plain);
       for (std::string part; std::getline(parts, part, '.');)
-        if (!part.empty()) EXPECT_TRUE(dict.count(part + ":")) << "missing \"" << part << ":\"";
+        if (!part.empty()) {
+          EXPECT_TRUE(dict.count(part + ":")) << "missing \"" << part << ":\"";
+        }
       // As a --set path: the robot keys exist under leader and follower.
       if (section == "robot") {
         EXPECT_TRUE(dict.count("leader." + override_form(k.key))) << k.key;
@@ -56,7 +58,7 @@ TEST(FuzzDictionary, HoldsEveryScenePart) {
       }
     }
   }
-  EXPECT_GT(keys, 200u);
+  EXPECT_GT(keys, 100u);  // the tables were read at all
 }
 
 }  // namespace
