@@ -5,7 +5,7 @@
 # found anything. Exits 1 if any target crashed, leaked, hit UB or timed out; the input that
 # did it is kept in the log folder (crash-*, leak-*, timeout-*, oom-*).
 #
-# Usage: tools/fuzz.sh [--seconds N] [--jobs J] [--parallel P] [--out DIR] [--no-build] [TARGET...]
+# Usage: tools/fuzz.sh [--seconds N] [--jobs J] [--parallel P] [--out DIR] [--no-build] [--bin DIR] [TARGET...]
 #   --seconds N   run each target N seconds (default 600)
 #   --jobs J      libFuzzer -jobs=J -workers=J for each target (default 1: one process)
 #   --parallel P  run P targets at the same time (default 1)
@@ -54,13 +54,22 @@ max_len() {
   esac
 }
 
+# Seconds one input may take before it counts as a hang: a megapixel image through three
+# detectors takes seconds under the sanitizers on a loaded machine.
+timeout_of() {
+  case $1 in
+    image|dataset_check) echo 30 ;;
+    *) echo 10 ;;
+  esac
+}
+
 run_one() {
   local t=$1 dir
   dir=$(realpath -m "$out/$t")
   mkdir -p "$dir/corpus"
   cp -n "$src/tests/fuzz/corpus/$t/"* "$dir/corpus/" 2>/dev/null || true
   rm -f "$dir"/fuzz-*.log "$dir/$t.log"
-  local args=(-max_total_time="$seconds" -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2048
+  local args=(-max_total_time="$seconds" -max_len="$(max_len "$t")" -timeout="$(timeout_of "$t")" -rss_limit_mb=2048
               -print_final_stats=1 -artifact_prefix="$dir/")
   [[ $t == scene ]] && args+=(-dict="$src/tests/fuzz/yaml.dict")
   ((jobs > 1)) && args+=(-jobs="$jobs" -workers="$jobs")

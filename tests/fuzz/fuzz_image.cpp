@@ -14,9 +14,11 @@ namespace lv = lfsim::vision;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::vector<std::uint8_t> bytes(data, data + size);
-  // 4 Mpx instead of the CLI's 50: the same code paths, at a rate a fuzzer can use.
+  // 1 Mpx instead of the CLI's 50: the same code paths, at a rate a fuzzer can use. The
+  // detectors' time grows with the pixels (a 32 x 65285 JPEG, 2 Mpx, takes about 1 s in a
+  // Release build and over 10 s here): that is work, not a hang.
   lv::ImageLimits limits;
-  limits.max_pixels = 4'000'000;
+  limits.max_pixels = 1'000'000;
   cv::Mat image;
   try {
     image = lv::decode_image(bytes, "fuzz.img", limits);
