@@ -10,6 +10,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libspng-dev libdeflate-dev zlib1g-dev
   mate-backgrounds ukui-wallpapers
+  clang-15 libfuzzer-15-dev
 )
 
 missing=()

@@ -64,6 +64,9 @@ class BadInput : public testing::Test {
       pts << x << ',' << y << ',' << (320 + 400 * x + 256 * y) / w << ',' << (320 + 50 * y) / w << '\n';
     }
     std::ofstream(dir_ / "sig.csv") << "x,y,u,v,sigma_px,sigma_m\n0,1,300,200,-0.5,0.004\n";
+    std::ofstream(dir_ / "overflow.json") << R"({"format": "lfsim-calibration", "version": 1, "m": [1e999]})";
+    std::ofstream(dir_ / "grid-list-key.yaml") << "[a]: 1\n";
+    std::ofstream(dir_ / "grid-map-detector.yaml") << "detectors: [paper, {refined: 1}]\n";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -110,6 +113,12 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"detect --draw file " LFSIM_TEST_DATA_DIR "/sample.png", 2, "--draw file: 'file' is not a directory", {}},
       {"run --duration 0.1 --out -", 2, "lfsim run: --out -: an output directory expected", {"-"}},
       {"dataset --count 1 --out -", 2, "lfsim dataset: --out -: an output directory expected", {"-"}},
+      // Fuzzed inputs (docs/fuzzing.md): a number beyond a double in a calibration file; grid
+      // files with a list for a key or a detector, or without an end.
+      {"measure --calibration overflow.json 1 2", 2, "overflow.json: not valid JSON: [json.exception.out_of_range.406] number overflow parsing '1e999'", {}},
+      {"stress --grid grid-list-key.yaml --out st", 2, "grid-list-key.yaml:1: a key is a name", {"st"}},
+      {"stress --grid grid-map-detector.yaml --out st", 2, "grid-map-detector.yaml:1: detectors: expected names", {"st"}},
+      {"stress --grid /dev/zero --out st", 2, "/dev/zero: grid file larger than 1048576 bytes", {"st"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

@@ -1,6 +1,7 @@
 // StressOptions: the quick and full grids, their limits, and grid files (docs/stress.md).
 #include "lfsim/harness/stress.hpp"
 #include "lfsim/core/format.hpp"
+#include "lfsim/io/input_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -120,11 +121,15 @@ void validate(const StressOptions& o) {
 }
 
 void load_stress_grid(const std::string& path, StressOptions& o) {
+  // 1 MiB: a grid file is a few lines; /dev/zero or a mistaken video is refused.
+  constexpr std::uint64_t kMaxGridFileBytes = 1ull << 20;
+  parse_stress_grid(read_input_file(path, kMaxGridFileBytes, "grid file"), path, o);
+}
+
+void parse_stress_grid(const std::string& text, const std::string& path, StressOptions& o) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw std::invalid_argument(path + ": cannot be read");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
@@ -152,7 +157,9 @@ void load_stress_grid(const std::string& path, StressOptions& o) {
       {&kNoises, &o.grid.noises}, {&kBlurs, &o.grid.blurs},                 {&kJpegs, &o.grid.jpegs},
       {&kDistances, &o.grid.distances}, {&kAngles, &o.grid.angles}};
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
+    if (!entry.first.IsScalar())
+      throw std::invalid_argument(where(entry.first) + "a key is a name (quick, samples, ...), not a list or map");
+    const std::string key = entry.first.Scalar();
     const YAML::Node& value = entry.second;
     bool known = false;
     for (const auto& [limits, target] : axes)
@@ -176,7 +183,11 @@ void load_stress_grid(const std::string& path, StressOptions& o) {
       if (!value.IsSequence() || value.size() == 0)
         throw std::invalid_argument(where(value) + "detectors: expected a non-empty list of paper, refined, opencv");
       o.detectors.clear();
-      for (const YAML::Node& d : value) o.detectors.push_back(d.as<std::string>());
+      for (const YAML::Node& d : value) {
+        if (!d.IsScalar())
+          throw std::invalid_argument(where(d) + "detectors: expected names of paper, refined, opencv, not a list or map");
+        o.detectors.push_back(d.Scalar());
+      }
       try {
         validate(o);
       } catch (const std::invalid_argument& e) {
