@@ -61,6 +61,7 @@ int run_dataset(const DatasetArgs& a) {
   const sim::Scene scene = sim::load_scene_or_default(a.scene, overrides);
   config.seed = a.seed.value_or(scene.seed);
   config.provenance = {{"scene", scene.source}, {"scene_name", scene.name}, {"set", a.sets}};
+  config.source_hash = sim::scene_hash(scene);
   const ds::SourceFactory factory = [&scene, seed = config.seed] {
     return ds::make_scene_sample_source(scene, seed);
   };

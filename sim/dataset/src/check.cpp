@@ -82,6 +82,9 @@ class Checker {
     }
     if (need("count", is_uint, "a non-negative integer")) count_ = (*manifest_)["count"].get<std::uint64_t>();
     if (need("seed", is_uint, "a non-negative integer")) seed_ = (*manifest_)["seed"].get<std::uint64_t>();
+    // Datasets written before identities were recorded have none; nothing to compare then.
+    if (manifest_->contains("identity") && need("identity", is_str, "a string"))
+      identity_ = (*manifest_)["identity"].get<std::string>();
     if (need("format", is_str, "a string")) {
       try {
         format_ = parse_dataset_format((*manifest_)["format"].get<std::string>());
@@ -169,6 +172,18 @@ class Checker {
     if (seed_ && labels["seed"].get<std::uint64_t>() != *seed_)
       report_.problems.push_back(label_where + ": seed " + labels["seed"].dump() + " differs from dataset.json's " +
                                  std::to_string(*seed_));
+    if (identity_) {
+      // Each run shard stamps its own identity: a mismatch is a part made from another
+      // scene, option or version (a resume or shard that the writer would have refused, or
+      // files copied in from another dataset).
+      if (!labels.contains("dataset_identity"))
+        report_.problems.push_back(label_where + ": no dataset_identity (dataset.json's is " + *identity_ +
+                                   "): a sample of another dataset");
+      else if (labels["dataset_identity"] != *identity_)
+        report_.problems.push_back(label_where + ": dataset_identity " + labels["dataset_identity"].get<std::string>() +
+                                   " differs from dataset.json's " + *identity_ +
+                                   ": made from another scene, option or lfsim version (a mixed dataset)");
+    }
     const int w = labels["camera"]["width"].get<int>(), h = labels["camera"]["height"].get<int>();
     if (!decoded.empty() && (decoded.cols != w || decoded.rows != h))
       report_.problems.push_back(image_where + ": image is " + std::to_string(decoded.cols) + "x" +
@@ -454,6 +469,7 @@ class Checker {
   int version_ = kDatasetVersion;  // of the labels: the manifest's lfsim_dataset
   std::optional<DatasetFormat> format_;
   std::optional<std::uint64_t> count_, seed_, per_shard_;
+  std::optional<std::string> identity_;  // dataset.json's identity
   std::optional<std::string> image_ext_, shard_name_;
 };
 

@@ -214,6 +214,12 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels, int versi
   }
   v.unsigned_integer(labels, "", "index");
   v.unsigned_integer(labels, "", "seed");
+  if (labels.contains("dataset_identity")) {
+    const json& d = labels["dataset_identity"];
+    if (!d.is_string() || d.get<std::string>().size() != 16 ||
+        d.get<std::string>().find_first_not_of("0123456789abcdef") != std::string::npos)
+      v.fail("dataset_identity", "must be 16 lower-case hex digits");
+  }
   if (const json* cam = v.object(labels, "", "camera")) {
     v.matrix(*cam, "camera", "K", 3, 3);
     v.vector(*cam, "camera", "dist", 5);

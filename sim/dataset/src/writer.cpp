@@ -1,6 +1,7 @@
 #include "lfsim/sim/dataset/writer.hpp"
 
 #include "fs_util.hpp"
+#include "lfsim/core/hash.hpp"
 #include "lfsim/io/atomic_file.hpp"
 #include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
@@ -40,15 +41,16 @@ std::string png_encoder_name(const PngOptions& o) {
   return std::string("huffman/") + filter;
 }
 
-// Everything that determines the bytes of the samples and the layout: a run into a
-// directory that holds a dataset with another manifest would mix two datasets.
-json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
+// Everything that determines the bytes of the samples and the layout, less the
+// provenance and the identity hashed from it.
+json identity_keys(const DatasetConfig& c, std::uint64_t samples_per_shard) {
   json m = {{"lfsim_dataset", kDatasetVersion},
             {"format", to_string(c.format)},
             {"count", c.count},
             {"seed", c.seed},
             {"image_format", image_extension(c.encoding.codec)},
-            {"provenance", c.provenance}};
+            {"scene_hash", c.source_hash},
+            {"lfsim_version", LFSIM_VERSION}};
   if (c.encoding.codec == ImageCodec::jpeg)
     m["jpeg_quality"] = c.encoding.jpeg_quality;
   else
@@ -59,6 +61,22 @@ json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
     m["max_shard_bytes"] = c.max_shard_bytes;
   }
   return m;
+}
+
+// A run into a directory that holds a dataset with another manifest would mix two datasets.
+json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
+  json m = identity_keys(c, samples_per_shard);
+  m["provenance"] = c.provenance;
+  m["identity"] = dataset_identity(c, samples_per_shard);
+  return m;
+}
+
+// "identity 0123456789abcdef (scene fedcba9876543210, lfsim 0.1.0)"
+std::string describe_identity(const json& m) {
+  auto text = [&](const char* key) {
+    return m.contains(key) && m[key].is_string() ? m[key].get<std::string>() : std::string("(none recorded)");
+  };
+  return "identity " + text("identity") + " (scene " + text("scene_hash") + ", lfsim " + text("lfsim_version") + ")";
 }
 
 std::optional<json> read_manifest(const fs::path& dir) {
@@ -261,7 +279,8 @@ void validate_config(const DatasetConfig& c) {
 
 namespace {
 
-EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c) {
+EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c,
+                            const std::string& identity) {
   Sample s = source.make(index);
   const std::string where = "sample " + std::to_string(index) + ": ";
   if (s.index != index)
@@ -270,6 +289,7 @@ EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const Dat
     throw std::runtime_error(where + "source image must be a non-empty CV_8UC3 image");
   s.labels["index"] = index;
   s.labels["seed"] = c.seed;
+  s.labels["dataset_identity"] = identity;
   const auto problems = validate_labels(s.labels);
   if (!problems.empty()) throw std::runtime_error(where + "labels: " + problems.front());
   const auto& cam = s.labels["camera"];
@@ -290,7 +310,8 @@ EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const Dat
 // twice sample 0's size.
 std::uint64_t derive_samples_per_shard(const DatasetConfig& c, const SourceFactory& factory) {
   auto source = factory();
-  const EncodedSample probe = encode_sample(*source, 0, c);
+  // The identity is not known yet (it holds samples_per_shard): a placeholder as long.
+  const EncodedSample probe = encode_sample(*source, 0, c, std::string(16, '0'));
   const json camera = json::parse(probe.labels).at("camera");  // validated to match the image
   const auto raw = camera.at("height").get<std::uint64_t>() * (3 * camera.at("width").get<std::uint64_t>() + 1);
   const std::uint64_t image_bound = std::max<std::uint64_t>(raw + raw / 100 + 4096, probe.image.size());
@@ -301,6 +322,10 @@ std::uint64_t derive_samples_per_shard(const DatasetConfig& c, const SourceFacto
 }
 
 }  // namespace
+
+std::string dataset_identity(const DatasetConfig& config, std::uint64_t samples_per_shard) {
+  return core::fnv1a64_hex(identity_keys(config, samples_per_shard).dump());
+}
 
 std::string sample_key(std::uint64_t index) {
   char buf[24];
@@ -357,6 +382,12 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
   }
   const json wanted = manifest(config, per_shard);
   if (existing) {
+    const std::string where = (config.out_dir / "dataset.json").string();
+    if (!existing->contains("identity") || (*existing)["identity"] != wanted["identity"])
+      throw std::invalid_argument(where + ": directory holds dataset " + describe_identity(*existing) +
+                                  ", this run makes " + describe_identity(wanted) +
+                                  " (another scene, --set, option or lfsim version); use the same ones to "
+                                  "resume, or another --out");
     if (*existing != wanted) {
       std::string diff;
       for (const auto& [key, value] : wanted.items())
@@ -364,14 +395,14 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
           diff = key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " + value.dump();
           break;
         }
-      throw std::invalid_argument((config.out_dir / "dataset.json").string() +
-                                  ": directory holds a dataset made with other arguments (" + diff +
+      throw std::invalid_argument(where + ": directory holds a dataset made with other arguments (" + diff +
                                   "); use the same arguments to resume, or another --out");
     }
   } else {
     write_json_atomic(config.out_dir / "dataset.json", wanted, std::to_string(config.shard.index), config.fsync);
   }
 
+  const std::string identity = wanted["identity"].get<std::string>();
   auto writer = make_writer(config, per_shard, hooks);
   const std::vector<std::uint64_t> todo = writer->pending();
   DatasetRunStats stats;
@@ -405,7 +436,7 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
           if (stop || next >= todo.size()) return;
           p = next++;
         }
-        EncodedSample e = encode_sample(*source, todo[p], config);
+        EncodedSample e = encode_sample(*source, todo[p], config, identity);
         std::lock_guard lock(mutex);
         ring[p % window] = std::move(e);
         ready_cv.notify_all();

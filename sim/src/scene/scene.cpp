@@ -5,11 +5,13 @@
 
 #include "lfsim/io/input_file.hpp"
 #include "lfsim/core/angles.hpp"
+#include "lfsim/core/hash.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/motion.hpp"
 #include "scene/read_table.hpp"
 #include "scene/sections.hpp"
+#include "scene/write_table.hpp"
 #include "scene/yaml_reader.hpp"
 
 #include <cmath>
@@ -65,6 +67,46 @@ void read_beyond_table(const yaml::Reader& r, MotionConfig& out) {
 void read_beyond_table(const yaml::Reader& r, ControllerSetup& out) {
   out.script.type = "none";  // a follower script must be asked for
   scene_parse::parse_motion(r.child("script"), out.script);
+}
+
+// The canonical text of what read_beyond_table reads (write_table.hpp).
+namespace {
+
+void write_pose(const Pose2& p, const std::string& key, std::string& out) {
+  scene_parse::write_line(out, key, scene_parse::canonical_value(std::array<double, 3>{p.x, p.y, p.theta}));
+}
+
+}  // namespace
+
+void write_beyond_table(const Obstacle& o, const std::string& prefix, std::string& out) {
+  write_pose(o.pose, prefix + "pose", out);
+  scene_parse::write_line(out, prefix + "points.size", std::to_string(o.points.size()));
+  for (std::size_t i = 0; i < o.points.size(); ++i)
+    scene_parse::write_line(out, prefix + "points[" + std::to_string(i) + "]", scene_parse::canonical_value(o.points[i]));
+}
+
+void write_beyond_table(const RobotConfig& r, const std::string& prefix, std::string& out) {
+  write_pose(r.start, prefix + "start", out);
+}
+
+// The recording's samples, not its path: an edited recording is another scene.
+void write_beyond_table(const MotionConfig& m, const std::string& prefix, std::string& out) {
+  scene_parse::write_line(out, prefix + "operator_samples.size", std::to_string(m.operator_samples.size()));
+  for (std::size_t i = 0; i < m.operator_samples.size(); ++i) {
+    const OperatorSample& s = m.operator_samples[i];
+    scene_parse::write_line(out, prefix + "operator_samples[" + std::to_string(i) + "]",
+                            scene_parse::canonical_value(std::array<double, 3>{s.t, s.v, s.omega}));
+  }
+}
+
+void write_beyond_table(const ControllerSetup& c, const std::string& prefix, std::string& out) {
+  scene_parse::write_table(world_tables::motion(), c.script, prefix + "script.", out);
+}
+
+void write_beyond_table(const CmosEvent& e, const std::string& prefix, std::string& out) {
+  scene_parse::write_line(out, prefix + "set", scene_parse::canonical_value(std::array<int, 3>{
+                                                   e.set_white_balance_gains, e.set_colour_matrix,
+                                                   e.set_illumination_scale}));
 }
 
 namespace scene_parse {
@@ -170,6 +212,29 @@ void validate(const Scene& s) {
     core::check_section(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "]");
   core::check_section(dataset_tables::config(), s.dataset, "dataset");
 }
+
+std::string canonical_scene_text(const Scene& s) {
+  namespace sp = scene_parse;
+  std::string out;
+  sp::write_line(out, "name", sp::canonical_string(s.name));
+  sp::write_line(out, "duration", sp::canonical_value(s.duration_s));
+  sp::write_line(out, "seed", std::to_string(s.seed));
+  sp::write_table(world_tables::world(), s.world, "world.", out);
+  sp::write_table(world_tables::robot(), s.leader, "leader.", out);
+  sp::write_table(world_tables::robot(), s.follower, "follower.", out);
+  sp::write_table(world_tables::motion(), s.leader_motion, "leader_motion.", out);
+  sp::write_table(controller_setup_table(), s.controller, "controller.", out);
+  sp::write_table(render_tables::optics(), s.camera, "camera.", out);
+  sp::write_table(cmos_tables::config(), s.cmos, "cmos.", out);
+  sp::write_table(render_tables::lighting(), s.lighting, "lighting.", out);
+  sp::write_line(out, "distractors.size", std::to_string(s.distractors.size()));
+  for (std::size_t i = 0; i < s.distractors.size(); ++i)
+    sp::write_table(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "].", out);
+  sp::write_table(dataset_tables::config(), s.dataset, "dataset.", out);
+  return out;
+}
+
+std::string scene_hash(const Scene& scene) { return core::fnv1a64_hex(canonical_scene_text(scene)); }
 
 const std::vector<std::string>& scene_key_sections() {
   static const std::vector<std::string> names{"world",  "robot", "leader_motion", "controller",  "camera",

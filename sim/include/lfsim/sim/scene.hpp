@@ -61,6 +61,17 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source_name,
 // parser reports at FILE:LINE.
 void validate(const Scene& scene);
 
+// The scene as canonical text: every value of every section, one `key=value` line each
+// in key-table order (numbers as the shortest decimal that reads back exactly), the
+// poses, polyline points and operator samples the tables cannot hold, and the name,
+// duration and seed; not `source`. Equal exactly when the loaded scenes are equal, so
+// comments, whitespace, key order and `--set` versus editing the file do not change it.
+std::string canonical_scene_text(const Scene& scene);
+
+// FNV-1a 64 of canonical_scene_text, as 16 hex digits: what `lfsim dataset` records as
+// the scene a dataset was made from.
+std::string scene_hash(const Scene& scene);
+
 // The sections with a key table, in file order: world, robot (the keys of both
 // leader: and follower:), leader_motion (and controller.script), controller, camera,
 // cmos, lighting, distractors (each list item), dataset.

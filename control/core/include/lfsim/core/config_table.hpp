@@ -295,7 +295,7 @@ std::string describe_value(const T& v) {
   } else if constexpr (std::is_same_v<T, std::string>) {
     return v.empty() ? "\"\"" : v;
   } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
-    return "[" + join(v) + "]";
+    return std::string("[").append(join(v)).append("]");
   } else {
     std::string out = "[";
     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_double(double(v[i]));

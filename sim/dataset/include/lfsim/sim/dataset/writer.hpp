@@ -50,7 +50,14 @@ struct DatasetConfig {
   bool fsync = false;                            // fsync every file before its rename (power-loss safe)
   bool progress = false;                         // progress bar on stderr
   nlohmann::json provenance = nlohmann::json::object();  // recorded in dataset.json (scene, overrides)
+  std::string source_hash;                       // what the source renders from (lfsim dataset:
+                                                 // sim::scene_hash of the effective scene)
 };
+
+// The dataset's identity: FNV-1a 64 (16 hex digits) of the manifest's byte-deciding keys
+// (format, count, seed, encoding, tar layout, source_hash, lfsim_version; not the
+// provenance), recorded in dataset.json and in every label as `dataset_identity`.
+std::string dataset_identity(const DatasetConfig& config, std::uint64_t samples_per_shard);
 
 // Throws std::invalid_argument naming the option if `config` is out of range.
 void validate_config(const DatasetConfig& config);
