@@ -46,7 +46,9 @@ struct CalibrateArgs {
 
 int run_calibrate(const CalibrateArgs& a) {
   if (a.width.has_value() != a.height.has_value()) throw UsageError("--width and --height go together");
-  if (a.plane_height_m && !std::isfinite(*a.plane_height_m)) throw UsageError("--plane-height must be finite");
+  if (a.plane_height_m && !(*a.plane_height_m >= 0.0 && *a.plane_height_m <= lv::kMaxPlaneHeightM))
+    throw UsageError("--plane-height " + general(*a.plane_height_m) + ": out of range (allowed 0 .. " +
+                     general(lv::kMaxPlaneHeightM) + " m above the floor)");
   const std::vector<lv::Correspondence> pts = lv::read_correspondences_csv(a.points);
   lv::CalibrationOptions opts;
   opts.objective = a.objective == "image" ? lv::RefineObjective::kReprojectionError : lv::RefineObjective::kPlaneError;
@@ -109,7 +111,9 @@ struct MeasureArgs {
 
 int run_measure(const MeasureArgs& a) {
   if (!std::isfinite(a.u) || !std::isfinite(a.v)) throw UsageError("U and V must be finite numbers");
-  if (!std::isfinite(a.sigma_px) || a.sigma_px < 0.0) throw UsageError("--sigma-px must be finite and >= 0");
+  if (!(a.sigma_px >= 0.0 && a.sigma_px <= lv::kMaxSigmaPx))
+    throw UsageError("--sigma-px " + general(a.sigma_px) + ": out of range (allowed 0 .. " + general(lv::kMaxSigmaPx) +
+                     " px)");
   const lv::CalibrationFile f = lv::load_calibration(a.calibration);
   const lv::PlaneMeasurement pm = lv::measure(f.homography, a.u, a.v, a.sigma_px);
   if (a.json) {

@@ -93,10 +93,11 @@ const Register kDataset(60, [](CLI::App& root) {
   app->add_option("--shard", args->shard,
                   "K/N: make only part K of N (sample i, or webdataset tar shard j, with i % N == K)");
   CLI::Option* seed_opt = app->add_option("--seed", *seed, "Dataset seed (default: the scene's seed)");
-  app->add_option("--jobs", args->jobs, "Worker threads (default: all cores)");
+  app->add_option("--jobs", args->jobs, "Worker threads, 1..1024 (default: all cores)")->check(CLI::Range(1u, 1024u));
   app->add_option("--image", args->image, "png (lossless, default) | jpg");
   app->add_option("--jpeg-quality", args->jpeg_quality, "JPEG quality 1..100 (default 95)");
-  app->add_option("--shard-size", args->shard_size, "webdataset: max bytes per tar file (default 1000000000)");
+  app->add_option("--shard-size", args->shard_size,
+                  "webdataset: max bytes per tar file, 1000000..8589934591 (default 1000000000)");
   app->add_option("--shard-samples", args->shard_samples,
                   "webdataset: samples per tar file (default: the most that surely fit --shard-size)");
   app->add_option("--shard-name", args->shard_name, "webdataset: NAME in NAME-%06d.tar (default shard)");

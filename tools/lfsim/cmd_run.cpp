@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 namespace lfsim::cli {
 namespace {
@@ -114,7 +115,7 @@ class VideoComposer {
 
 struct RunArgs {
   SceneArgs scene;
-  double duration = 0.0;
+  std::optional<double> duration;  // s; absent = the scene's duration
   std::string out = "lfsim-out";
   bool json = false;
   bool video = false;
@@ -122,8 +123,9 @@ struct RunArgs {
 
 int run(const RunArgs& a) {
   const sim::Scene scene = load_scene(a.scene);
-  if (!(a.duration >= 0.0 && a.duration <= 1e5))
-    throw UsageError("--duration " + format_double(a.duration) + ": allowed 0 .. 1e5 s");
+  // 0 would mean "the scene's duration" to the harness: given on the command line it is refused.
+  if (a.duration && !(*a.duration > 0.0 && *a.duration <= 1e5))
+    throw UsageError("--duration " + format_double(*a.duration) + ": allowed > 0 .. 1e5 s");
   ensure_directory(a.out);
   const std::filesystem::path dir(a.out);
 
@@ -139,7 +141,7 @@ int run(const RunArgs& a) {
   }
 
   harness::RunOptions options;
-  options.duration_s = a.duration;
+  options.duration_s = a.duration.value_or(0.0);
   std::unique_ptr<VideoComposer> composer;
   cv::VideoWriter video;
   const std::string video_tmp = (dir / "video.part.avi").string();
@@ -196,7 +198,7 @@ const Register run_command(100, [](CLI::App& root) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* app = root.add_subcommand("run", "Closed-loop following run (the main job; docs/running.md)");
   add_scene_options(app, args->scene, true);
-  app->add_option("--duration", args->duration, "Simulated seconds (default: the scene's duration)");
+  app->add_option("--duration", args->duration, "Simulated seconds, > 0 .. 1e5 (default: the scene's duration)");
   app->add_option("--out", args->out, "Output directory (default lfsim-out)");
   app->add_flag("--json", args->json, "Print metrics.json to stdout");
   app->add_flag("--video", args->video, "Also write video.avi: camera view beside a bird's-eye view");

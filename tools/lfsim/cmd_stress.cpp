@@ -96,8 +96,11 @@ const Register stress_command(120, [](CLI::App& root) {
                   "flags given override it")
       ->check(CLI::ExistingFile);
   app->add_flag("--quick", o.quick, "A small grid (under a minute)");
-  app->add_option("--samples", o.samples, "Positive images per cell, 1 .. 10000 (default 6 quick, 16 full)");
-  app->add_option("--negatives", o.negatives, "Identifier-free images per cell, 1 .. 10000 (default 3 quick, 6 full)");
+  // 0 means "the default" inside StressOptions only: given on the command line it is refused.
+  app->add_option("--samples", o.samples, "Positive images per cell, 1 .. 10000 (default 6 quick, 16 full)")
+      ->check(CLI::Range(1, 10000));
+  app->add_option("--negatives", o.negatives, "Identifier-free images per cell, 1 .. 10000 (default 3 quick, 6 full)")
+      ->check(CLI::Range(1, 10000));
   app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv (default all)")->delimiter(',');
   app->add_option("--correct-px", o.correct_px, "A detection within this many px of the true centre is correct (default 1)");
   app->add_option("--envelope-rate", o.envelope_rate, "Correct rate that puts a cell inside an envelope, (0, 1] (default 0.99)");

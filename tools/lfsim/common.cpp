@@ -19,7 +19,12 @@ void add_scene_options(CLI::App* app, SceneArgs& args, bool with_camera) {
   if (with_camera)
     app->add_option("--camera", args.camera,
                     "Camera preset: ideal, normal, green-cast, weak-light, bright-light "
-                    "(same as --set cmos.preset=NAME)");
+                    "(same as --set cmos.preset=NAME)")
+        ->check([](const std::string& name) {
+          return name.empty() ? std::string("empty preset name (allowed: ideal, normal, green-cast, weak-light, "
+                                            "bright-light)")
+                              : std::string();
+        });
 }
 
 sim::Scene load_scene(const SceneArgs& args) {

@@ -19,11 +19,46 @@ std::vector<std::pair<int, CommandFactory>>& registry() {
   return r;
 }
 
-// Messages reach the terminal as one printable line, whatever bytes the input held.
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
-  return s;
+// The length of the well-formed UTF-8 sequence at s[i] (RFC 3629: no overlongs, no
+// surrogates, at most U+10FFFF), or 0.
+std::size_t utf8_length(const std::string& s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  const std::size_t n = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+  if (n == 0 || i + n > s.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k)
+    if ((b(i + k) & 0xc0) != 0x80) return 0;
+  if ((c == 0xe0 && b(i + 1) < 0xa0) || (c == 0xed && b(i + 1) > 0x9f) || (c == 0xf0 && b(i + 1) < 0x90) ||
+      (c == 0xf4 && b(i + 1) > 0x8f))
+    return 0;
+  return n;
+}
+
+// Messages reach the terminal as one printable line, whatever bytes the input held:
+// control bytes become spaces, bytes that are not UTF-8 `\xNN`, and a message that
+// quotes too much is cut at kMaxMessageBytes.
+std::string one_line(const std::string& s) {
+  constexpr std::size_t kMaxMessageBytes = 2000;
+  std::string out;
+  for (std::size_t i = 0; i < s.size() && out.size() < kMaxMessageBytes;) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x20 || c == 0x7f) {
+      out += ' ';
+      ++i;
+    } else if (c < 0x80) {
+      out += s[i++];
+    } else if (const std::size_t n = utf8_length(s, i)) {
+      out.append(s, i, n);
+      i += n;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+      ++i;
+    }
+  }
+  if (out.size() >= kMaxMessageBytes) out.append(" ...");
+  return out;
 }
 
 // What CLI11 converts without complaint but no option of lfsim means: "nan" and "inf"

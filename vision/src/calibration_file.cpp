@@ -4,6 +4,7 @@
 #include "lfsim/io/atomic_file.hpp"
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -171,8 +173,20 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
     bad(name, "not a calibration file: arrays and objects nested deeper than " + std::to_string(kMaxJsonDepth) +
                   " levels");
   json root;
+  // nlohmann::json keeps the last of a repeated key without a word: the parser callback
+  // sees every key, one set of names per open object.
+  std::vector<std::set<std::string>> keys;
+  std::string duplicate;
+  const json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) keys.emplace_back();
+    else if (event == json::parse_event_t::object_end && !keys.empty()) keys.pop_back();
+    else if (event == json::parse_event_t::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second &&
+             duplicate.empty())
+      duplicate = parsed.get<std::string>();
+    return true;
+  };
   try {
-    root = json::parse(text);
+    root = json::parse(text, callback);
   } catch (const json::parse_error& e) {
     // The parser quotes what it last read: keep the message one printable line.
     std::string what = e.what();
@@ -180,6 +194,7 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
       if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
     bad(name, "not valid JSON: " + what);
   }
+  if (!duplicate.empty()) bad(name, "key " + shown(json(duplicate)) + " given twice (a key may appear once per object)");
   if (!root.is_object()) bad(name, "expected a JSON object at the top level, got " + shown(root));
 
   const auto format = root.find("format");
@@ -202,6 +217,8 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
   }
   for (std::size_t i = 0; i < 8; ++i) {
     f.homography.m[i] = finite_number((*m)[i], name, "m[" + std::to_string(i) + "]");
+    if (!(std::abs(f.homography.m[i]) <= kMaxHomographyEntry))
+      bad(name, "key 'm[" + std::to_string(i) + "]': " + shown((*m)[i]) + " out of range (allowed |m| <= 1e9)");
   }
   const auto ds = root.find("depth_sign");
   if (ds == root.end()) bad(name, "missing key 'depth_sign' (+1 or -1)");
@@ -210,10 +227,18 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
   }
   f.homography.depth_sign = static_cast<int>(ds->get<long long>());
   if (f.homography.matrix().determinant() == 0.0) bad(name, "key 'm': the homography is singular");
+  {
+    const Eigen::Vector3d s = Eigen::JacobiSVD<Eigen::Matrix3d>(f.homography.matrix()).singularValues();
+    if (!(s(2) > 0.0 && s(0) / s(2) <= kMaxHomographyCondition))
+      bad(name, "key 'm': the homography is not invertible in double precision (condition number " +
+                    shown(json(s(2) > 0.0 ? s(0) / s(2) : INFINITY)) + ", allowed <= 1e14)");
+  }
 
   f.image_width = optional_size(root, "image_width", name, 1);
   f.image_height = optional_size(root, "image_height", name, 1);
   f.plane_height_m = optional_number(root, "plane_height_m", name);
+  if (f.plane_height_m && !(*f.plane_height_m >= 0.0 && *f.plane_height_m <= kMaxPlaneHeightM))
+    bad(name, "key 'plane_height_m': " + shown(json(*f.plane_height_m)) + " out of range (allowed 0 .. 10 m)");
   if (const auto tv = root.find("tool_version"); tv != root.end() && !tv->is_null()) {
     if (!tv->is_string()) bad(name, "key 'tool_version': expected a string, got " + shown(*tv));
     f.tool_version = tv->get<std::string>();
@@ -259,7 +284,7 @@ std::vector<Correspondence> parse_correspondences_csv(const std::string& text, c
     if (!header_seen) {
       const auto cols = split_commas(line);
       if (cols.size() != 4 || cols[0] != "x" || cols[1] != "y" || cols[2] != "u" || cols[3] != "v") {
-        bad(where, "header must be 'x,y,u,v', got '" + trim(line) + "'");
+        bad(where, "header must be 'x,y,u,v', got " + shown(json(trim(line))));
       }
       header_seen = true;
       continue;
@@ -277,10 +302,14 @@ std::vector<Correspondence> parse_correspondences_csv(const std::string& text, c
       if (!s.empty() && s[0] == '+') ++first;
       const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), d);
       if (s.empty() || ec != std::errc() || ptr != s.data() + s.size()) {
-        bad(where, std::string("column '") + kColumns[k] + "': '" + s + "' is not a number");
+        bad(where, std::string("column '") + kColumns[k] + "': " + shown(json(s)) + " is not a number");
       }
       if (!std::isfinite(d)) {
-        bad(where, std::string("column '") + kColumns[k] + "': '" + s + "' is not a finite number");
+        bad(where, std::string("column '") + kColumns[k] + "': " + shown(json(s)) + " is not a finite number");
+      }
+      if (!(std::abs(d) <= kMaxCorrespondenceCoordinate)) {
+        bad(where, std::string("column '") + kColumns[k] + "': " + shown(json(s)) +
+                       " out of range (allowed |value| <= 1e6, m or px)");
       }
       vals[k] = d;
     }

@@ -55,7 +55,7 @@ std::uint64_t header_sum(const std::uint8_t* h) {
 std::vector<std::uint8_t> tar_header(const std::string& name, std::uint64_t size) {
   if (name.empty() || name.size() > kNameLen)
     throw std::invalid_argument("tar: member name '" + name + "' must be 1..100 bytes");
-  if (size >= (std::uint64_t{1} << 33))
+  if (size > kMaxTarMemberBytes)
     throw std::invalid_argument("tar: member '" + name + "' is 8 GiB or larger");
   std::vector<std::uint8_t> h(kTarBlock, 0);
   std::memcpy(h.data() + kName, name.data(), name.size());

@@ -271,8 +271,13 @@ void validate_config(const DatasetConfig& c) {
       c.shard_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
           std::string::npos)
     throw std::invalid_argument("shard name '" + c.shard_name + "' must be 1..80 characters of [A-Za-z0-9_-]");
-  if (c.max_shard_bytes < 1'000'000)
-    throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) + " too small (at least 1000000 bytes)");
+  // A ustar member's size is 11 octal digits, at most 8 GiB - 1: a tar within that bound
+  // can hold no member too large for its header, whatever one sample weighs.
+  if (c.max_shard_bytes < 1'000'000 || c.max_shard_bytes > kMaxTarMemberBytes)
+    throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) +
+                                " out of range (allowed 1000000..8589934591 bytes: a ustar member holds at most "
+                                "8 GiB - 1)");
+  if (c.jobs > 1024) throw std::invalid_argument("--jobs " + std::to_string(c.jobs) + " out of range (allowed 1..1024, 0 = all cores)");
   if (c.encoding.codec == ImageCodec::jpeg && (c.encoding.jpeg_quality < 1 || c.encoding.jpeg_quality > 100))
     throw std::invalid_argument("--jpeg-quality " + std::to_string(c.encoding.jpeg_quality) + " out of range (allowed 1..100)");
 }

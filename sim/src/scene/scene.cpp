@@ -143,6 +143,29 @@ void check_inside(const WorldConfig& w, const RobotConfig& rc) {
   }
 }
 
+// Measurements arrive one camera period apart: a tolerance no longer than that would
+// call every gap between two frames a miss. The rule ties two sections, so it lives here.
+void check_miss_tolerance(const ControllerSetup& c, const CameraOptics& camera) {
+  const double period = 1.0 / camera.rate_hz;
+  if (!(c.miss_tolerance_s > period))
+    throw core::ConfigError("miss_tolerance_s", "value " + format_double(c.miss_tolerance_s) +
+                                                    " <= the camera period 1/camera.rate_hz = " +
+                                                    format_double(period) + " s (allowed > 1/camera.rate_hz)");
+}
+
+// A camera centre in the identifier's plane sees every plane point on one image line: no
+// homography, no position (vision's plane_homography_from_pinhole refuses it too).
+void check_camera_height(const RobotConfig& leader, const RobotConfig& follower) {
+  constexpr double kMinHeightDifferenceM = 1e-6;
+  const double h = leader.identifier.centre_height_m;
+  if (std::abs(follower.camera.height_m - h) < kMinHeightDifferenceM)
+    throw core::ConfigError("camera.height_m", "value " + format_double(follower.camera.height_m) +
+                                                   " is the identifier's height (leader.identifier.centre_height_m = " +
+                                                   format_double(h) +
+                                                   "): the camera would see the identifier plane edge-on "
+                                                   "(allowed: at least 1e-6 m above or below it)");
+}
+
 void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotConfig& rc) {
   try {
     check_inside(w, rc);
@@ -171,11 +194,21 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   sp::parse_robot(follower, s.follower);
   check_inside(leader, s.world, s.leader);
   check_inside(follower, s.world, s.follower);
+  try {
+    check_camera_height(s.leader, s.follower);
+  } catch (const core::ConfigError& e) {
+    follower.fail(e.key(), e.message());
+  }
   sp::parse_motion(r.child("leader_motion"), s.leader_motion);
   sp::parse_controller(r.child("controller"), s.controller);
   if (s.controller.type == "script" && s.controller.script.type == "none")
     r.child("controller").fail("script", "controller type 'script' needs controller.script.type");
   sp::parse_camera_optics(r.child("camera"), s.camera);
+  try {
+    check_miss_tolerance(s.controller, s.camera);
+  } catch (const core::ConfigError& e) {
+    r.child("controller").fail(e.key(), e.message());
+  }
   sp::parse_cmos(r.child("cmos"), s.cmos);
   sp::parse_lighting(r.child("lighting"), s.lighting);
   if (r.has("distractors")) s.distractors.clear();
@@ -202,10 +235,20 @@ void validate(const Scene& s) {
       throw core::ConfigError(std::string(name) + "." + e.key(), e.message());
     }
   }
+  try {
+    check_camera_height(s.leader, s.follower);
+  } catch (const core::ConfigError& e) {
+    throw core::ConfigError("follower." + e.key(), e.message());
+  }
   core::check_section(world_tables::motion(), s.leader_motion, "leader_motion");
   core::check_section(controller_setup_table(), s.controller, "controller");
   core::check_section(world_tables::motion(), s.controller.script, "controller.script");
   core::check_section(render_tables::optics(), s.camera, "camera");
+  try {
+    check_miss_tolerance(s.controller, s.camera);
+  } catch (const core::ConfigError& e) {
+    throw core::ConfigError("controller." + e.key(), e.message());
+  }
   core::check_section(cmos_tables::config(), s.cmos, "cmos");
   core::check_section(render_tables::lighting(), s.lighting, "lighting");
   for (std::size_t i = 0; i < s.distractors.size(); ++i)

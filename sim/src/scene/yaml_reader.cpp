@@ -245,19 +245,54 @@ std::vector<Reader> Reader::list(const std::string& key) const {
 }
 
 void apply_override(YAML::Node& root, const std::string& path, const std::string& value) {
-  // Split "a.b[2].c" into a, b, 2, c.
+  // Split "a.b[2].c" (or "a.b.2.c") into a, b, 2, c: keys between dots, indices in
+  // brackets, nothing empty.
+  const auto bad_path = [&](std::size_t at, const std::string& what) -> void {
+    throw std::invalid_argument("--set " + path + ": " + what + " at character " + std::to_string(at + 1) +
+                                " of the key path (allowed key.key[index].key)");
+  };
+  if (path.empty()) throw std::invalid_argument("--set: empty key path (expected key.path=value)");
   std::vector<std::string> parts;
-  std::string cur;
-  for (char c : path) {
-    if (c == '.' || c == '[' || c == ']') {
-      if (!cur.empty()) parts.push_back(cur);
-      cur.clear();
+  std::vector<bool> bracketed;
+  for (std::size_t i = 0; i < path.size();) {
+    if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      if (close == std::string::npos) bad_path(i, "'[' without a closing ']'");
+      const std::string index = path.substr(i + 1, close - i - 1);
+      if (index.empty() || index.size() > 9 || index.find_first_not_of("0123456789") != std::string::npos)
+        bad_path(i + 1, "list index '" + index + "' is not a non-negative integer");
+      if (parts.empty()) bad_path(i, "an index needs a key before it");
+      parts.push_back(index);
+      bracketed.push_back(true);
+      i = close + 1;
     } else {
-      cur += c;
+      const std::size_t end = std::min(path.find_first_of(".[]", i), path.size());
+      if (end < path.size() && path[end] == ']') bad_path(end, "']' without '['");
+      if (end == i) bad_path(i, "empty key");  // only at the start: an empty one after '.' is caught there
+      parts.push_back(path.substr(i, end - i));
+      bracketed.push_back(false);
+      i = end;
+    }
+    if (i < path.size() && path[i] == '.') {
+      if (i + 1 == path.size()) bad_path(i, "empty key after the last '.'");
+      if (path[i + 1] == '.' || path[i + 1] == '[' || path[i + 1] == ']') bad_path(i + 1, "empty key after '.'");
+      ++i;
+    } else if (i < path.size() && path[i] != '[') {
+      bad_path(i, "expected '.' or '[' after ']'");
     }
   }
-  if (!cur.empty()) parts.push_back(cur);
-  if (parts.empty()) throw std::invalid_argument("--set: empty key path in '" + path + "=" + value + "'");
+  const auto is_index = [&](std::size_t i) {
+    return bracketed[i] || parts[i].find_first_not_of("0123456789") == std::string::npos;
+  };
+  // "world.obstacles" for parts[0 .. n).
+  const auto prefix = [&](std::size_t n) {
+    std::string p;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (is_index(i)) p.append("[").append(parts[i]).append("]");
+      else p.append(i ? "." : "").append(parts[i]);
+    }
+    return p;
+  };
 
   // An empty value would parse as null, which reads as "key absent" and would quietly
   // restore the default.
@@ -287,10 +322,23 @@ void apply_override(YAML::Node& root, const std::string& path, const std::string
         throw std::invalid_argument("--set " + path + ": '" + k + "' is not a list index");
       }
       if (idx >= node.size())
-        throw std::invalid_argument("--set " + path + ": index " + k + " past the end of a list of " +
-                                    std::to_string(node.size()));
+        throw std::invalid_argument("--set " + path + ": index " + k + " out of range: " + prefix(i) + " has " +
+                                    std::to_string(node.size()) + " entries");
       if (last) {
-        node[idx] = parsed;
+        // A list of numbers is one value to the reader, which reports it at the list's
+        // line: replaced by an unmarked copy, its errors name --set instead of the file.
+        const bool scalars = std::all_of(node.begin(), node.end(), [](const YAML::Node& e) { return e.IsScalar(); });
+        if (scalars && i > 0) {
+          YAML::Node copy = unmarked(node);
+          copy[idx] = parsed;
+          YAML::Node parent = chain[chain.size() - 2];
+          if (parent.IsSequence())
+            parent[std::stoul(parts[i - 1])] = copy;
+          else
+            parent[parts[i - 1]] = copy;
+        } else {
+          node[idx] = parsed;
+        }
         return;
       }
       chain.push_back(node[idx]);
@@ -301,6 +349,9 @@ void apply_override(YAML::Node& root, const std::string& path, const std::string
         node[k] = parsed;
         return;
       }
+      if (is_index(i + 1) && (!node[k] || node[k].IsNull()))
+        throw std::invalid_argument("--set " + path + ": index " + parts[i + 1] + " out of range: " + prefix(i + 1) +
+                                    " has 0 entries (the scene gives none)");
       if (!node[k]) node[k] = YAML::Node(YAML::NodeType::Map);
       chain.push_back(node[k]);
     }

@@ -14,6 +14,15 @@ namespace lfsim::vision {
 inline constexpr const char* kCalibrationFormat = "lfsim-calibration";
 inline constexpr int kCalibrationFormatVersion = 1;
 
+// Limits of what a calibration file and `lfsim calibrate` / `measure` accept
+// (docs/vision-calibration.md, "Calibration file"): far beyond any robot's, short of
+// values whose products overflow a double.
+inline constexpr double kMaxPlaneHeightM = 10.0;     // m, identifier plane above the floor
+inline constexpr double kMaxHomographyEntry = 1e9;   // |m1..m8|; a 640x480 camera's are < 1e4
+inline constexpr double kMaxHomographyCondition = 1e14;  // of the 3x3 matrix: beyond it, not invertible in doubles
+inline constexpr double kMaxSigmaPx = 1000.0;        // px, pixel noise for the covariance
+inline constexpr double kMaxCorrespondenceCoordinate = 1e6;  // |x|, |y| in m and |u|, |v| in px
+
 struct CalibrationFile {
   PlaneHomography homography;             // the calibrated m and depth sign
   std::optional<int> image_width;         // px, if known

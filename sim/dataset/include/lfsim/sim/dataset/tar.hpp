@@ -16,6 +16,8 @@ namespace lfsim::sim::dataset {
 
 inline constexpr std::size_t kTarBlock = 512;
 inline constexpr std::size_t kTarRecord = 20 * kTarBlock;
+// The largest member ustar can describe: its size field holds 11 octal digits.
+inline constexpr std::uint64_t kMaxTarMemberBytes = (std::uint64_t{1} << 33) - 1;
 inline constexpr std::uint64_t kTarMtime = 0;  // s since 1970, fixed for determinism
 
 // The 512-byte ustar header of a regular file. Throws std::invalid_argument for a name
