@@ -286,5 +286,27 @@ TEST(Scene, DirectoriesAndEndlessInputsAreRefused) {
               HasSubstr("/dev/zero: scene file larger than 67108864 bytes"));
 }
 
+// The scene hash a dataset records: equal for equal loaded scenes, whatever the text
+// looked like; different as soon as one value of any section (or one beyond the tables)
+// differs.
+TEST(SceneHash, FollowsTheValuesNotTheText) {
+  const std::string base = "world:\n  size: [6, 6]\ncamera:\n  hfov_deg: 60\n";
+  const std::string h = scene_hash(parse_scene(base, "a.yaml"));
+  EXPECT_EQ(h.size(), 16u);
+  EXPECT_EQ(scene_hash(parse_scene("# comment\ncamera: {hfov_deg: 6.0e1}\nworld:\n  size: [6.0, 6]  # m\n", "b.yaml")), h)
+      << "comments, key order, flow style and the spelling of a number are not the scene";
+  EXPECT_EQ(scene_hash(parse_scene("world: {size: [6, 6]}\n", "c.yaml", {{"camera.hfov_deg", "60"}})), h);
+  const std::vector<Override> changes[] = {{{"camera.hfov_deg", "61"}},
+                                           {{"world.size[0]", "7"}},
+                                           {{"leader.start", "{x: 0.1, y: 0, theta_deg: 90}"}},
+                                           {{"cmos.preset", "weak-light"}},
+                                           {{"dataset.range_m", "[0.5, 2]"}},
+                                           {{"seed", "2"}}};
+  for (const auto& o : changes) {
+    SCOPED_TRACE(o[0].path);
+    EXPECT_NE(scene_hash(parse_scene(base, "a.yaml", o)), h);
+  }
+}
+
 }  // namespace
 }  // namespace lfsim::sim

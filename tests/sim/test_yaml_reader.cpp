@@ -117,10 +117,14 @@ TEST(ApplyOverride, OverrideValuesAreReportedAsSet) {
 TEST(ApplyOverride, BadPathsAreErrors) {
   YAML::Node root = YAML::Load("a: 1\nl: [1, 2]\n");
   EXPECT_THAT(error_of([&] { apply_override(root, "a.b", "1"); }), HasSubstr("'b' is under a scalar value"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "l[5]", "1"); }), HasSubstr("index 5 past the end"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "l[5]", "1"); }), HasSubstr("index 5 out of range: l has 2 entries"));
   EXPECT_THAT(error_of([&] { apply_override(root, "l.x", "1"); }), HasSubstr("'x' is not a list index"));
   EXPECT_THAT(error_of([&] { apply_override(root, "", "1"); }), HasSubstr("empty key path"));
   EXPECT_THAT(error_of([&] { apply_override(root, "a", "[1, 2"); }), HasSubstr("cannot parse value"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "l]", "1"); }), HasSubstr("--set l]: ']' without '[' at character 2"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "l[x]", "1"); }), HasSubstr("list index 'x' is not a non-negative integer"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "[0]", "1"); }), HasSubstr("an index needs a key before it"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "l[0]x", "1"); }), HasSubstr("expected '.' or '[' after ']'"));
 }
 
 // An empty value once parsed as YAML null, which every getter reads as "missing": the

@@ -135,7 +135,7 @@ TEST_F(CalibrateCli, BadInputExitsTwoWithOneLine) {
     std::string args, expect;
   } cases[] = {
       {"calibrate " + q("missing.csv"), "missing.csv: cannot open"},
-      {"calibrate " + q("bad.csv"), "bad.csv:2: column 'u': 'three' is not a number"},
+      {"calibrate " + q("bad.csv"), "bad.csv:2: column 'u': \"three\" is not a number"},
       {"calibrate " + q("few.csv"), "few.csv: need at least 4 correspondences, got 3"},
       {"calibrate " + q("pts.csv") + " --width 640", "--width and --height go together"},
       {"calibrate " + q("pts.csv") + " --out " + q("no/dir/c.json"), "no/dir/c.json: cannot write"},

@@ -217,17 +217,17 @@ TEST(CorrespondenceCsv, EachErrorNamesFileLineAndColumn) {
   } cases[] = {
       {"", "pts.csv: empty file; expected the header 'x,y,u,v'"},
       {"x,y,u,v\n", "pts.csv: no data rows after the header"},
-      {"x,y,u\n1,2,3\n", "pts.csv:1: header must be 'x,y,u,v', got 'x,y,u'"},
-      {"u,v,x,y\n1,2,3,4\n", "pts.csv:1: header must be 'x,y,u,v', got 'u,v,x,y'"},
+      {"x,y,u\n1,2,3\n", "pts.csv:1: header must be 'x,y,u,v', got \"x,y,u\""},
+      {"u,v,x,y\n1,2,3,4\n", "pts.csv:1: header must be 'x,y,u,v', got \"u,v,x,y\""},
       {"x,y,u,v,w\n", "pts.csv:1: header must be 'x,y,u,v'"},
       {"x,y,u,v\n1,2,3,4\n\n1,2,3\n", "pts.csv:4: expected 4 columns (x,y,u,v), got 3"},
       {"x,y,u,v\n1,2,3,4,5\n", "pts.csv:2: expected 4 columns (x,y,u,v), got 5"},
-      {"x,y,u,v\n1,2,abc,4\n", "pts.csv:2: column 'u': 'abc' is not a number"},
-      {"x,y,u,v\n1,2,3,4.5x\n", "pts.csv:2: column 'v': '4.5x' is not a number"},
-      {"x,y,u,v\n,2,3,4\n", "pts.csv:2: column 'x': '' is not a number"},
-      {"x,y,u,v\n1,nan,3,4\n", "pts.csv:2: column 'y': 'nan' is not a finite number"},
-      {"x,y,u,v\n1,2,inf,4\n", "pts.csv:2: column 'u': 'inf' is not a finite number"},
-      {"x,y,u,v\n1,2,1e999,4\n", "pts.csv:2: column 'u': '1e999' is not a number"},
+      {"x,y,u,v\n1,2,abc,4\n", "pts.csv:2: column 'u': \"abc\" is not a number"},
+      {"x,y,u,v\n1,2,3,4.5x\n", "pts.csv:2: column 'v': \"4.5x\" is not a number"},
+      {"x,y,u,v\n,2,3,4\n", "pts.csv:2: column 'x': \"\" is not a number"},
+      {"x,y,u,v\n1,nan,3,4\n", "pts.csv:2: column 'y': \"nan\" is not a finite number"},
+      {"x,y,u,v\n1,2,inf,4\n", "pts.csv:2: column 'u': \"inf\" is not a finite number"},
+      {"x,y,u,v\n1,2,1e999,4\n", "pts.csv:2: column 'u': \"1e999\" is not a number"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.text);

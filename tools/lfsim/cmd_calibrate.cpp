@@ -159,7 +159,7 @@ const Register calibrate_command(30, [](CLI::App& root) {
   app->add_option("--height", args->height, "image height in pixels, stored in the file")
       ->check(CLI::Range(1, 1000000));
   app->add_option("--plane-height", args->plane_height_m,
-                  "height of the identifier plane above the floor in metres, stored in the file");
+                  "height of the identifier plane above the floor in metres, 0 .. 10, stored in the file");
   return Command{app, [args] { return run_calibrate(*args); }};
 });
 
@@ -173,7 +173,7 @@ const Register measure_command(31, [](CLI::App& root) {
       ->required();
   app->add_option("U", args->u, "pixel column (0 = centre of the left pixel column)")->required();
   app->add_option("V", args->v, "pixel row (0 = centre of the top pixel row)")->required();
-  app->add_option("--sigma-px", args->sigma_px, "pixel noise for the covariance (px, default 0.5)");
+  app->add_option("--sigma-px", args->sigma_px, "pixel noise for the covariance (px, 0 .. 1000, default 0.5)");
   app->add_flag("--json", args->json, "print one JSON object, including the covariance (m^2)");
   return Command{app, [args] { return run_measure(*args); }};
 });

@@ -388,21 +388,28 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
   const json wanted = manifest(config, per_shard);
   if (existing) {
     const std::string where = (config.out_dir / "dataset.json").string();
+    // An argument that differs is named; a scene or version that differs, by both identities.
+    const auto first_difference = [&](bool arguments) -> std::string {
+      for (const auto& [key, value] : wanted.items()) {
+        const bool identity = key == "identity" || key == "scene_hash" || key == "lfsim_version";
+        if (arguments == (identity || key == "provenance")) continue;
+        if (!existing->contains(key) || (*existing)[key] != value)
+          return key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " +
+                 value.dump();
+      }
+      return "";
+    };
+    const auto refuse = [&](const std::string& diff) {
+      throw std::invalid_argument(where + ": directory holds a dataset made with other arguments (" + diff +
+                                  "); use the same arguments to resume, or another --out");
+    };
+    if (const std::string diff = first_difference(true); !diff.empty()) refuse(diff);
     if (!existing->contains("identity") || (*existing)["identity"] != wanted["identity"])
       throw std::invalid_argument(where + ": directory holds dataset " + describe_identity(*existing) +
                                   ", this run makes " + describe_identity(wanted) +
-                                  " (another scene, --set, option or lfsim version); use the same ones to "
-                                  "resume, or another --out");
-    if (*existing != wanted) {
-      std::string diff;
-      for (const auto& [key, value] : wanted.items())
-        if (!existing->contains(key) || (*existing)[key] != value) {
-          diff = key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " + value.dump();
-          break;
-        }
-      throw std::invalid_argument(where + ": directory holds a dataset made with other arguments (" + diff +
-                                  "); use the same arguments to resume, or another --out");
-    }
+                                  " (another scene, --set or lfsim version); use the same ones to resume, or "
+                                  "another --out");
+    if (const std::string diff = first_difference(false); !diff.empty()) refuse(diff);
   } else {
     write_json_atomic(config.out_dir / "dataset.json", wanted, std::to_string(config.shard.index), config.fsync);
   }

@@ -259,7 +259,6 @@ void validate(const Scene& s) {
 std::string canonical_scene_text(const Scene& s) {
   namespace sp = scene_parse;
   std::string out;
-  sp::write_line(out, "name", sp::canonical_string(s.name));
   sp::write_line(out, "duration", sp::canonical_value(s.duration_s));
   sp::write_line(out, "seed", std::to_string(s.seed));
   sp::write_table(world_tables::world(), s.world, "world.", out);

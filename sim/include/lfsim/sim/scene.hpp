@@ -63,9 +63,10 @@ void validate(const Scene& scene);
 
 // The scene as canonical text: every value of every section, one `key=value` line each
 // in key-table order (numbers as the shortest decimal that reads back exactly), the
-// poses, polyline points and operator samples the tables cannot hold, and the name,
-// duration and seed; not `source`. Equal exactly when the loaded scenes are equal, so
-// comments, whitespace, key order and `--set` versus editing the file do not change it.
+// poses, polyline points and operator samples the tables cannot hold, and the duration
+// and seed; not `name` or `source`, which change no simulated value. Equal exactly when
+// the loaded scenes are equal, so comments, whitespace, key order and `--set` versus
+// editing the file do not change it.
 std::string canonical_scene_text(const Scene& scene);
 
 // FNV-1a 64 of canonical_scene_text, as 16 hex digits: what `lfsim dataset` records as
