@@ -54,7 +54,9 @@ lv::RefineObjective objective_named(const std::string& name) {
 
 int run_calibrate(const CalibrateArgs& a) {
   if (a.width.has_value() != a.height.has_value()) throw UsageError("--width and --height go together");
-  if (a.plane_height_m && !std::isfinite(*a.plane_height_m)) throw UsageError("--plane-height must be finite");
+  if (a.plane_height_m && !(*a.plane_height_m >= 0.0 && *a.plane_height_m <= lv::kMaxPlaneHeightM))
+    throw UsageError("--plane-height " + general(*a.plane_height_m) + ": out of range (allowed 0 .. " +
+                     general(lv::kMaxPlaneHeightM) + " m above the floor)");
   if (!(a.sigma_px >= 0.0 && a.sigma_px <= 100.0)) throw UsageError("--sigma-px " + general(a.sigma_px) + ": allowed 0 .. 100 px");
   if (!(a.sigma_m >= 0.0 && a.sigma_m <= 10.0)) throw UsageError("--sigma-m " + general(a.sigma_m) + ": allowed 0 .. 10 m");
   if (a.sigma_px == 0.0 && a.sigma_m == 0.0) throw UsageError("--sigma-px and --sigma-m: at most one may be 0");
@@ -129,7 +131,9 @@ struct MeasureArgs {
 
 int run_measure(const MeasureArgs& a) {
   if (!std::isfinite(a.u) || !std::isfinite(a.v)) throw UsageError("U and V must be finite numbers");
-  if (!std::isfinite(a.sigma_px) || a.sigma_px < 0.0) throw UsageError("--sigma-px must be finite and >= 0");
+  if (!(a.sigma_px >= 0.0 && a.sigma_px <= lv::kMaxSigmaPx))
+    throw UsageError("--sigma-px " + general(a.sigma_px) + ": out of range (allowed 0 .. " + general(lv::kMaxSigmaPx) +
+                     " px)");
   const lv::CalibrationFile f = lv::load_calibration(a.calibration);
   const lv::PlaneMeasurement pm = lv::measure(f.homography, a.u, a.v, a.sigma_px);
   if (a.json) {
@@ -182,7 +186,7 @@ const Register calibrate_command(30, [](CLI::App& root) {
   app->add_option("--height", args->height, "image height in pixels, stored in the file")
       ->check(CLI::Range(1, 1000000));
   app->add_option("--plane-height", args->plane_height_m,
-                  "height of the identifier plane above the floor in metres, stored in the file");
+                  "height of the identifier plane above the floor in metres, 0 .. 10, stored in the file");
   return Command{app, [args] { return run_calibrate(*args); }};
 });
 
@@ -196,7 +200,7 @@ const Register measure_command(31, [](CLI::App& root) {
       ->required();
   app->add_option("U", args->u, "pixel column (0 = centre of the left pixel column)")->required();
   app->add_option("V", args->v, "pixel row (0 = centre of the top pixel row)")->required();
-  app->add_option("--sigma-px", args->sigma_px, "pixel noise for the covariance (px, default 0.5)");
+  app->add_option("--sigma-px", args->sigma_px, "pixel noise for the covariance (px, 0 .. 1000, default 0.5)");
   app->add_flag("--json", args->json, "print one JSON object, including the covariance (m^2)");
   return Command{app, [args] { return run_measure(*args); }};
 });

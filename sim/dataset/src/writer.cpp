@@ -1,6 +1,7 @@
 #include "lfsim/sim/dataset/writer.hpp"
 
 #include "fs_util.hpp"
+#include "lfsim/core/hash.hpp"
 #include "lfsim/io/atomic_file.hpp"
 #include "lfsim/io/temporaries.hpp"
 #include "lfsim/sim/dataset/coco.hpp"
@@ -41,15 +42,16 @@ std::string png_encoder_name(const PngOptions& o) {
   return std::string("huffman/") + filter;
 }
 
-// Everything that determines the bytes of the samples and the layout: a run into a
-// directory that holds a dataset with another manifest would mix two datasets.
-json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
+// Everything that determines the bytes of the samples and the layout, less the
+// provenance and the identity hashed from it.
+json identity_keys(const DatasetConfig& c, std::uint64_t samples_per_shard) {
   json m = {{"lfsim_dataset", kDatasetVersion},
             {"format", to_string(c.format)},
             {"count", c.count},
             {"seed", c.seed},
             {"image_format", image_extension(c.encoding.codec)},
-            {"provenance", c.provenance}};
+            {"scene_hash", c.source_hash},
+            {"lfsim_version", LFSIM_VERSION}};
   if (c.encoding.codec == ImageCodec::jpeg)
     m["jpeg_quality"] = c.encoding.jpeg_quality;
   else
@@ -60,6 +62,22 @@ json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
     m["max_shard_bytes"] = c.max_shard_bytes;
   }
   return m;
+}
+
+// A run into a directory that holds a dataset with another manifest would mix two datasets.
+json manifest(const DatasetConfig& c, std::uint64_t samples_per_shard) {
+  json m = identity_keys(c, samples_per_shard);
+  m["provenance"] = c.provenance;
+  m["identity"] = dataset_identity(c, samples_per_shard);
+  return m;
+}
+
+// "identity 0123456789abcdef (scene fedcba9876543210, lfsim 0.1.0)"
+std::string describe_identity(const json& m) {
+  auto text = [&](const char* key) {
+    return m.contains(key) && m[key].is_string() ? m[key].get<std::string>() : std::string("(none recorded)");
+  };
+  return "identity " + text("identity") + " (scene " + text("scene_hash") + ", lfsim " + text("lfsim_version") + ")";
 }
 
 std::optional<json> read_manifest(const fs::path& dir) {
@@ -287,15 +305,21 @@ void validate_config(const DatasetConfig& c) {
       c.shard_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
           std::string::npos)
     throw std::invalid_argument("shard name '" + c.shard_name + "' must be 1..80 characters of [A-Za-z0-9_-]");
-  if (c.max_shard_bytes < 1'000'000)
-    throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) + " too small (at least 1000000 bytes)");
+  // A ustar member's size is 11 octal digits, at most 8 GiB - 1: a tar within that bound
+  // can hold no member too large for its header, whatever one sample weighs.
+  if (c.max_shard_bytes < 1'000'000 || c.max_shard_bytes > kMaxTarMemberBytes)
+    throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) +
+                                " out of range (allowed 1000000..8589934591 bytes: a ustar member holds at most "
+                                "8 GiB - 1)");
+  if (c.jobs > 1024) throw std::invalid_argument("--jobs " + std::to_string(c.jobs) + " out of range (allowed 1..1024, 0 = all cores)");
   if (c.encoding.codec == ImageCodec::jpeg && (c.encoding.jpeg_quality < 1 || c.encoding.jpeg_quality > 100))
     throw std::invalid_argument("--jpeg-quality " + std::to_string(c.encoding.jpeg_quality) + " out of range (allowed 1..100)");
 }
 
 namespace {
 
-EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c) {
+EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c,
+                            const std::string& identity) {
   Sample s = source.make(index);
   const std::string where = "sample " + std::to_string(index) + ": ";
   if (s.index != index)
@@ -304,6 +328,7 @@ EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const Dat
     throw std::runtime_error(where + "source image must be a non-empty CV_8UC3 image");
   s.labels["index"] = index;
   s.labels["seed"] = c.seed;
+  s.labels["dataset_identity"] = identity;
   const auto problems = validate_labels(s.labels);
   if (!problems.empty()) throw std::runtime_error(where + "labels: " + problems.front());
   const auto& cam = s.labels["camera"];
@@ -324,7 +349,8 @@ EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const Dat
 // twice sample 0's size.
 std::uint64_t derive_samples_per_shard(const DatasetConfig& c, const SourceFactory& factory) {
   auto source = factory();
-  const EncodedSample probe = encode_sample(*source, 0, c);
+  // The identity is not known yet (it holds samples_per_shard): a placeholder as long.
+  const EncodedSample probe = encode_sample(*source, 0, c, std::string(16, '0'));
   const json camera = json::parse(probe.labels).at("camera");  // validated to match the image
   const auto raw = camera.at("height").get<std::uint64_t>() * (3 * camera.at("width").get<std::uint64_t>() + 1);
   const std::uint64_t image_bound = std::max<std::uint64_t>(raw + raw / 100 + 4096, probe.image.size());
@@ -335,6 +361,10 @@ std::uint64_t derive_samples_per_shard(const DatasetConfig& c, const SourceFacto
 }
 
 }  // namespace
+
+std::string dataset_identity(const DatasetConfig& config, std::uint64_t samples_per_shard) {
+  return core::fnv1a64_hex(identity_keys(config, samples_per_shard).dump());
+}
 
 std::string sample_key(std::uint64_t index) {
   char buf[24];
@@ -391,21 +421,34 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
   }
   const json wanted = manifest(config, per_shard);
   if (existing) {
-    if (*existing != wanted) {
-      std::string diff;
-      for (const auto& [key, value] : wanted.items())
-        if (!existing->contains(key) || (*existing)[key] != value) {
-          diff = key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " + value.dump();
-          break;
-        }
-      throw std::invalid_argument((config.out_dir / "dataset.json").string() +
-                                  ": directory holds a dataset made with other arguments (" + diff +
+    const std::string where = (config.out_dir / "dataset.json").string();
+    // An argument that differs is named; a scene or version that differs, by both identities.
+    const auto first_difference = [&](bool arguments) -> std::string {
+      for (const auto& [key, value] : wanted.items()) {
+        const bool identity = key == "identity" || key == "scene_hash" || key == "lfsim_version";
+        if (arguments == (identity || key == "provenance")) continue;
+        if (!existing->contains(key) || (*existing)[key] != value)
+          return key + " = " + (existing->contains(key) ? (*existing)[key].dump() : "(absent)") + ", this run " +
+                 value.dump();
+      }
+      return "";
+    };
+    const auto refuse = [&](const std::string& diff) {
+      throw std::invalid_argument(where + ": directory holds a dataset made with other arguments (" + diff +
                                   "); use the same arguments to resume, or another --out");
-    }
+    };
+    if (const std::string diff = first_difference(true); !diff.empty()) refuse(diff);
+    if (!existing->contains("identity") || (*existing)["identity"] != wanted["identity"])
+      throw std::invalid_argument(where + ": directory holds dataset " + describe_identity(*existing) +
+                                  ", this run makes " + describe_identity(wanted) +
+                                  " (another scene, --set or lfsim version); use the same ones to resume, or "
+                                  "another --out");
+    if (const std::string diff = first_difference(false); !diff.empty()) refuse(diff);
   } else {
     write_json_atomic(config.out_dir / "dataset.json", wanted, std::to_string(config.shard.index), config.fsync);
   }
 
+  const std::string identity = wanted["identity"].get<std::string>();
   auto writer = make_writer(config, per_shard, hooks);
   const std::vector<std::uint64_t> todo = writer->pending();
   DatasetRunStats stats;
@@ -439,7 +482,7 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
           if (stop || next >= todo.size()) return;
           p = next++;
         }
-        EncodedSample e = encode_sample(*source, todo[p], config);
+        EncodedSample e = encode_sample(*source, todo[p], config, identity);
         std::lock_guard lock(mutex);
         ring[p % window] = std::move(e);
         ready_cv.notify_all();

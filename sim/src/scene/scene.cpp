@@ -5,11 +5,13 @@
 
 #include "lfsim/io/input_file.hpp"
 #include "lfsim/core/angles.hpp"
+#include "lfsim/core/hash.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/motion.hpp"
 #include "scene/read_table.hpp"
 #include "scene/sections.hpp"
+#include "scene/write_table.hpp"
 #include "scene/yaml_reader.hpp"
 
 #include <cmath>
@@ -67,6 +69,46 @@ void read_beyond_table(const yaml::Reader& r, ControllerSetup& out) {
   scene_parse::parse_motion(r.child("script"), out.script);
 }
 
+// The canonical text of what read_beyond_table reads (write_table.hpp).
+namespace {
+
+void write_pose(const Pose2& p, const std::string& key, std::string& out) {
+  scene_parse::write_line(out, key, scene_parse::canonical_value(std::array<double, 3>{p.x, p.y, p.theta}));
+}
+
+}  // namespace
+
+void write_beyond_table(const Obstacle& o, const std::string& prefix, std::string& out) {
+  write_pose(o.pose, prefix + "pose", out);
+  scene_parse::write_line(out, prefix + "points.size", std::to_string(o.points.size()));
+  for (std::size_t i = 0; i < o.points.size(); ++i)
+    scene_parse::write_line(out, prefix + "points[" + std::to_string(i) + "]", scene_parse::canonical_value(o.points[i]));
+}
+
+void write_beyond_table(const RobotConfig& r, const std::string& prefix, std::string& out) {
+  write_pose(r.start, prefix + "start", out);
+}
+
+// The recording's samples, not its path: an edited recording is another scene.
+void write_beyond_table(const MotionConfig& m, const std::string& prefix, std::string& out) {
+  scene_parse::write_line(out, prefix + "operator_samples.size", std::to_string(m.operator_samples.size()));
+  for (std::size_t i = 0; i < m.operator_samples.size(); ++i) {
+    const OperatorSample& s = m.operator_samples[i];
+    scene_parse::write_line(out, prefix + "operator_samples[" + std::to_string(i) + "]",
+                            scene_parse::canonical_value(std::array<double, 3>{s.t, s.v, s.omega}));
+  }
+}
+
+void write_beyond_table(const ControllerSetup& c, const std::string& prefix, std::string& out) {
+  scene_parse::write_table(world_tables::motion(), c.script, prefix + "script.", out);
+}
+
+void write_beyond_table(const CmosEvent& e, const std::string& prefix, std::string& out) {
+  scene_parse::write_line(out, prefix + "set", scene_parse::canonical_value(std::array<int, 3>{
+                                                   e.set_white_balance_gains, e.set_colour_matrix,
+                                                   e.set_illumination_scale}));
+}
+
 namespace scene_parse {
 
 void parse_world(const yaml::Reader& r, WorldConfig& out) { read_table(r, world_tables::world(), out); }
@@ -101,6 +143,29 @@ void check_inside(const WorldConfig& w, const RobotConfig& rc) {
   }
 }
 
+// Measurements arrive one camera period apart: a tolerance no longer than that would
+// call every gap between two frames a miss. The rule ties two sections, so it lives here.
+void check_miss_tolerance(const ControllerSetup& c, const CameraOptics& camera) {
+  const double period = 1.0 / camera.rate_hz;
+  if (!(c.miss_tolerance_s > period))
+    throw core::ConfigError("miss_tolerance_s", "value " + format_double(c.miss_tolerance_s) +
+                                                    " <= the camera period 1/camera.rate_hz = " +
+                                                    format_double(period) + " s (allowed > 1/camera.rate_hz)");
+}
+
+// A camera centre in the identifier's plane sees every plane point on one image line: no
+// homography, no position (vision's plane_homography_from_pinhole refuses it too).
+void check_camera_height(const RobotConfig& leader, const RobotConfig& follower) {
+  constexpr double kMinHeightDifferenceM = 1e-6;
+  const double h = leader.identifier.centre_height_m;
+  if (std::abs(follower.camera.height_m - h) < kMinHeightDifferenceM)
+    throw core::ConfigError("camera.height_m", "value " + format_double(follower.camera.height_m) +
+                                                   " is the identifier's height (leader.identifier.centre_height_m = " +
+                                                   format_double(h) +
+                                                   "): the camera would see the identifier plane edge-on "
+                                                   "(allowed: at least 1e-6 m above or below it)");
+}
+
 void check_inside(const yaml::Reader& robot, const WorldConfig& w, const RobotConfig& rc) {
   try {
     check_inside(w, rc);
@@ -129,11 +194,21 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   sp::parse_robot(follower, s.follower);
   check_inside(leader, s.world, s.leader);
   check_inside(follower, s.world, s.follower);
+  try {
+    check_camera_height(s.leader, s.follower);
+  } catch (const core::ConfigError& e) {
+    follower.fail(e.key(), e.message());
+  }
   sp::parse_motion(r.child("leader_motion"), s.leader_motion);
   sp::parse_controller(r.child("controller"), s.controller);
   if (s.controller.type == "script" && s.controller.script.type == "none")
     r.child("controller").fail("script", "controller type 'script' needs controller.script.type");
   sp::parse_camera_optics(r.child("camera"), s.camera);
+  try {
+    check_miss_tolerance(s.controller, s.camera);
+  } catch (const core::ConfigError& e) {
+    r.child("controller").fail(e.key(), e.message());
+  }
   sp::parse_cmos(r.child("cmos"), s.cmos);
   sp::parse_lighting(r.child("lighting"), s.lighting);
   if (r.has("distractors")) s.distractors.clear();
@@ -160,16 +235,48 @@ void validate(const Scene& s) {
       throw core::ConfigError(std::string(name) + "." + e.key(), e.message());
     }
   }
+  try {
+    check_camera_height(s.leader, s.follower);
+  } catch (const core::ConfigError& e) {
+    throw core::ConfigError("follower." + e.key(), e.message());
+  }
   core::check_section(world_tables::motion(), s.leader_motion, "leader_motion");
   core::check_section(controller_setup_table(), s.controller, "controller");
   core::check_section(world_tables::motion(), s.controller.script, "controller.script");
   core::check_section(render_tables::optics(), s.camera, "camera");
+  try {
+    check_miss_tolerance(s.controller, s.camera);
+  } catch (const core::ConfigError& e) {
+    throw core::ConfigError("controller." + e.key(), e.message());
+  }
   core::check_section(cmos_tables::config(), s.cmos, "cmos");
   core::check_section(render_tables::lighting(), s.lighting, "lighting");
   for (std::size_t i = 0; i < s.distractors.size(); ++i)
     core::check_section(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "]");
   core::check_section(dataset_tables::config(), s.dataset, "dataset");
 }
+
+std::string canonical_scene_text(const Scene& s) {
+  namespace sp = scene_parse;
+  std::string out;
+  sp::write_line(out, "duration", sp::canonical_value(s.duration_s));
+  sp::write_line(out, "seed", std::to_string(s.seed));
+  sp::write_table(world_tables::world(), s.world, "world.", out);
+  sp::write_table(world_tables::robot(), s.leader, "leader.", out);
+  sp::write_table(world_tables::robot(), s.follower, "follower.", out);
+  sp::write_table(world_tables::motion(), s.leader_motion, "leader_motion.", out);
+  sp::write_table(controller_setup_table(), s.controller, "controller.", out);
+  sp::write_table(render_tables::optics(), s.camera, "camera.", out);
+  sp::write_table(cmos_tables::config(), s.cmos, "cmos.", out);
+  sp::write_table(render_tables::lighting(), s.lighting, "lighting.", out);
+  sp::write_line(out, "distractors.size", std::to_string(s.distractors.size()));
+  for (std::size_t i = 0; i < s.distractors.size(); ++i)
+    sp::write_table(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "].", out);
+  sp::write_table(dataset_tables::config(), s.dataset, "dataset.", out);
+  return out;
+}
+
+std::string scene_hash(const Scene& scene) { return core::fnv1a64_hex(canonical_scene_text(scene)); }
 
 const std::vector<std::string>& scene_key_sections() {
   static const std::vector<std::string> names{"world",  "robot", "leader_motion", "controller",  "camera",
