@@ -49,6 +49,7 @@ class BadInput : public testing::Test {
     fs::create_directories(dir_ / "d.yaml");
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
+    std::ofstream(dir_ / "grid-zero.yaml") << "quick: true\nsamples: 0\n";
     // Outputs: a regular file where a directory is expected, a full device (/dev/full's
     // numbers, made here and never on /dev) as an annotated copy and as a calibration
     // file, and correspondences to calibrate from.
@@ -131,6 +132,10 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"measure --calibration overflow.json 1 2", 2, "overflow.json: not valid JSON: [json.exception.out_of_range.406] number overflow parsing '1e999'", {}},
       {"stress --grid grid-list-key.yaml --out st", 2, "grid-list-key.yaml:1: a key is a name", {"st"}},
       {"stress --grid grid-map-detector.yaml --out st", 2, "grid-map-detector.yaml:1: detectors: expected names", {"st"}},
+      {"calibrate-sim --out c.json --set follower.camera.tilt_deg=45 --set follower.camera.forward_m=0.1", 2,
+       "follower.camera (height_m, tilt_deg, forward_m, lateral_m, yaw_deg) with leader.identifier.centre_height_m: "
+       "pinhole camera: the plane origin lies on the camera's focal plane", {"c.json"}},
+      {"stress --grid grid-zero.yaml --out st", 2, "grid-zero.yaml:2: samples: 0 is outside the allowed range [1, 10000]", {"st"}},
       {"stress --grid /dev/zero --out st", 2, "/dev/zero: grid file larger than 1048576 bytes", {"st"}},
       // Values the docs forbid, and messages that blamed the wrong place.
       {"sim --duration 1 --set controller.miss_tolerance_s=0.01", 2,

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace lfsim::harness {
 namespace {
@@ -61,7 +62,13 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
   const Eigen::Isometry3d T_wc = sim::camera_pose_world(follower, scene.follower);
   const Eigen::Isometry3d T_wf = sim::follower_frame_world(follower, scene.follower);
   const Eigen::Isometry3d T_cf = T_wc.inverse() * T_wf;
-  out.true_homography = vision::plane_homography_from_pinhole(sim::pinhole_camera(in, T_cf), out.plane_height_m);
+  try {
+    out.true_homography = vision::plane_homography_from_pinhole(sim::pinhole_camera(in, T_cf), out.plane_height_m);
+  } catch (const std::invalid_argument& e) {
+    // The mount and the identifier's height decide it: name the keys, not the camera model.
+    throw std::invalid_argument(std::string("follower.camera (height_m, tilt_deg, forward_m, lateral_m, yaw_deg) with "
+                                            "leader.identifier.centre_height_m: ") + e.what());
+  }
 
   // Positions: rows of increasing range, each row spread across the field of view at
   // that range (the paper's ten shots "in front of the follower").

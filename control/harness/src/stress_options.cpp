@@ -28,8 +28,11 @@ constexpr Limits kBlurs{"blurs", 0.0, false, 200.0};
 constexpr Limits kJpegs{"jpegs", 1.0, false, 100.0, true};
 constexpr Limits kDistances{"distances", 0.0, true, 20.0};
 constexpr Limits kAngles{"angles", 0.0, false, 89.0};
+// 0 is the options' "not given" (the default); a grid file that gives a count gives >= 1.
 constexpr Limits kSamples{"samples", 0.0, false, 10000.0, true};
 constexpr Limits kNegatives{"negatives", 0.0, false, 10000.0, true};
+constexpr Limits kSamplesGiven{"samples", 1.0, false, 10000.0, true};
+constexpr Limits kNegativesGiven{"negatives", 1.0, false, 10000.0, true};
 constexpr Limits kCorrectPx{"correct_px", 0.0, true, 100.0};
 constexpr Limits kEnvelopeRate{"envelope_rate", 0.0, true, 1.0};
 
@@ -172,9 +175,9 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
         throw std::invalid_argument(where(value) + "quick: expected true or false");
       }
     } else if (key == kSamples.key) {
-      o.samples = static_cast<int>(number(value, kSamples));
+      o.samples = static_cast<int>(number(value, kSamplesGiven));
     } else if (key == kNegatives.key) {
-      o.negatives = static_cast<int>(number(value, kNegatives));
+      o.negatives = static_cast<int>(number(value, kNegativesGiven));
     } else if (key == kCorrectPx.key) {
       o.correct_px = number(value, kCorrectPx);
     } else if (key == kEnvelopeRate.key) {
