@@ -349,4 +349,17 @@ TEST_F(DatasetIdentity, HandMixedDatasetIsNotSound) {
   EXPECT_NE(out.find("(a mixed dataset)"), std::string::npos) << out;
 }
 
+TEST_F(DatasetIdentity, ADirectoryInPlaceOfAnImageIsNamed) {
+  // Shard 0/2 of 2 wrote sample 0; a directory where its image was is a problem of that
+  // file, reported by name and reason (it used to read as "std::bad_alloc").
+  fs::remove(dir_ / "ds/images/000000000.png");
+  fs::create_directories(dir_ / "ds/images/000000000.png");
+  const auto r = run(dir_, "dataset-check ds >check.txt 2>&1");
+  EXPECT_EQ(r.code, 1);
+  std::ifstream in(dir_ / "check.txt");
+  const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(out.find("ds/images/000000000.png: cannot read: Is a directory"), std::string::npos) << out;
+  EXPECT_EQ(out.find("bad_alloc"), std::string::npos) << out;
+}
+
 }  // namespace

@@ -12,6 +12,7 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <system_error>
 
 namespace lfsim::sim::dataset {
 namespace fs = std::filesystem;
@@ -252,11 +253,17 @@ class Checker {
       complete.insert(i);
       json parsed;
       std::vector<std::uint8_t> image_bytes, label_bytes;
+      // Either file may be unreadable (a directory in its place, a permission): name the one.
+      const std::filesystem::path* reading = &image;
       try {
         image_bytes = detail::read_file(image);
+        reading = &l->second;
         label_bytes = detail::read_file(l->second);
+      } catch (const std::system_error& e) {
+        problem(*reading, "cannot read: " + e.code().message());
+        continue;
       } catch (const std::exception& e) {
-        problem(image, e.what());
+        problem(*reading, e.what());
         continue;
       }
       check_sample(i, image_bytes, image.string(), label_bytes, l->second.string(), &parsed);

@@ -7,10 +7,20 @@
 namespace lfsim::sim::dataset::detail {
 
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path) {
+  // A directory opens as a stream whose size is garbage (tellg -1): refuse anything that is
+  // not a regular file before reading.
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::is_directory(st))
+    throw std::system_error(EISDIR, std::generic_category(), "cannot read " + path.string());
+  if (!ec && !std::filesystem::is_regular_file(st))
+    throw std::system_error(EINVAL, std::generic_category(), "cannot read " + path.string() + " (not a regular file)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::system_error(errno, std::generic_category(), "cannot open " + path.string());
   in.seekg(0, std::ios::end);
-  std::vector<std::uint8_t> data(static_cast<std::size_t>(in.tellg()));
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw std::system_error(EIO, std::generic_category(), "cannot read " + path.string());
+  std::vector<std::uint8_t> data(static_cast<std::size_t>(size));
   in.seekg(0);
   in.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(data.size()));
   if (!in) throw std::system_error(errno, std::generic_category(), "cannot read " + path.string());
