@@ -8,7 +8,7 @@ packages=(
   libosmesa6-dev libglm-dev libeigen3-dev libopencv-dev libbox2d-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  libspng-dev libdeflate-dev zlib1g-dev
+  libspng-dev libdeflate-dev zlib1g-dev libjpeg-dev
   mate-backgrounds ukui-wallpapers
   clang-15 libfuzzer-15-dev
 )

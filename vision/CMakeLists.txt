@@ -6,5 +6,5 @@ add_library(lfsim::vision ALIAS lfsim_vision)
 target_include_directories(lfsim_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lfsim_vision
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE lfsim_options lfsim::io nlohmann_json::nlohmann_json)
+  PRIVATE lfsim_options lfsim::io nlohmann_json::nlohmann_json PkgConfig::SPNG JPEG::JPEG)
 target_compile_definitions(lfsim_vision PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")

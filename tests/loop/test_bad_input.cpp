@@ -50,6 +50,12 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
     std::ofstream(dir_ / "grid-zero.yaml") << "quick: true\nsamples: 0\n";
+    {  // broken images: half a PNG, a PPM whose raster ends early
+      std::ifstream png(LFSIM_TEST_DATA_DIR "/sample.png", std::ios::binary);
+      const std::string bytes((std::istreambuf_iterator<char>(png)), std::istreambuf_iterator<char>());
+      std::ofstream(dir_ / "half.png", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+      std::ofstream(dir_ / "short.ppm", std::ios::binary) << "P6\n640 480\n255\nabc";
+    }
     // Outputs: a regular file where a directory is expected, a full device (/dev/full's
     // numbers, made here and never on /dev) as an annotated copy and as a calibration
     // file, and correspondences to calibrate from.
@@ -135,6 +141,9 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"calibrate-sim --out c.json --set follower.camera.tilt_deg=45 --set follower.camera.forward_m=0.1", 2,
        "follower.camera (height_m, tilt_deg, forward_m, lateral_m, yaw_deg) with leader.identifier.centre_height_m: "
        "pinhole camera: the plane origin lies on the camera's focal plane", {"c.json"}},
+      // Broken images: one line of ours, no decoder library text (exit 1: detect's failed work).
+      {"detect half.png", 1, "lfsim detect: half.png: cannot decode image: PNG: ", {}},
+      {"detect short.ppm", 1, "lfsim detect: short.ppm: cannot decode image: PNM: the raster ends early", {}},
       {"stress --grid grid-zero.yaml --out st", 2, "grid-zero.yaml:2: samples: 0 is outside the allowed range [1, 10000]", {"st"}},
       {"stress --grid /dev/zero --out st", 2, "/dev/zero: grid file larger than 1048576 bytes", {"st"}},
       // Values the docs forbid, and messages that blamed the wrong place.

@@ -4,6 +4,7 @@
 #include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/tar.hpp"
+#include "lfsim/vision/image_file.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -149,12 +150,12 @@ class Checker {
                                  ", the name says " + named);
     cv::Mat decoded;
     try {
-      decoded = cv::imdecode(image, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception&) {
+      decoded = vision::decode_image(image, image_where);  // silent, unlike cv::imdecode
+    } catch (const std::invalid_argument& e) {
+      report_.problems.push_back(image_where + ": image does not decode (" +
+                                 std::string(e.what()).substr(image_where.size() + 2) + ")");
     }
-    if (decoded.empty())
-      report_.problems.push_back(image_where + ": image does not decode");
-    else if (decoded.type() != CV_8UC3)
+    if (!decoded.empty() && !vision::is_8bit_rgb(image))
       report_.problems.push_back(image_where + ": image is not 8-bit with 3 channels");
 
     json labels;
