@@ -12,6 +12,9 @@
 // never frees them (Mesa 22.3); they are not ours to free. Every executable that draws
 // links this file, so LeakSanitizer picks the suppression up without extra options.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+// Without this LeakSanitizer lists the suppressions it used on stderr at every exit, after
+// the one line a failed command prints.
+extern "C" const char* __lsan_default_options() { return "print_suppressions=0"; }
 #endif
 
 namespace lfsim::sim::render {
