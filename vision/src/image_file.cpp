@@ -225,7 +225,7 @@ class PnmReader {
             i_ += wide;
           }
           if (s > maxval) return fail(why, "PNM: a sample exceeds maxval");
-          v[c] = kind == 1 ? (s ? 0 : 255) : static_cast<std::uint8_t>((255 * s + maxval / 2) / maxval);
+          v[c] = static_cast<std::uint8_t>(kind == 1 ? (s ? 0 : 255) : (255 * s + maxval / 2) / maxval);
         }
         if (channels == 1) v[1] = v[2] = v[0];
         row[3 * x] = v[2];  // B
