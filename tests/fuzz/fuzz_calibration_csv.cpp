@@ -1,5 +1,5 @@
 // The correspondence CSV of `lfsim calibrate POINTS.csv`, and what the command does with
-// it: the fit, for both objectives, and the calibration file it would write, which
+// it: the fit, for every objective, and the calibration file it would write, which
 // `lfsim measure --calibration` must then read back.
 #include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/calibration_file.hpp"
@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   for (const lv::RefineObjective objective :
-       {lv::RefineObjective::kPlaneError, lv::RefineObjective::kReprojectionError}) {
+       {lv::RefineObjective::kPlaneError, lv::RefineObjective::kReprojectionError, lv::RefineObjective::kJoint}) {
     lv::CalibrationOptions options;
     options.objective = objective;
     lv::CalibrationResult result;

@@ -56,6 +56,10 @@ class BadInput : public testing::Test {
       std::ofstream(dir_ / "half.png", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
       std::ofstream(dir_ / "short.ppm", std::ios::binary) << "P6\n640 480\n255\nabc";
     }
+    // Found by fuzz_calibration_csv: a reprojection fit whose m1 is 2e13 (its plane origin
+    // crosses the focal plane), which calibrate wrote and measure refused.
+    std::ofstream(dir_ / "huge-m.csv") << "x,y,u,v\n1,0.2,250.5,300\n1.5,-0.2,380,280\n2,0,320,260\n0.8,0.1,290,330\n"
+                                          "1.2,0.3,230,295\n";
     // Outputs: a regular file where a directory is expected, a full device (/dev/full's
     // numbers, made here and never on /dev) as an annotated copy and as a calibration
     // file, and correspondences to calibrate from.
@@ -161,7 +165,7 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"sim --duration 1 --set 'world.obstacles[5].radius=1'", 2,
        "--set world.obstacles[5].radius: index 5 out of range: world.obstacles has 0 entries", {}},
       {"measure --calibration dup.json 1 2", 2, "dup.json: key \"m\" given twice", {}},
-      {"measure --calibration huge_m.json 1 2", 2, "huge_m.json: key 'm[0]': 1e+308 out of range (allowed |m| <= 1e9)", {}},
+      {"measure --calibration huge_m.json 1 2", 2, "huge_m.json: key 'm[0]': 1e+308 out of range (allowed |m| <= 1e100)", {}},
       {"calibrate huge.csv", 2, "huge.csv:27: column 'x': \"1e308\" out of range (allowed |value| <= 1e6", {}},
       {"calibrate binary.csv", 2, "binary.csv:2: column 'v': \"\\ufffd", {}},
       {"calibrate d.yaml", 2, "d.yaml: is a directory", {}},
@@ -211,6 +215,12 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
 // Outputs that are not regular files: a device and a FIFO are written in place and stay
 // what they were, a symbolic link stays a link and its target gets the bytes, and "-"
 // is standard output where offered. Each gets the bytes a regular file would.
+TEST_F(BadInput, EveryFileCalibrateWritesLoads) {
+  ASSERT_EQ(run(dir_, "calibrate huge-m.csv --objective image --out c.json").code, 0);
+  const lfsim::test::CliResult r = run(dir_, "measure --calibration c.json 300 300");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
 TEST_F(BadInput, SpecialOutputsGetTheBytesAndKeepTheirKind) {
   const std::string sim = "sim --duration 0.2 --out ";
   ASSERT_EQ(run(dir_, sim + "plain.csv").code, 0);

@@ -663,8 +663,30 @@ Eigen::Matrix<double, 8, 1> plane_error_gradient(const std::array<double, 8>& m,
 
 namespace {
 
+// A fit that a calibration file may not hold (docs/vision-calibration.md) is refused here,
+// so that `lfsim calibrate --out` never writes a file that `lfsim measure` refuses.
+void check_usable(const PlaneHomography& h) {
+  for (std::size_t k = 0; k < 8; ++k) {
+    if (!(std::abs(h.m[k]) <= kMaxHomographyEntry)) {
+      std::ostringstream os;
+      os << "the fitted homography has |m" << k + 1 << "| = " << std::abs(h.m[k]) << " > " << kMaxHomographyEntry
+         << ": the plane origin (0, 0) is (nearly) on the camera's focal plane or the points contradict each "
+            "other; put the origin of x, y where the camera sees it in front";
+      refuse(os.str());
+    }
+  }
+  const Eigen::Vector3d s = Eigen::JacobiSVD<Eigen::Matrix3d>(h.matrix()).singularValues();
+  if (!(s(2) > 0.0 && s(0) / s(2) <= kMaxHomographyCondition)) {
+    std::ostringstream os;
+    os << "the fitted homography is not invertible in double precision (condition number "
+       << (s(2) > 0.0 ? s(0) / s(2) : std::numeric_limits<double>::infinity()) << " > " << kMaxHomographyCondition << ")";
+    refuse(os.str());
+  }
+}
+
 // The plane error of the refined m and every point's residuals, whatever the objective.
 void finish(const std::vector<Correspondence>& points, CalibrationResult& res) {
+  check_usable(res.lm);
   Eigen::VectorXd r;
   if (evaluate(res.lm.m, res.lm.depth_sign, points, r, nullptr) >= 0) {
     refuse("inconsistent correspondences: after refinement some pixel has no position on the plane");

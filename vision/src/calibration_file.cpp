@@ -228,7 +228,7 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
   for (std::size_t i = 0; i < 8; ++i) {
     f.homography.m[i] = finite_number((*m)[i], name, "m[" + std::to_string(i) + "]");
     if (!(std::abs(f.homography.m[i]) <= kMaxHomographyEntry))
-      bad(name, "key 'm[" + std::to_string(i) + "]': " + shown((*m)[i]) + " out of range (allowed |m| <= 1e9)");
+      bad(name, "key 'm[" + std::to_string(i) + "]': " + shown((*m)[i]) + " out of range (allowed |m| <= 1e100)");
   }
   const auto ds = root.find("depth_sign");
   if (ds == root.end()) bad(name, "missing key 'depth_sign' (+1 or -1)");

@@ -18,8 +18,8 @@ inline constexpr int kCalibrationFormatVersion = 1;
 // (docs/vision-calibration.md, "Calibration file"): far beyond any robot's, short of
 // values whose products overflow a double.
 inline constexpr double kMaxPlaneHeightM = 10.0;     // m, identifier plane above the floor
-inline constexpr double kMaxHomographyEntry = 1e9;   // |m1..m8|; a 640x480 camera's are < 1e4
-inline constexpr double kMaxHomographyCondition = 1e14;  // of the 3x3 matrix: beyond it, not invertible in doubles
+// kMaxHomographyEntry and kMaxHomographyCondition: homography.hpp (calibrate() refuses
+// the fits beyond them, so that a file it writes always loads).
 inline constexpr double kMaxSigmaPx = 1000.0;        // px, pixel noise for the covariance
 inline constexpr double kMaxCorrespondenceCoordinate = 1e6;  // |x|, |y| in m and |u|, |v| in px
 

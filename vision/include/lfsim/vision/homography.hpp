@@ -22,6 +22,16 @@ struct Correspondence {
   double u = 0, v = 0;  // px
 };
 
+// Bounds on a usable homography, far beyond any robot's and short of values whose products
+// overflow a double: calibrate() refuses a fit beyond them and a calibration file that
+// holds one does not load.
+// |m1..m8|. A camera's entries are of order f / (the plane origin's depth), so they grow
+// without bound as the origin nears the focal plane, and a noisy fit may cross it: a
+// usable fit can hold |m| of 1e13 (the condition number stays small). The bound only keeps
+// the products of eq. (8) far from overflow.
+inline constexpr double kMaxHomographyEntry = 1e100;
+inline constexpr double kMaxHomographyCondition = 1e14;  // of the 3x3 matrix: beyond it, not invertible in doubles
+
 // The paper's 8-parameter plane homography, eqs. (1)-(3), i.e. a 3x3 homography whose
 // last entry is fixed to 1:
 //   u = (m1 x + m2 y + m3) / (m7 x + m8 y + 1),  v = (m4 x + m5 y + m6) / (m7 x + m8 y + 1).
