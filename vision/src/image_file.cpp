@@ -96,7 +96,16 @@ std::optional<cv::Size> pnm_size(const std::vector<std::uint8_t>& b) {
 
 // PNG through libspng: every colour type and bit depth to 8-bit RGB (16-bit keeps the high
 // byte, grey is replicated, palettes expanded, alpha dropped), then RGB to BGR.
-cv::Mat decode_png(const std::vector<std::uint8_t>& b, std::string& why) {
+// The size the decoder itself will allocate, checked again here: a file may announce one
+// size in the header that announced_size() reads and hold another where the decoder looks.
+bool too_large(std::uint64_t w, std::uint64_t h, std::uint64_t max_pixels, std::string& why) {
+  if (w * h <= max_pixels) return false;
+  why = "the image is " + std::to_string(w) + "x" + std::to_string(h) + " pixels (allowed at most " +
+        std::to_string(max_pixels) + ")";
+  return true;
+}
+
+cv::Mat decode_png(const std::vector<std::uint8_t>& b, std::uint64_t max_pixels, std::string& why) {
   const std::unique_ptr<spng_ctx, void (*)(spng_ctx*)> ctx(spng_ctx_new(0), spng_ctx_free);
   if (!ctx) {
     why = "out of memory";
@@ -106,6 +115,7 @@ cv::Mat decode_png(const std::vector<std::uint8_t>& b, std::string& why) {
   std::size_t size = 0;
   int r = spng_set_png_buffer(ctx.get(), b.data(), b.size());
   if (!r) r = spng_get_ihdr(ctx.get(), &ihdr);
+  if (!r && too_large(ihdr.width, ihdr.height, max_pixels, why)) return {};
   if (!r) r = spng_decoded_image_size(ctx.get(), SPNG_FMT_RGB8, &size);
   cv::Mat rgb;
   if (!r) {
@@ -139,7 +149,7 @@ void jpeg_quiet(j_common_ptr) {}
 
 // Decodes into `out` (created here) as BGR; "" on success, else libjpeg's message. No C++
 // object with a destructor lives in this frame across the setjmp.
-std::string decode_jpeg_into(const std::vector<std::uint8_t>& b, cv::Mat& out) {
+std::string decode_jpeg_into(const std::vector<std::uint8_t>& b, std::uint64_t max_pixels, cv::Mat& out) {
   jpeg_decompress_struct cinfo;
   JpegErrors err;
   cinfo.err = jpeg_std_error(&err.mgr);
@@ -157,6 +167,10 @@ std::string decode_jpeg_into(const std::vector<std::uint8_t>& b, cv::Mat& out) {
     jpeg_destroy_decompress(&cinfo);
     return "CMYK JPEG images are not supported";
   }
+  if (std::uint64_t{cinfo.image_width} * cinfo.image_height > max_pixels) {
+    jpeg_destroy_decompress(&cinfo);
+    return "the frame is larger than " + std::to_string(max_pixels) + " pixels";
+  }
   cinfo.out_color_space = JCS_EXT_BGR;
   jpeg_start_decompress(&cinfo);
   out.create(static_cast<int>(cinfo.output_height), static_cast<int>(cinfo.output_width), CV_8UC3);
@@ -169,9 +183,9 @@ std::string decode_jpeg_into(const std::vector<std::uint8_t>& b, cv::Mat& out) {
   return "";
 }
 
-cv::Mat decode_jpeg(const std::vector<std::uint8_t>& b, std::string& why) {
+cv::Mat decode_jpeg(const std::vector<std::uint8_t>& b, std::uint64_t max_pixels, std::string& why) {
   cv::Mat out;
-  why = decode_jpeg_into(b, out);
+  why = decode_jpeg_into(b, max_pixels, out);
   if (!why.empty()) {
     why = "JPEG: " + why;
     return {};
@@ -184,7 +198,7 @@ cv::Mat decode_jpeg(const std::vector<std::uint8_t>& b, std::string& why) {
 // 8 bits as round(255 v / maxval); grey is replicated to BGR.
 class PnmReader {
  public:
-  explicit PnmReader(const std::vector<std::uint8_t>& b) : b_(b) {}
+  PnmReader(const std::vector<std::uint8_t>& b, std::uint64_t max_pixels) : b_(b), max_pixels_(max_pixels) {}
 
   cv::Mat decode(std::string& why) {
     const int kind = b_[1] - '0';
@@ -193,6 +207,7 @@ class PnmReader {
       return fail(why, "PNM: header is not 'P" + std::to_string(kind) + " width height" +
                            (kind == 1 || kind == 4 ? "'" : " maxval'"));
     if (w == 0 || h == 0 || maxval == 0 || maxval > 65535) return fail(why, "PNM: bad width, height or maxval");
+    if (too_large(w, h, max_pixels_, why)) return {};
     const bool ascii = kind <= 3;
     if (!ascii) {
       if (i_ >= b_.size() || !std::isspace(b_[i_])) return fail(why, "PNM: no whitespace after the header");
@@ -267,6 +282,7 @@ class PnmReader {
   }
 
   const std::vector<std::uint8_t>& b_;
+  std::uint64_t max_pixels_;
   std::size_t i_ = 2;
 };
 
@@ -303,11 +319,11 @@ cv::Mat decode_image(const std::vector<std::uint8_t>& bytes, const std::string& 
   std::string why;
   cv::Mat img;
   if (is_png(bytes))
-    img = decode_png(bytes, why);
+    img = decode_png(bytes, limits.max_pixels, why);
   else if (bytes.size() >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff)
-    img = decode_jpeg(bytes, why);
+    img = decode_jpeg(bytes, limits.max_pixels, why);
   else if (bytes.size() >= 3 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '6' && std::isspace(bytes[2]))
-    img = PnmReader(bytes).decode(why);
+    img = PnmReader(bytes, limits.max_pixels).decode(why);
   else {
     // Other formats (BMP, TIFF, WebP, ...) as OpenCV reads them, which may print its own
     // report for a broken one.
