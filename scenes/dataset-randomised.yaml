@@ -57,6 +57,7 @@ dataset:
     block_aspect: [0.5, 2.0]
     materials: [matte, glossy]
     specular: [0.1, 0.6]
+    border_m: [0.004, 0.02]
   leader_colour:
     classes: [dark, grey, red, green, other]
   # Photographs on the walls and the floor, and the backgrounds of --source composite:

@@ -202,6 +202,8 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"dataset --count 1 --out ds --set 'dataset.identifier.block_aspect=[0.1, 2]'", 2,
        "--set: dataset.identifier.block_aspect: min 0.1 < 0.25 (allowed [0, 0] = the scene's own, or [min, max] in [0.25, 4])",
        {"ds"}},
+      {"dataset --count 1 --out ds --set 'dataset.identifier.border_m=[0.01, 2]'", 2,
+       "--set: dataset.identifier.border_m: element 1 = 2 out of range (allowed in [0, 1])", {"ds"}},
       {"dataset --count 1 --out ds --set 'dataset.identifier.specular=[0.1, 0.2]'", 2,
        "--set: dataset.identifier.specular: used only with identifier.materials", {"ds"}},
       {"dataset --count 1 --out ds --set 'dataset.leader_colour.classes=[blue]'", 2,

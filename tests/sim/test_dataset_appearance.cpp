@@ -59,11 +59,13 @@ TEST(DatasetLook, EveryDeclaredValueIsDrawnAndRecorded) {
     ++materials[drawn["material"]];
     ++classes[drawn_body["colour_class"]];
     // What was drawn is what was rendered.
-    for (const char* key : {"frame_colour", "inks", "block_aspect", "material", "specular"}) {
+    for (const char* key : {"frame_colour", "inks", "block_aspect", "material", "specular", "border_m"}) {
       EXPECT_EQ(drawn[key], look[key]) << key;
     }
     EXPECT_EQ(drawn_body["colour"], l["appearance"]["leader_colour"]);
     EXPECT_TRUE(within(drawn["block_aspect"].get<double>(), r.block_aspect));
+    EXPECT_TRUE(within(drawn["border_m"].get<double>(), r.border_m));
+    EXPECT_NE(drawn["border_m"], scene.leader.identifier.border_m);
     if (drawn["material"] == "glossy") {
       EXPECT_TRUE(within(drawn["specular"].get<double>(), r.specular));
     } else {
@@ -102,6 +104,7 @@ TEST(DatasetLook, OwnGeneratorSoEveryOtherDrawKeepsItsValue) {
     // Without a look section the sample is the scene's own look.
     EXPECT_EQ(rb["identifier"]["frame_colour"], without.leader.identifier.frame_colour);
     EXPECT_EQ(rb["identifier"]["block_aspect"], without.leader.identifier.block_aspect);
+    EXPECT_EQ(rb["identifier"]["border_m"], without.leader.identifier.border_m);
     EXPECT_TRUE(rb["leader_colour"]["colour_class"].is_null());
     EXPECT_EQ(rb["leader_colour"]["colour"], without.leader.colour);
     // The occluder's size follows the plate's (its presence does not).

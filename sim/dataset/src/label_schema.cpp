@@ -117,7 +117,11 @@ class Validator {
     number(o, path, "block_aspect", 0.25, 4.0);
     name(o, path, "material", {"matte", "glossy"});
     number(o, path, "specular", 0.0, 1.0);
-    if (!sizes) return;
+    if (!sizes) {
+      // The randomisation's draw: labels written before the frame's width was drawn lack it.
+      if (o.contains("border_m")) number(o, path, "border_m", 0.0, 1.0);
+      return;
+    }
     number(o, path, "block_size_m", 0.0);
     number(o, path, "border_m", 0.0);
     number(o, path, "shininess", 1.0);

@@ -293,7 +293,8 @@ class SceneSampleSource final : public SampleSource {
           {"inks", look.inks},
           {"block_aspect", look.block_aspect},
           {"material", look.material},
-          {"specular", look.specular}}},
+          {"specular", look.specular},
+          {"border_m", look.border_m}}},
         {"leader_colour",
          {{"colour_class", body_class.empty() ? nlohmann::json(nullptr) : nlohmann::json(body_class)},
           {"colour", arr(body)}}}};
@@ -425,6 +426,8 @@ class SceneSampleSource final : public SampleSource {
       id.material = ir.materials[d.pick(ir.materials.size())];
       if (id.material == "glossy") id.specular = d.uniform(ir.specular);
     }
+    // Drawn last: datasets that do not draw it keep every other draw.
+    if (ir.border_m[1] > 0.0) id.border_m = d.uniform(ir.border_m);
     return id;
   }
 

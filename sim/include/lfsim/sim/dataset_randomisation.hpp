@@ -64,6 +64,8 @@ struct IdentifierRandomisation {
   std::vector<std::string> materials;            // of matte, glossy; empty = identifier.material
   std::array<double, 2> specular{0.1, 0.6};      // glossy draws: lobe strength; typical [0.1, 0.6];
                                                  // used only with materials
+  std::array<double, 2> border_m{0.0, 0.0};      // m, the frame's width; typical [0.005, 0.03];
+                                                 // [0, 0] = identifier.border_m
 };
 
 // The leader body's albedo drawn per sample from colour classes (linear, per channel):
@@ -213,7 +215,9 @@ inline const auto& identifier() {
       core::names("materials", &C::materials, {"matte", "glossy"}, 0,
                   "drawn uniformly; empty = leader.identifier.material (then specular is not allowed)"),
       core::interval("specular", &C::specular, "", Range::closed(0.0, 1.0),
-                     "glossy draws: the lobe's strength (shininess stays the scene's)"));
+                     "glossy draws: the lobe's strength (shininess stays the scene's)"),
+      core::added(core::interval("border_m", &C::border_m, "m", Range::closed(0.0, 1.0),
+                                 "the frame's width, drawn uniformly; [0, 0] = leader.identifier.border_m")));
   return t;
 }
 inline const auto& leader_colour() {
