@@ -33,7 +33,7 @@ constexpr std::size_t kMaxMissingListed = 20;  // then one summary line
 
 class Checker {
  public:
-  explicit Checker(const fs::path& dir) : dir_(dir) {}
+  Checker(const fs::path& dir, const SampleVisitor& visit) : dir_(dir), visit_(visit) {}
 
   CheckReport run() {
     if (!fs::is_directory(dir_)) throw std::invalid_argument(dir_.string() + ": not a directory");
@@ -141,6 +141,7 @@ class Checker {
   void check_sample(std::uint64_t key, const std::vector<std::uint8_t>& image, const std::string& image_where,
                     const std::vector<std::uint8_t>& label_bytes, const std::string& label_where,
                     json* labels_out = nullptr) {
+    const std::size_t problems_before = report_.problems.size();
     // The bytes must be what the name says (a decoder would read JPEG bytes in a .png).
     const std::string named = image_where.substr(image_where.rfind('.') + 1);
     const char* actual = image_container(image);
@@ -191,6 +192,8 @@ class Checker {
       report_.problems.push_back(image_where + ": image is " + std::to_string(decoded.cols) + "x" +
                                  std::to_string(decoded.rows) + ", labels say " + std::to_string(w) + "x" +
                                  std::to_string(h));
+    if (visit_ && !decoded.empty() && report_.problems.size() == problems_before)
+      visit_(key, decoded, labels, label_where);
     if (labels_out) *labels_out = std::move(labels);
   }
 
@@ -472,6 +475,7 @@ class Checker {
   }
 
   fs::path dir_;
+  const SampleVisitor& visit_;
   CheckReport report_;
   std::optional<json> manifest_;
   int version_ = kDatasetVersion;  // of the labels: the manifest's lfsim_dataset
@@ -483,6 +487,10 @@ class Checker {
 
 }  // namespace
 
-CheckReport check_dataset(const std::filesystem::path& dir) { return Checker(dir).run(); }
+CheckReport check_dataset(const std::filesystem::path& dir) { return Checker(dir, SampleVisitor{}).run(); }
+
+CheckReport check_dataset(const std::filesystem::path& dir, const SampleVisitor& visit) {
+  return Checker(dir, visit).run();
+}
 
 }  // namespace lfsim::sim::dataset

@@ -3,8 +3,12 @@
 
 #include "lfsim/sim/dataset/writer.hpp"
 
+#include <nlohmann/json.hpp>
+#include <opencv2/core/mat.hpp>
+
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,5 +27,17 @@ struct CheckReport {
 // or, without one, from what the directory holds. Throws std::invalid_argument if `dir`
 // is not a directory or holds nothing recognisable as a dataset.
 CheckReport check_dataset(const std::filesystem::path& dir);
+
+// Called for each sample whose image and labels pass every check of that sample: its index,
+// the decoded image (8-bit BGR), the labels (schema-valid) and where the labels are
+// ("DIR/labels/K.json" or "DIR/NAME-j.tar:K.json"). Folder and coco samples come in index
+// order, webdataset samples in shard and member order.
+using SampleVisitor = std::function<void(std::uint64_t index, const cv::Mat& bgr8, const nlohmann::json& labels,
+                                         const std::string& labels_where)>;
+
+// check_dataset() that also hands every sound sample to `visit`: the checker is the
+// dataset reader, so a consumer reads the formats and the label schema the way
+// dataset-check does.
+CheckReport check_dataset(const std::filesystem::path& dir, const SampleVisitor& visit);
 
 }  // namespace lfsim::sim::dataset
