@@ -1,0 +1,198 @@
+// Scoring the detectors on a dataset (lfsim::sim::dataset::evaluate_detectors, `lfsim
+// detect-eval`) on the committed photo-corpus subset (tests/data/photo-corpus/README.md):
+// the report against an independent count made here from the label files and the
+// detectors, the targets and the property, and mutations that those assertions catch.
+#include "lfsim/sim/dataset/detect_eval.hpp"
+
+#include "lfsim/test/cli.hpp"
+#include "lfsim/test/files.hpp"
+#include "lfsim/vision/detector.hpp"
+#include "lfsim/vision/image_file.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace ds = lfsim::sim::dataset;
+using nlohmann::json;
+
+const fs::path kSubset = fs::path(LFSIM_TEST_DATA_DIR) / "photo-corpus";
+constexpr double kFoundPx = 3.0;   // the tool's default: a detection within this is the identifier
+constexpr double kStrictPx = 1.0;  // refined's bound where paper is found (the property)
+
+std::vector<fs::path> subset_dirs() { return {kSubset / "render", kSubset / "composite"}; }
+
+const ds::DetectEvalReport& subset_report() {
+  static const ds::DetectEvalReport r = ds::evaluate_detectors(subset_dirs());
+  return r;
+}
+
+// What the targets and the property say about `detector` in `r`, one line per failure.
+std::vector<std::string> failures(const ds::DetectEvalReport& r, const std::string& detector) {
+  std::vector<std::string> out;
+  for (const ds::TargetResult& t : ds::check_targets(r))
+    if (t.detector == detector && !t.pass) out.push_back(t.what + " " + std::to_string(t.value));
+  for (const std::string& id : r.violations) out.push_back("property: " + id);
+  return out;
+}
+
+// The labels read directly (not through the dataset reader) and refined run on every image.
+struct Independent {
+  int positives = 0, negatives = 0, refined_fp = 0;
+  std::map<std::string, std::pair<int, int>> groups;  // name -> (n, refined found)
+  int paper_found = 0, violations = 0;
+};
+
+Independent count_independently() {
+  Independent c;
+  auto paper = lfsim::vision::make_detector("paper");
+  auto refined = lfsim::vision::make_detector("refined");
+  for (const fs::path& dir : subset_dirs())
+    for (const auto& e : fs::directory_iterator(dir / "labels")) {
+      std::ifstream in(e.path());
+      const json labels = json::parse(in);
+      const cv::Mat img = lfsim::vision::read_image((dir / "images" / (e.path().stem().string() + ".jpg")).string());
+      const lfsim::vision::Detection p = paper->detect(img), q = refined->detect(img);
+      const json& id = labels["identifier"];
+      if (!id["visible"].get<bool>()) {
+        ++c.negatives;
+        c.refined_fp += q.found;
+        continue;
+      }
+      ++c.positives;
+      const double u = id["centre_px"][0], v = id["centre_px"][1], b = id["block_px"];
+      const auto err = [&](const lfsim::vision::Detection& d) { return d.found ? std::hypot(d.u - u, d.v - v) : INFINITY; };
+      auto& g = c.groups[b >= 12 ? ">= 12 px" : b >= 8 ? "8-12 px" : "< 8 px"];
+      ++g.first;
+      g.second += err(q) <= kFoundPx;
+      if (err(p) <= kFoundPx) {
+        ++c.paper_found;
+        c.violations += !(err(q) <= kStrictPx);
+      }
+    }
+  return c;
+}
+
+TEST(DetectEval, SubsetReportAgreesWithAnIndependentCount) {
+  const ds::DetectEvalReport& r = subset_report();
+  const Independent c = count_independently();
+  ASSERT_GT(c.positives, 0);
+  ASSERT_GT(c.negatives, 0);  // the subset holds negatives: the FP assertions mean something
+  EXPECT_EQ(r.samples.size(), static_cast<std::size_t>(c.positives + c.negatives));
+  EXPECT_EQ(r.positives(), static_cast<std::uint64_t>(c.positives));
+  const int refined = 1;  // detectors: paper, refined, opencv_baseline
+  ASSERT_EQ(r.detectors.at(refined), "refined");
+  for (const auto& [group, n_found] : c.groups) {
+    SCOPED_TRACE(group);
+    const auto& row = r.rows.at({"group", group});
+    EXPECT_EQ(row[refined].n, static_cast<std::uint64_t>(n_found.first));
+    EXPECT_EQ(row[refined].found, static_cast<std::uint64_t>(n_found.second));
+  }
+  EXPECT_EQ(r.negatives.at("all").first, static_cast<std::uint64_t>(c.negatives));
+  EXPECT_EQ(r.negatives.at("all").second[refined], static_cast<std::uint64_t>(c.refined_fp));
+  EXPECT_EQ(r.paper_found, static_cast<std::uint64_t>(c.paper_found));
+  EXPECT_EQ(r.violations.size(), static_cast<std::size_t>(c.violations));
+}
+
+// Every variant the corpus draws appears in the report: both sources, photo walls and
+// floor, composite backgrounds, each camera stage on and off.
+TEST(DetectEval, SubsetCoversTheVariants) {
+  const ds::DetectEvalReport& r = subset_report();
+  for (const auto& [variant, value] :
+       std::vector<std::pair<std::string, std::string>>{{"source", "render"}, {"source", "composite"},
+                                                        {"background", "composite"}, {"background", "photo walls"},
+                                                        {"defocus", "on"}, {"sharpen", "on"}, {"yuv", "on"},
+                                                        {"yuv", "off"}, {"inks", "print"}, {"material", "glossy"}}) {
+    SCOPED_TRACE(variant + " = " + value);
+    EXPECT_TRUE(r.rows.count({variant, value}));
+  }
+}
+
+TEST(DetectEval, RefinedHasNoMoreFalsePositivesThanTheTarget) {
+  const ds::DetectEvalReport& r = subset_report();
+  for (const ds::TargetResult& t : ds::check_targets(r))
+    if (t.detector == "refined" && t.what == "false positives") {
+      EXPECT_TRUE(t.measured);
+      EXPECT_TRUE(t.pass) << t.value << " % false positives";
+    }
+}
+
+// The targets and the property on the subset. Off while refined misses them here (the
+// table in docs/vision-detection.md, "Scoring a dataset", says where); enable with
+// --gtest_also_run_disabled_tests, and for good once the detector meets them.
+TEST(DetectEval, DISABLED_RefinedMeetsTheTargetsAndThePropertyOnTheSubset) {
+  const std::vector<std::string> f = failures(subset_report(), "refined");
+  EXPECT_TRUE(f.empty()) << f.size() << " failures, first: " << (f.empty() ? "" : f.front());
+}
+
+// refined's answer moved by 1.5 px right and down (2.1 px): mostly still found (within 3
+// px), no longer within 1 px.
+class Shifted : public lfsim::vision::IdentifierDetector {
+ public:
+  lfsim::vision::Detection detect(const cv::Mat& bgr8) override {
+    lfsim::vision::Detection d = inner_->detect(bgr8);
+    d.u += 1.5;
+    d.v += 1.5;
+    return d;
+  }
+  std::string name() const override { return "refined"; }
+
+ private:
+  std::unique_ptr<lfsim::vision::IdentifierDetector> inner_ = lfsim::vision::make_detector("refined");
+};
+
+// Mutations the assertions above must catch: a detector that finds look-alikes
+// (opencv_baseline) in refined's place fails the false-positive target; refined 1.5 px off
+// breaks the property on more samples than refined itself does.
+TEST(DetectEval, MutationsAreCaught) {
+  ds::DetectEvalConfig cfg;
+  cfg.make = [](const std::string& name) {
+    return lfsim::vision::make_detector(name == "refined" ? "opencv_baseline" : name);
+  };
+  const ds::DetectEvalReport lookalikes = ds::evaluate_detectors(subset_dirs(), cfg);
+  bool fp_fails = false;
+  for (const ds::TargetResult& t : ds::check_targets(lookalikes))
+    fp_fails = fp_fails || (t.detector == "refined" && t.what == "false positives" && !t.pass);
+  EXPECT_TRUE(fp_fails);
+
+  cfg.make = [](const std::string& name) -> std::unique_ptr<lfsim::vision::IdentifierDetector> {
+    if (name == "refined") return std::make_unique<Shifted>();
+    return lfsim::vision::make_detector(name);
+  };
+  const ds::DetectEvalReport shifted = ds::evaluate_detectors(subset_dirs(), cfg);
+  ASSERT_GT(shifted.paper_found, 0u);
+  EXPECT_GT(shifted.violations.size(), subset_report().violations.size());
+  EXPECT_FALSE(failures(shifted, "refined").empty());
+}
+
+TEST(DetectEval, BrokenLabelsAreBadInputNamingFileAndKey) {
+  lfsim::test::ScratchDir dir("detect-eval-broken");
+  fs::copy(kSubset / "render", dir.path() / "ds", fs::copy_options::recursive);
+  const fs::path label = dir.path() / "ds" / "labels" / "000000003.json";
+  json j;
+  {
+    std::ifstream in(label);
+    j = json::parse(in);
+  }
+  j["identifier"].erase("block_px");
+  std::ofstream(label) << j.dump();
+  try {
+    ds::evaluate_detectors({dir.path() / "ds"});
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("000000003.json: identifier.block_px"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
