@@ -98,6 +98,9 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "junk.jpg") << "xx";
     std::ofstream(dir_ / "photo-floor.yaml") << "world:\n  floor: {pattern: photo, texture: gone.jpg}\n";
     fs::create_directories(dir_ / "no-photos");
+    // A dataset one of whose label files lacks a required key (detect-eval).
+    fs::copy(LFSIM_TEST_DATA_DIR "/photo-corpus/render", dir_ / "ds-broken", fs::copy_options::recursive);
+    std::ofstream(dir_ / "ds-broken/labels/000000003.json") << R"({"index": 3, "seed": 3})";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -252,6 +255,14 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        "--set: dataset.camera_stages.yuv.formats: element 1: unknown value '411' (allowed: 444, 422, 420)", {"ds"}},
       {"dataset --count 1 --set 'dataset.camera_stages.defocus.models=[]' --out ds", 2,
        "--set: dataset.camera_stages.defocus.models: expected at least 1 name", {"ds"}},
+      // detect-eval: no dataset, broken labels, unknown detectors and tolerances; no output left.
+      {"detect-eval gone --json e.json", 2, "lfsim detect-eval: gone: not a directory", {"e.json"}},
+      {"detect-eval no-photos", 2, "lfsim detect-eval: no-photos: no dataset found", {}},
+      {"detect-eval ds-broken --json e.json --csv e.csv", 2,
+       "lfsim detect-eval: ds-broken/labels/000000003.json: camera: missing", {"e.json", "e.csv"}},
+      {"detect-eval ds-broken --detectors paper,yolo", 2, "--detectors: yolo not in {paper,refined,opencv_baseline}", {}},
+      {"detect-eval ds-broken --found-px 0", 2, "--found-px: '0' is not a number in (0, 1000] px", {}},
+      {"detect-eval ds-broken --csv gone/e.csv", 2, "lfsim detect-eval: --csv gone/e.csv: no such directory", {}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {
