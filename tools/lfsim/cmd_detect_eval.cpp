@@ -62,7 +62,7 @@ const Register reg(11, [](CLI::App& root) {
             char* end = nullptr;
             const double x = std::strtod(in.c_str(), &end);
             if (end == in.c_str() || *end || !(x > 0 && x <= 1000))
-              return "'" + in.substr(0, 40) + "' is not a number in (0, 1000] px";
+              return std::string("'") + in.substr(0, 40) + "' is not a number in (0, 1000] px";
             return "";
           },
           "PX"));

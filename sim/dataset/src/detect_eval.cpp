@@ -226,7 +226,7 @@ std::string format_report(const DetectEvalReport& r, const DetectTargets& t) {
   o += head + " |\n" + rule + "|\n";
   const auto print_row = [&](const std::string& variant, const std::string& value, const std::vector<DetectScore>& sc) {
     o += "| " + variant + " | " + value + " | " + std::to_string(sc.front().n);
-    for (const DetectScore& s : sc) o += " | " + pct(s.found_pct()) + " | " + px(s.median_px());
+    for (const DetectScore& s : sc) o.append(" | ").append(pct(s.found_pct())).append(" | ").append(px(s.median_px()));
     o += " |\n";
   };
   if (const auto it = r.rows.find({"all", "all"}); it != r.rows.end()) print_row("all", "all", it->second);
@@ -247,7 +247,7 @@ std::string format_report(const DetectEvalReport& r, const DetectTargets& t) {
   const auto print_neg = [&](const std::string& kind, const std::pair<std::uint64_t, std::vector<std::uint64_t>>& n) {
     o += "| " + kind + " | " + std::to_string(n.first);
     for (std::size_t k = 0; k < nd; ++k)
-      o += " | " + std::to_string(n.second[k]) + " (" +
+      o += std::string(" | ") + std::to_string(n.second[k]) + " (" +
            pct(100.0 * static_cast<double>(n.second[k]) / static_cast<double>(n.first)) + ")";
     o += " |\n";
   };
@@ -255,7 +255,7 @@ std::string format_report(const DetectEvalReport& r, const DetectTargets& t) {
   for (const auto& [kind, n] : r.negatives)
     if (kind != "all") print_neg(kind, n);
 
-  o += "\nproperty: wherever paper is within " + fmt("%g", r.found_px) + " px, refined is within " +
+  o += std::string("\nproperty: wherever paper is within ") + fmt("%g", r.found_px) + " px, refined is within " +
        fmt("%g", r.strict_px) + " px: ";
   if (!r.property_run) {
     o += "not checked (needs paper and refined)\n";
@@ -324,7 +324,7 @@ std::string report_csv(const DetectEvalReport& r) {
       o += "," + value;
     }
     for (const DetectAnswer& a : s.answers) {
-      o += a.found ? ",1," + fmt("%.3f", a.u) + "," + fmt("%.3f", a.v) + "," : std::string(",0,,,");
+      o += a.found ? std::string(",1,") + fmt("%.3f", a.u) + "," + fmt("%.3f", a.v) + "," : std::string(",0,,,");
       if (a.found && s.positive) o += fmt("%.3f", a.error_px);
     }
     o += "\n";
