@@ -4,7 +4,11 @@
 //   build/tools/lfsim_bench --benchmark_filter=BM_Detect
 // Each iteration detects in one frame; the frames are cycled. Counter `found` is the
 // fraction of iterations with a detection (all BM_Detect frames contain the identifier;
-// BM_DetectNoIdentifier runs the same clutter without it).
+// BM_DetectNoIdentifier runs the same clutter without it). BM_Detect/<mode>/photo_negative
+// cycles through 32 identifier-free photo composites (lfsim/test/photo_corpus.hpp, seed 1,
+// the first 32 indices without the identifier): the common case on a real camera, a
+// cluttered photograph with red and green in it and no identifier.
+#include "lfsim/test/photo_corpus.hpp"
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
@@ -47,11 +51,27 @@ const std::vector<cv::Mat>& frames(int width) {
   return width == 640 ? vga : width == 320 ? qvga : empty;
 }
 
+// Identifier-free photo composites, made once (loading the photographs takes a second).
+const std::vector<cv::Mat>& photo_negatives() {
+  static const std::vector<cv::Mat> set = [] {
+    constexpr std::size_t kFrames = 32;
+    constexpr std::uint64_t kSeed = 1;
+    const lfsim::test::PhotoCorpus corpus(lfsim::test::default_photo_dirs());
+    std::vector<cv::Mat> out;
+    for (std::uint64_t i = 0; out.size() < kFrames; ++i) {
+      lfsim::test::PhotoSample s = corpus.make(kSeed, i);
+      if (!s.has_identifier) out.push_back(std::move(s.bgr8));
+    }
+    return out;
+  }();
+  return set;
+}
+
 using DetectFn = std::function<lfsim::vision::Detection(const cv::Mat&)>;
 
 void run(benchmark::State& state, const DetectFn& fn, int width, int height) {
-  const auto& set = frames(width);
-  (void)height;  // part of the name; the set is chosen by width
+  const auto& set = width < 0 ? photo_negatives() : frames(width);
+  (void)height;  // part of the name; the set is chosen by width (-1: photo negatives)
   std::size_t n = 0;
   long found = 0, iters = 0;
   for (auto _ : state) {
@@ -85,6 +105,12 @@ const int registered = [] {
   for (const auto& [name, fn] : modes) {
     const std::string bm = "BM_DetectNoIdentifier/" + name + "/640x480";
     benchmark::RegisterBenchmark(bm.c_str(), [fn = fn](benchmark::State& st) { run(st, fn, 0, 480); })
+        ->Unit(benchmark::kMicrosecond);
+  }
+  // Photographs without the identifier (counter `found`: the false-positive rate).
+  for (const auto& [name, fn] : modes) {
+    const std::string bm = "BM_Detect/" + name + "/photo_negative";
+    benchmark::RegisterBenchmark(bm.c_str(), [fn = fn](benchmark::State& st) { run(st, fn, -1, 480); })
         ->Unit(benchmark::kMicrosecond);
   }
   return 0;

@@ -249,23 +249,43 @@ constexpr double kMaxBoundaryAsymmetrySamples = 3.0;
 // Smallest ratio of the mean |D| of two opposite (same-colour) sectors.
 constexpr double kMinOppositeContrastRatio = 0.35;
 
+// The ring's sample directions alpha_n = 2 pi n / kRingSamples: cos, sin and sin 2 alpha,
+// evaluated once (every ring test on every candidate uses the same ones).
+constexpr int kRingSamples = 40;
+struct RingDirections {
+  std::array<double, kRingSamples> cos{}, sin{}, sin2{};
+};
+const RingDirections& ring_directions() {
+  static const RingDirections dirs = [] {
+    RingDirections r;
+    for (std::size_t n = 0; n < kRingSamples; ++n) {
+      const double a = 2.0 * std::numbers::pi * static_cast<double>(n) / kRingSamples;
+      r.cos[n] = std::cos(a);
+      r.sin[n] = std::sin(a);
+      r.sin2[n] = std::sin(2 * a);
+    }
+    return r;
+  }();
+  return dirs;
+}
+
 template <class MinLevel>
 RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const ChromaPatch& patch,
                      double u, double v, double rho, double min_contrast, double min_luma_ratio,
                      bool stored_sign, MinLevel&& min_level) {
-  constexpr int kN = 40;
+  constexpr int kN = kRingSamples;
   RingResult res;
   std::array<float, kN> d{};
   std::array<double, kN> px_u{}, px_v{};
+  const RingDirections& dir = ring_directions();
   double cy = 0;  // Im of the sum of D e^{2i alpha}, the red diagonal's doubled angle
-  for (int n = 0; n < kN; ++n) {
-    const double a = 2.0 * std::numbers::pi * n / kN;
-    const double x = u + rho * std::cos(a), y = v + rho * std::sin(a);
+  for (std::size_t n = 0; n < kN; ++n) {
+    const double x = u + rho * dir.cos[n], y = v + rho * dir.sin[n];
     if (!patch.inside(x, y)) return res;
-    d[static_cast<std::size_t>(n)] = patch.at(x, y);
-    px_u[static_cast<std::size_t>(n)] = x;
-    px_v[static_cast<std::size_t>(n)] = y;
-    cy += d[static_cast<std::size_t>(n)] * std::sin(2 * a);
+    d[n] = patch.at(x, y);
+    px_u[n] = x;
+    px_v[n] = y;
+    cy += d[n] * dir.sin2[n];
   }
   // Red diagonal top-right (alpha = -45 deg) doubles to -90 deg: cy must be negative
   // (|doubled angle + 90| < 90 deg; the real part does not enter).
@@ -441,6 +461,7 @@ struct Probe {
   int dx1, dy1, dx2, dy2, dx3, dy3;  // green, red, green probes relative to the red anchor
   double mx, my;                     // mark point relative to the anchor
   int reach_x_lo, reach_x_hi, reach_y_lo, reach_y_hi;
+  std::ptrdiff_t off1 = 0, off2 = 0, off3 = 0;  // the three points as byte offsets in the image (per scan)
 };
 
 // Every offset in `offsets_px` (ascending) with every angle in `angles_deg`.
@@ -495,6 +516,21 @@ class CandidateSearch {
 
   // One pass on a grid of `step` px with the probes up to `max_k`.
   void scan(int step, int max_k) {
+    // The probes in use (probes_ ascend in k), their points as byte offsets from the
+    // anchor's, and the band of anchors whose every probe stays inside the image.
+    std::size_t used = 0;
+    int x_lo = 0, x_hi = 0, y_lo = 0, y_hi = 0;
+    const std::ptrdiff_t row_step = static_cast<std::ptrdiff_t>(bgr8_.step[0]);
+    for (; used < probes_.size() && probes_[used].k <= max_k; ++used) {
+      Probe& p = probes_[used];
+      p.off1 = p.dy1 * row_step + 3 * p.dx1;
+      p.off2 = p.dy2 * row_step + 3 * p.dx2;
+      p.off3 = p.dy3 * row_step + 3 * p.dx3;
+      x_lo = std::min(x_lo, p.reach_x_lo);
+      x_hi = std::max(x_hi, p.reach_x_hi);
+      y_lo = std::min(y_lo, p.reach_y_lo);
+      y_hi = std::max(y_hi, p.reach_y_hi);
+    }
     const std::size_t row_bytes = static_cast<std::size_t>(bgr8_.cols) * 3;
     for (int j = 0; j < bgr8_.rows; j += step) {
       const std::uint8_t* row = bgr8_.ptr<std::uint8_t>(j);
@@ -504,26 +540,25 @@ class CandidateSearch {
         const std::uint8_t* next = bgr8_.ptr<std::uint8_t>(j + step);
         for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
       }
+      const bool rows_inside = j + y_lo >= 0 && j + y_hi < bgr8_.rows;
       for (int i = 0; i < bgr8_.cols; i += step) {
-        if (!cls_.is_red(row + 3 * i)) continue;
-        for (const Probe& p : probes_) {
-          if (p.k > max_k) continue;
-          if (marks(p, i, j)) add_mark(i + p.mx, j + p.my, p.k);
+        const std::uint8_t* a = row + 3 * i;
+        if (!cls_.is_red(a)) continue;
+        const bool inside = rows_inside && i + x_lo >= 0 && i + x_hi < bgr8_.cols;
+        for (std::size_t n = 0; n < used; ++n) {
+          const Probe& p = probes_[n];
+          if (!inside && (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8_.cols || j + p.reach_y_lo < 0 ||
+                          j + p.reach_y_hi >= bgr8_.rows))
+            continue;
+          // The probe's three other points, from the red anchor, are green, red, green.
+          if (cls_.is_green(a + p.off1) && cls_.is_red(a + p.off2) && cls_.is_green(a + p.off3))
+            add_mark(i + p.mx, j + p.my, p.k);
         }
       }
     }
   }
 
  private:
-  // The probe's three other points, from the red anchor (i, j), are green, red, green.
-  bool marks(const Probe& p, int i, int j) const {
-    if (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8_.cols || j + p.reach_y_lo < 0 ||
-        j + p.reach_y_hi >= bgr8_.rows)
-      return false;
-    return cls_.is_green(px(bgr8_, i + p.dx1, j + p.dy1)) && cls_.is_red(px(bgr8_, i + p.dx2, j + p.dy2)) &&
-           cls_.is_green(px(bgr8_, i + p.dx3, j + p.dy3));
-  }
-
   void add_mark(double mu, double mv, int k) {
     Candidate* into = nullptr;
     for (Candidate& c : cands_) {
