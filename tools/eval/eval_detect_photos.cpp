@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
   // rows[variant][group][mode]
   std::map<std::string, std::map<std::string, std::map<std::string, Row>>> rows;
   std::map<std::string, int> fp, fp_painted;
-  std::map<std::string, double> neg_us, neg_us_max;
+  std::map<std::string, std::vector<double>> neg_us;  // per mode, one time per negative
   int negatives = 0, painted = 0, paper_ok = 0, refined_strict = 0;
   std::vector<long> violations;
   for (long i = 0; i < images; ++i) {
@@ -185,8 +185,7 @@ int main(int argc, char** argv) {
       for (const std::string& m : modes) {
         fp[m] += out[m].found;
         if (s.painted) fp_painted[m] += out[m].found;
-        neg_us[m] += out[m].us;
-        neg_us_max[m] = std::max(neg_us_max[m], out[m].us);
+        neg_us[m].push_back(out[m].us);
       }
       dump = out["refined"].found;
     }
@@ -219,10 +218,19 @@ int main(int argc, char** argv) {
       std::printf(" |\n");
     }
   std::printf("\nidentifier-free photographs: %d (%d with painted red/green objects)\n", negatives, painted);
-  std::printf("| mode | false positives | of them painted | mean us | max us |\n|---|---|---|---|---|\n");
-  for (const std::string& m : modes)
-    std::printf("| %s | %d (%.1f %%) | %d | %.0f | %.0f |\n", m.c_str(), fp[m], negatives ? 100.0 * fp[m] / negatives : 0.0,
-                fp_painted[m], negatives ? neg_us[m] / negatives : 0.0, neg_us_max[m]);
+  // Wall time per frame on the identifier-free photographs: the common case of a camera
+  // that does not see the identifier, and refined's slowest (every pass runs).
+  std::printf("| mode | false positives | of them painted | mean us | p95 us | max us |\n|---|---|---|---|---|---|\n");
+  for (const std::string& m : modes) {
+    std::vector<double>& t = neg_us[m];
+    std::sort(t.begin(), t.end());
+    double mean = 0;
+    for (const double x : t) mean += x;
+    mean = t.empty() ? 0.0 : mean / static_cast<double>(t.size());
+    const double p95 = t.empty() ? 0.0 : t[std::min(t.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(t.size())))];
+    std::printf("| %s | %d (%.1f %%) | %d | %.0f | %.0f | %.0f |\n", m.c_str(), fp[m],
+                negatives ? 100.0 * fp[m] / negatives : 0.0, fp_painted[m], mean, p95, t.empty() ? 0.0 : t.back());
+  }
   std::printf("\npaper within %.0f px: %d; refined within %.0f px of those: %d", kFoundTolPx, paper_ok, kStrictTolPx,
               refined_strict);
   if (!violations.empty()) {
