@@ -33,5 +33,5 @@ target_link_libraries(lfsim_eval_calibration PRIVATE lfsim::vision lfsim::core l
 # corpus generator of lfsim_test_support only, no simulator.
 if(TARGET lfsim_test_support)
   add_executable(lfsim_eval_detect_photos ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_photos.cpp)
-  target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::test_support lfsim_options)
+  target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::dataset lfsim::test_support lfsim_options)
 endif()

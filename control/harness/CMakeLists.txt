@@ -7,4 +7,4 @@ add_library(lfsim::harness ALIAS lfsim_harness)
 target_include_directories(lfsim_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lfsim_harness
   PUBLIC lfsim::control lfsim::sim lfsim::vision Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options lfsim::io yaml-cpp)
+  PRIVATE lfsim::dataset lfsim_options lfsim::io yaml-cpp)

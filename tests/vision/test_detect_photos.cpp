@@ -1,8 +1,8 @@
-// Refined against paper on photo composites (lfsim/test/photo_corpus.hpp): the identifier on
+// Refined against paper on photo composites (lfsim/sim/dataset/photo_corpus.hpp): the identifier on
 // real photographs under perspective, with white-balance casts, exposure, blur, noise and
 // JPEG, none of it made by the renderer. The corpus is generated here from the installed
 // wallpapers (setup.sh installs mate-backgrounds and ukui-wallpapers) with a fixed seed.
-#include "lfsim/test/photo_corpus.hpp"
+#include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/vision/detector.hpp"
 
 #include <gtest/gtest.h>
@@ -14,8 +14,8 @@
 
 namespace {
 
-using lfsim::test::PhotoCorpus;
-using lfsim::test::PhotoSample;
+using lfsim::sim::dataset::PhotoCorpus;
+using lfsim::sim::dataset::PhotoSample;
 using lfsim::vision::Detection;
 using lfsim::vision::DetectMode;
 using lfsim::vision::DetectorConfig;
@@ -44,7 +44,7 @@ bool within(const Detection& d, const PhotoSample& s, double tol) {
 TEST(DetectPhotos, RefinedHoldsWherePaperFindsAndOnFloorsPerGroup) {
   std::unique_ptr<PhotoCorpus> corpus;
   try {
-    corpus = std::make_unique<PhotoCorpus>(lfsim::test::default_photo_dirs());
+    corpus = std::make_unique<PhotoCorpus>(lfsim::sim::dataset::default_photo_dirs());
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }
@@ -93,7 +93,7 @@ TEST(DetectPhotos, RefinedHoldsWherePaperFindsAndOnFloorsPerGroup) {
 TEST(DetectPhotos, WithoutTheUnbalancedRetryRefinedMissesWhatPaperFinds) {
   std::unique_ptr<PhotoCorpus> corpus;
   try {
-    corpus = std::make_unique<PhotoCorpus>(lfsim::test::default_photo_dirs());
+    corpus = std::make_unique<PhotoCorpus>(lfsim::sim::dataset::default_photo_dirs());
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }
@@ -119,7 +119,7 @@ TEST(DetectPhotos, WithoutTheUnbalancedRetryRefinedMissesWhatPaperFinds) {
 TEST(DetectPhotos, WithoutTheLookAlikeChecksFalsePositivesRise) {
   std::unique_ptr<PhotoCorpus> corpus;
   try {
-    corpus = std::make_unique<PhotoCorpus>(lfsim::test::default_photo_dirs());
+    corpus = std::make_unique<PhotoCorpus>(lfsim::sim::dataset::default_photo_dirs());
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }

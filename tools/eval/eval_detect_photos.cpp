@@ -1,5 +1,5 @@
 // Detector accuracy on photo composites: the identifier drawn onto real photographs under
-// perspective and a cheap camera's degradations (lfsim/test/photo_corpus.hpp), with exact
+// perspective and a cheap camera's degradations (lfsim/sim/dataset/photo_corpus.hpp), with exact
 // labels. Prints, per variant and detector mode, the share found within 3 px and the median
 // error of those, and the false positives on identifier-free photographs. Vision only: no
 // simulator.
@@ -10,7 +10,7 @@
 // answer (found, u, v, error, microseconds).
 // --misses DIR writes every image where paper is within 3 px and refined is not within 1 px
 // (and every refined false positive) as DIR/<index>.png, for inspection.
-#include "lfsim/test/photo_corpus.hpp"
+#include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/vision/detector.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -28,7 +28,7 @@
 
 namespace {
 
-using lfsim::test::PhotoSample;
+using lfsim::sim::dataset::PhotoSample;
 
 constexpr double kFoundTolPx = 3.0;   // a detection farther than this is not the identifier
 constexpr double kStrictTolPx = 1.0;  // refined's bound where paper is within kFoundTolPx
@@ -102,16 +102,16 @@ int main(int argc, char** argv) {
     else if (f == "--per-image") per_image_path = v;
     else usage_error(f.substr(0, 40) + ": unknown flag (allowed: --images, --seed, --photos, --misses, --per-image)");
   }
-  if (dirs.empty()) dirs = lfsim::test::default_photo_dirs();
+  if (dirs.empty()) dirs = lfsim::sim::dataset::default_photo_dirs();
   if (!misses.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(misses, ec);
     if (ec) usage_error("--misses: " + misses + ": cannot create directory (" + ec.message() + ")");
   }
 
-  std::unique_ptr<lfsim::test::PhotoCorpus> corpus;
+  std::unique_ptr<lfsim::sim::dataset::PhotoCorpus> corpus;
   try {
-    corpus = std::make_unique<lfsim::test::PhotoCorpus>(dirs);
+    corpus = std::make_unique<lfsim::sim::dataset::PhotoCorpus>(dirs);
   } catch (const std::exception& e) {
     usage_error(std::string("--photos: ") + e.what());
   }
@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
     }
     if (per_image) {
       std::fprintf(per_image, "%ld,%d,%d,%.3f,%s,%.3f,%.3f,%d,%.3f,%.3f,%.3f", i, s.has_identifier, s.painted, s.block_px,
-                   lfsim::test::to_string(s.frame), s.cast, s.blur_px, s.jpeg_quality, s.brightness, s.u, s.v);
+                   lfsim::sim::dataset::to_string(s.frame), s.cast, s.blur_px, s.jpeg_quality, s.brightness, s.u, s.v);
       for (const std::string& m : modes) {
         const Outcome& o = out[m];
         std::fprintf(per_image, ",%d,%.3f,%.3f,%.3f,%.0f", o.found, o.u, o.v, o.err, o.us);
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
         const Outcome& o = out[m];
         rows["all"]["all"][m].add(o);
         rows["block px"][block_group(s.block_px)][m].add(o);
-        rows["frame"][lfsim::test::to_string(s.frame)][m].add(o);
+        rows["frame"][lfsim::sim::dataset::to_string(s.frame)][m].add(o);
         rows["cast"][cast_group(s.cast)][m].add(o);
         rows["blur px"][blur_group(s.blur_px)][m].add(o);
         rows["jpeg"][jpeg_group(s.jpeg_quality)][m].add(o);

@@ -29,6 +29,7 @@ void apply_flags(const harness::StressOptions& flags, harness::StressOptions& op
   if (flags.quick) opts.quick = true;
   if (flags.samples != none.samples) opts.samples = flags.samples;
   if (flags.negatives != none.negatives) opts.negatives = flags.negatives;
+  if (flags.photo_samples != none.photo_samples) opts.photo_samples = flags.photo_samples;
   if (flags.detectors != none.detectors) opts.detectors = flags.detectors;
   if (flags.correct_px != none.correct_px) opts.correct_px = flags.correct_px;
   if (flags.envelope_rate != none.envelope_rate) opts.envelope_rate = flags.envelope_rate;
@@ -38,6 +39,8 @@ void apply_flags(const harness::StressOptions& flags, harness::StressOptions& op
                           {&f.temperatures, &g.temperatures}, {&f.noises, &g.noises}, {&f.blurs, &g.blurs},
                           {&f.jpegs, &g.jpegs}, {&f.distances, &g.distances}, {&f.angles, &g.angles}})
     if (!from->empty()) *to = *from;
+  if (!f.appearances.empty()) g.appearances = f.appearances;
+  if (!f.backgrounds.empty()) g.backgrounds = f.backgrounds;
 }
 
 // The correct-detection rate over cast x illumination.
@@ -67,7 +70,7 @@ int stress(StressArgs& a) {
   const std::filesystem::path dir(a.out);
   OutputSet outputs;
   const auto in_dir = [&](const std::string& name) { return outputs.add("--out", (dir / name).string()); };
-  const std::size_t results_out = in_dir("results.csv");
+  const std::size_t results_out = in_dir("results.csv"), transfer_out = in_dir("transfer.csv");
   std::vector<std::size_t> heatmap_out;
   for (const std::string& d : opts.detectors) heatmap_out.push_back(in_dir("heatmap-" + d + ".png"));
   const std::size_t summary_out = in_dir("summary.json"), report_out = in_dir("report.md");
@@ -77,6 +80,7 @@ int stress(StressArgs& a) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   outputs.put(results_out, harness::stress_results_csv(r));
+  outputs.put(transfer_out, harness::stress_transfer_csv(r));
   for (std::size_t k = 0; k < opts.detectors.size(); ++k)
     outputs.put_image(heatmap_out[k], cast_illumination_heatmap(r, opts.detectors[k]));
   const nlohmann::json summary = harness::stress_summary(r, opts, seconds);
@@ -93,8 +97,9 @@ int stress(StressArgs& a) {
 
 const Register stress_command(120, [](CLI::App& root) {
   auto args = std::make_shared<StressArgs>();
-  CLI::App* app = root.add_subcommand("stress", "Sweep colour cast, illumination, noise, blur, JPEG, distance and "
-                                                "angle for every detector (docs/stress.md)");
+  CLI::App* app = root.add_subcommand("stress", "Sweep colour cast, illumination, noise, blur, JPEG, distance, "
+                                                "angle, look and surroundings for every detector, rendered and on "
+                                                "photo composites (docs/stress.md)");
   add_scene_options(app, args->scene, true);
   app->add_option("--out", args->out, "Output directory")->required();
   harness::StressOptions& o = args->options;
@@ -108,6 +113,9 @@ const Register stress_command(120, [](CLI::App& root) {
       ->check(CLI::Range(1, 10000));
   app->add_option("--negatives", o.negatives, "Identifier-free images per cell, 1 .. 10000 (default 3 quick, 6 full)")
       ->check(CLI::Range(1, 10000));
+  app->add_option("--photo-samples", o.photo_samples,
+                  "Photo composites per cell for the photo rate, 0 .. 10000; 0 = none (default 8 quick, 24 full)")
+      ->check(CLI::Range(0, 10000));
   app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv_baseline (default all)")->delimiter(',');
   app->add_option("--correct-px", o.correct_px, "A detection within this many px of the true centre is correct (default 1)");
   app->add_option("--envelope-rate", o.envelope_rate, "Correct rate that puts a cell inside an envelope, (0, 1] (default 0.99)");
@@ -122,6 +130,13 @@ const Register stress_command(120, [](CLI::App& root) {
       {"--angles", &o.grid.angles}};
   for (const auto& [flag, axis] : axes)
     app->add_option(flag, *axis, "Comma-separated values of this sweep's axis (docs/stress.md)")->delimiter(',');
+  app->add_option("--appearances", o.grid.appearances,
+                  "Comma-separated looks frame-inks[-glossy][-a<aspect>], e.g. white-primary,none-print-a0.6 "
+                  "(docs/stress.md)")
+      ->delimiter(',');
+  app->add_option("--backgrounds", o.grid.backgrounds,
+                  "Comma-separated surroundings: enclosure, photo-walls, photo-floor, photo (docs/stress.md)")
+      ->delimiter(',');
   app->add_flag("--json", args->json, "Print summary.json to stdout instead of the report");
   return Command{app, [args] { return stress(*args); }};
 });

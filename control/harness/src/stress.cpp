@@ -4,12 +4,16 @@
 
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
+#include "lfsim/sim/dataset/photo_corpus.hpp"
+#include "lfsim/sim/render/photo_texture.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/detector.hpp"
+#include "lfsim/vision/photo_files.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -29,6 +33,16 @@ struct CellCamera {
   sim::CmosConfig config;
   sim::ImageMotion motion;
   Eigen::Vector3d radiance_scale{1, 1, 1};  // per-channel factor on the radiance
+};
+
+// How one cell's photo composites are drawn (docs/stress.md, "Photo rate"): its camera
+// conditions and the identifier's look, and per sample the plate's range (m) and turn (deg),
+// drawn as the rendered cell draws its poses.
+struct PhotoCell {
+  sim::dataset::PhotoConditions conditions;
+  std::function<std::pair<double, double>(SplitMix64&)> pose;
+  double block_w_m = 0.04;  // m, a block's width (block_aspect x block_size_m)
+  bool negatives = true;    // identifier-free photographs too (where the rendered cell has them)
 };
 
 double median(std::vector<double> v) {
@@ -188,16 +202,20 @@ class ShotSampler {
 // Shows the same camera images to every detector and scores them: one cell per detector.
 class CellScorer {
  public:
-  CellScorer(const StressOptions& opts, std::uint64_t seed) : opts_(opts), seed_(seed) {
+  // `corpus` null: no photo rate.
+  CellScorer(const StressOptions& opts, std::uint64_t seed, const sim::dataset::PhotoCorpus* corpus, double focal_px)
+      : opts_(opts), seed_(seed), corpus_(corpus), focal_px_(focal_px) {
     for (const std::string& name : opts.detectors) detectors_.push_back(vision::make_detector(name));
   }
 
-  std::vector<StressCell> score(const std::string& sweep, double a, double b, const CellCamera& cam,
-                                const std::vector<Shot>& positives, const std::vector<Shot>& negs) {
+  std::vector<StressCell> score(const std::string& sweep, double a, double b, const std::string& variant,
+                                const CellCamera& cam, const std::vector<Shot>& positives,
+                                const std::vector<Shot>& negs, const PhotoCell& photo) {
     std::vector<StressCell> cells(detectors_.size());
     std::vector<std::vector<double>> errors(detectors_.size());
     for (std::size_t k = 0; k < detectors_.size(); ++k) {
-      cells[k].sweep = sweep, cells[k].a = a, cells[k].b = b, cells[k].detector = opts_.detectors[k];
+      cells[k].sweep = sweep, cells[k].a = a, cells[k].b = b, cells[k].variant = variant;
+      cells[k].detector = opts_.detectors[k];
     }
     sim::CmosCamera camera(cam.config, seed_);
     std::uint64_t frame = 0;
@@ -231,14 +249,73 @@ class CellScorer {
       }
     }
     for (std::size_t k = 0; k < detectors_.size(); ++k) cells[k].centre_error_median_px = median(errors[k]);
+    if (corpus_) score_photos(cells, photo, !negs.empty() && photo.negatives);
     return cells;
   }
 
  private:
+  // The photo rate: composites numbered 0, 1, ... with the same plate draws in every cell
+  // (a paired comparison, as the rendered cells share their images), then identifier-free
+  // photographs with painted red and green objects.
+  void score_photos(std::vector<StressCell>& cells, const PhotoCell& photo, bool negatives) {
+    const int n = opts_.resolved_photo_samples();
+    for (int i = 0; i < n; ++i) {
+      SplitMix64 draw(seed_ * 0x2545F4914F6CDD1Dull + static_cast<std::uint64_t>(i));
+      const auto [range, yaw_deg] = photo.pose(draw);
+      sim::dataset::PhotoConditions c = photo.conditions;
+      c.focal_px = focal_px_;
+      c.block_px = focal_px_ * photo.block_w_m / range;
+      c.yaw_deg = yaw_deg;
+      const sim::dataset::PhotoSample s = corpus_->make(seed_, static_cast<std::uint64_t>(i), c);
+      for (std::size_t k = 0; k < detectors_.size(); ++k) {
+        const vision::Detection d = detectors_[k]->detect(s.bgr8);
+        ++cells[k].photo_samples;
+        if (d.found && std::hypot(d.u - s.u, d.v - s.v) <= opts_.correct_px) ++cells[k].photo_correct;
+      }
+    }
+    if (!negatives) return;
+    sim::dataset::PhotoConditions c = photo.conditions;
+    c.identifier = false;
+    for (int i = 0; i < opts_.resolved_negatives(); ++i) {
+      const sim::dataset::PhotoSample s = corpus_->make(seed_, kPhotoNegativeIndex + static_cast<std::uint64_t>(i), c);
+      for (std::size_t k = 0; k < detectors_.size(); ++k) {
+        ++cells[k].photo_negatives;
+        if (detectors_[k]->detect(s.bgr8).found) ++cells[k].photo_false_positives;
+      }
+    }
+  }
+  static constexpr std::uint64_t kPhotoNegativeIndex = 1'000'000;  // above any photo_samples
+
   const StressOptions& opts_;
   std::uint64_t seed_;
+  const sim::dataset::PhotoCorpus* corpus_;
+  double focal_px_;
   std::vector<std::unique_ptr<vision::IdentifierDetector>> detectors_;
 };
+
+// The plate draws of the rendered samplers, for the photo composites: the working area
+// (0.5 to 1.4 m, turned up to 15 deg), a fixed range (turned up to 5 deg), a fixed turn.
+std::pair<double, double> working_pose(SplitMix64& g) {
+  const double range = 0.5 + 0.9 * g.uniform();
+  return {range, (2 * g.uniform() - 1) * 15};
+}
+
+// The scene's identifier and camera as photo conditions (frame, inks, aspect; the fixed
+// white balance, exposure and read noise of the reference camera).
+PhotoCell nominal_photo_cell(const sim::IdentifierConfig& id, const sim::CmosConfig& ref) {
+  PhotoCell p;
+  using sim::dataset::FrameColour;
+  p.conditions.frame = id.frame_colour == "white"   ? FrameColour::white
+                       : id.frame_colour == "black" ? FrameColour::black
+                       : id.frame_colour == "grey"  ? FrameColour::grey
+                                                    : FrameColour::none;
+  p.conditions.print_inks = id.inks == "print";
+  p.conditions.aspect = 1.0 / id.block_aspect;
+  p.conditions.read_noise = ref.noise.enabled ? ref.noise.read_noise_e / ref.noise.full_well_e : 0.0;
+  p.pose = working_pose;
+  p.block_w_m = id.block_size_m * id.block_aspect;
+  return p;
+}
 
 // The axes of `result` from the options' grid, with the scene's own light temperature and
 // read noise added.
@@ -255,6 +332,8 @@ void set_axes(StressResult& result, const StressGrid& grid, double ref_kelvin, d
   result.jpegs = grid.jpegs;
   result.distances = grid.distances;
   result.angles = grid.angles;
+  result.appearances = grid.appearances;
+  result.backgrounds = grid.backgrounds;
 }
 
 void append(StressResult& result, std::vector<StressCell> cells) {
@@ -264,13 +343,16 @@ void append(StressResult& result, std::vector<StressCell> cells) {
 // The camera sweeps on the shared images: cast x illumination, colour temperature, read
 // noise, motion blur and JPEG quality.
 void run_camera_sweeps(StressResult& result, CellScorer& scorer, const sim::CmosConfig& ref, double ref_kelvin,
-                       const std::vector<Shot>& base, const std::vector<Shot>& negatives) {
+                       const std::vector<Shot>& base, const std::vector<Shot>& negatives, const PhotoCell& nominal) {
   for (double g : result.casts) {
     for (double s : result.illuminations) {
       CellCamera cam{ref, {}, {1, 1, 1}};
       cam.config.white_balance.gains[1] *= g;
       cam.config.exposure.illumination_scale *= s;
-      append(result, scorer.score("cast_illumination", g, s, cam, base, negatives));
+      PhotoCell photo = nominal;
+      photo.conditions.green_gain = g;
+      photo.conditions.brightness = s;
+      append(result, scorer.score("cast_illumination", g, s, "", cam, base, negatives, photo));
     }
   }
   // Colour temperature of every light against the fixed white balance. All lights of
@@ -279,34 +361,109 @@ void run_camera_sweeps(StressResult& result, CellScorer& scorer, const sim::Cmos
   const Eigen::Vector3d ref_rgb = sim::colour_temperature_rgb(ref_kelvin);
   for (double k : result.temperatures) {
     CellCamera cam{ref, {}, sim::colour_temperature_rgb(k).cwiseQuotient(ref_rgb)};
-    append(result, scorer.score("temperature", k, 0, cam, base, negatives));
+    PhotoCell photo = nominal;
+    photo.conditions.rgb_gains = {cam.radiance_scale.x(), cam.radiance_scale.y(), cam.radiance_scale.z()};
+    append(result, scorer.score("temperature", k, 0, "", cam, base, negatives, photo));
   }
   for (double e : result.noises) {
     CellCamera cam{ref, {}, {1, 1, 1}};
     cam.config.noise.enabled = true;
     cam.config.noise.read_noise_e = e;
-    append(result, scorer.score("noise", e, 0, cam, base, negatives));
+    PhotoCell photo = nominal;
+    photo.conditions.read_noise = e / ref.noise.full_well_e;
+    append(result, scorer.score("noise", e, 0, "", cam, base, negatives, photo));
   }
   for (double px : result.blurs) {
     CellCamera cam{ref, {px, 0.0}, {1, 1, 1}};
     cam.config.motion_blur.enabled = true;
-    append(result, scorer.score("blur", px, 0, cam, base, negatives));
+    PhotoCell photo = nominal;
+    photo.conditions.motion_blur_px = px;
+    append(result, scorer.score("blur", px, 0, "", cam, base, negatives, photo));
   }
   for (double quality : result.jpegs) {
     CellCamera cam{ref, {}, {1, 1, 1}};
     cam.config.jpeg.enabled = quality < 100;
     cam.config.jpeg.quality = static_cast<int>(quality);
-    append(result, scorer.score("jpeg", quality, 0, cam, base, negatives));
+    PhotoCell photo = nominal;
+    photo.conditions.jpeg_quality = static_cast<int>(quality);
+    append(result, scorer.score("jpeg", quality, 0, "", cam, base, negatives, photo));
   }
 }
 
 // The geometry sweeps, each cell on images of its own: distance and plate angle.
 void run_geometry_sweeps(StressResult& result, CellScorer& scorer, ShotSampler& shots, const sim::CmosConfig& ref,
-                         int n_pos) {
-  for (double d : result.distances)
-    append(result, scorer.score("distance", d, 0, CellCamera{ref, {}, {1, 1, 1}}, shots.at_distance(d, n_pos), {}));
-  for (double a : result.angles)
-    append(result, scorer.score("angle", a, 0, CellCamera{ref, {}, {1, 1, 1}}, shots.at_angle(a, n_pos), {}));
+                         int n_pos, const PhotoCell& nominal) {
+  for (double d : result.distances) {
+    PhotoCell photo = nominal;
+    photo.pose = [d](SplitMix64& g) { return std::pair{d, (2 * g.uniform() - 1) * 5}; };
+    append(result, scorer.score("distance", d, 0, "", CellCamera{ref, {}, {1, 1, 1}}, shots.at_distance(d, n_pos), {},
+                                photo));
+  }
+  for (double a : result.angles) {
+    PhotoCell photo = nominal;
+    photo.pose = [a](SplitMix64& g) { return std::pair{0.8, g.uniform() < 0.5 ? -a : a}; };
+    append(result, scorer.score("angle", a, 0, "", CellCamera{ref, {}, {1, 1, 1}}, shots.at_angle(a, n_pos), {},
+                                photo));
+  }
+}
+
+// Walls and floor with photographs picked from the seed (background photo-walls,
+// photo-floor, photo); throws std::runtime_error when none is installed.
+sim::Scene with_background(const sim::Scene& scene, const std::string& background) {
+  sim::Scene out = scene;
+  if (background == "enclosure") return out;
+  const std::vector<std::string> dirs = vision::default_photo_dirs();
+  const std::vector<std::string> files = vision::list_photo_files(dirs);
+  if (files.empty()) {
+    std::string msg = "stress: background '" + background + "' needs photographs under";
+    for (const std::string& d : dirs) msg.append(" ").append(d);
+    throw std::runtime_error(msg.append(" (install mate-backgrounds and ukui-wallpapers: setup.sh)"));
+  }
+  SplitMix64 pick(scene.seed * 0xD1B54A32D192ED03ull + 11);
+  const auto photo = [&](const std::array<double, 2>& size_m) {
+    sim::Material m;
+    m.pattern = "photo";
+    m.texture = files[static_cast<std::size_t>(pick.next() % files.size())];
+    m.texture_hash = sim::load_photo_texture(m.texture).hash;
+    m.texture_size_m = size_m;
+    return m;
+  };
+  // A wall photo spans each wall; on the floor one copy covers 2 m x 1.5 m, about a room's
+  // floor in a photograph's field of view.
+  if (background != "photo-floor") out.world.wall = photo({0.0, 0.0});
+  if (background != "photo-walls") out.world.floor = photo({2.0, 1.5});
+  return out;
+}
+
+// The identifier's look and the surroundings, each cell on images of its own: positives in
+// the working area (the same poses as the camera sweeps'), and, for the surroundings,
+// negatives in front of the same walls and floor.
+void run_look_sweeps(StressResult& result, CellScorer& scorer, const sim::Scene& scene, const sim::CmosConfig& ref,
+                     int n_pos, int n_neg, const std::vector<Shot>& negatives, const PhotoCell& nominal) {
+  for (std::size_t i = 0; i < result.appearances.size(); ++i) {
+    const StressLook look = parse_stress_look(result.appearances[i]);
+    sim::Scene s = scene;
+    s.leader.identifier.frame_colour = look.frame_colour;
+    s.leader.identifier.inks = look.inks;
+    s.leader.identifier.material = look.material;
+    s.leader.identifier.block_aspect = look.block_aspect;
+    ShotSampler shots(s);
+    const PhotoCell photo_look = nominal_photo_cell(s.leader.identifier, ref);
+    PhotoCell photo = nominal;
+    photo.conditions.frame = photo_look.conditions.frame;
+    photo.conditions.print_inks = photo_look.conditions.print_inks;
+    photo.conditions.aspect = photo_look.conditions.aspect;
+    photo.block_w_m = photo_look.block_w_m;
+    append(result, scorer.score("appearance", look.block_aspect, 0, result.appearances[i], CellCamera{ref, {}, {1, 1, 1}},
+                                shots.working_area(n_pos), negatives, photo));
+  }
+  for (std::size_t i = 0; i < result.backgrounds.size(); ++i) {
+    const sim::Scene s = with_background(scene, result.backgrounds[i]);
+    ShotSampler shots(s);
+    const std::vector<Shot> pos = shots.working_area(n_pos);
+    append(result, scorer.score("background", static_cast<double>(i), 0, result.backgrounds[i],
+                                CellCamera{ref, {}, {1, 1, 1}}, pos, shots.negatives(n_neg), nominal));
+  }
 }
 
 // Envelopes of one detector: per sweep, the contiguous range around the nominal value in
@@ -346,11 +503,50 @@ nlohmann::json envelope_of(const StressResult& result, const std::string& det, d
   const auto best = std::find(dist_ok.begin(), dist_ok.end(), true);
   env["distance_m"] = interval(result.distances, dist_ok, static_cast<std::size_t>(best - dist_ok.begin()));
   env["angle_deg"] = interval(result.angles, ok_1d("angle"), 0);
+  for (const auto& [sweep, key] : {std::pair{"appearance", "appearances"}, {"background", "backgrounds"}}) {
+    nlohmann::json names = nlohmann::json::array();
+    for (const StressCell* c : cells_of(result, sweep, det))
+      if (c->detection_rate() >= envelope_rate) names.push_back(c->variant);
+    env[key] = names;
+  }
   env["false_positive_rate"] = negs ? static_cast<double>(fp) / negs : 0.0;
+  // The photo composites of every cell: the false positives on painted photographs, and
+  // the share of cells whose rendered rate agrees with the photo rate (transfer_of).
+  int photo_fp = 0, photo_negs = 0, cells = 0, agree = 0;
+  for (const StressCell& c : result.cells) {
+    if (c.detector != det) continue;
+    photo_fp += c.photo_false_positives, photo_negs += c.photo_negatives;
+    if (c.photo_samples == 0) continue;
+    ++cells;
+    if (transfer_of(c).agrees) ++agree;
+  }
+  env["photo_false_positive_rate"] = photo_negs ? static_cast<double>(photo_fp) / photo_negs : 0.0;
+  env["transfer_cells"] = cells;
+  env["transfer_agree"] = agree;
   return env;
 }
 
 }  // namespace
+
+TransferRow transfer_of(const StressCell& c) {
+  TransferRow t;
+  t.cell = &c;
+  t.rendered = c.detection_rate();
+  t.photo = c.photo_rate();
+  t.difference = t.rendered - t.photo;
+  const double var = (c.samples ? t.rendered * (1 - t.rendered) / c.samples : 0.0) +
+                     (c.photo_samples ? t.photo * (1 - t.photo) / c.photo_samples : 0.0);
+  t.margin = std::max(kTransferMinMargin, 2 * std::sqrt(var));
+  t.agrees = std::abs(t.difference) <= t.margin;
+  return t;
+}
+
+std::vector<TransferRow> stress_transfer(const StressResult& r) {
+  std::vector<TransferRow> rows;
+  for (const StressCell& c : r.cells)
+    if (c.photo_samples > 0) rows.push_back(transfer_of(c));
+  return rows;
+}
 
 std::vector<const StressCell*> cells_of(const StressResult& r, const std::string& sweep, const std::string& detector) {
   std::vector<const StressCell*> out;
@@ -374,9 +570,22 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
   const double ref_kelvin = scene.lighting.lights.empty() ? 5500.0 : scene.lighting.lights.front().colour_temperature_k;
   set_axes(result, opts.resolved_grid(), ref_kelvin, ref.noise.read_noise_e);
 
-  CellScorer scorer(opts, scene.seed);
-  run_camera_sweeps(result, scorer, ref, ref_kelvin, base, negatives);
-  run_geometry_sweeps(result, scorer, shots, ref, n_pos);
+  std::unique_ptr<sim::dataset::PhotoCorpus> corpus;
+  if (opts.resolved_photo_samples() > 0) {
+    sim::dataset::PhotoCorpusConfig cfg;
+    cfg.width = result.width;
+    cfg.height = result.height;
+    try {
+      corpus = std::make_unique<sim::dataset::PhotoCorpus>(vision::default_photo_dirs(), cfg);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(std::string("stress: photo rate: ") + e.what() + "; --photo-samples 0 turns it off");
+    }
+  }
+  const PhotoCell nominal = nominal_photo_cell(scene.leader.identifier, ref);
+  CellScorer scorer(opts, scene.seed, corpus.get(), shots.intrinsics().fx);
+  run_camera_sweeps(result, scorer, ref, ref_kelvin, base, negatives, nominal);
+  run_geometry_sweeps(result, scorer, shots, ref, n_pos, nominal);
+  run_look_sweeps(result, scorer, scene, ref, n_pos, opts.resolved_negatives(), negatives, nominal);
   for (const std::string& det : opts.detectors)
     result.summary[det] = envelope_of(result, det, opts.envelope_rate, ref_kelvin);
   return result;

@@ -31,6 +31,8 @@ constexpr Limits kAngles{"angles", 0.0, false, 89.0};
 // 0 is the options' "not given" (the default); a grid file that gives a count gives >= 1.
 constexpr Limits kSamples{"samples", 0.0, false, 10000.0, true};
 constexpr Limits kNegatives{"negatives", 0.0, false, 10000.0, true};
+constexpr Limits kPhotoSamples{"photo_samples", 0.0, false, 10000.0, true};
+constexpr Limits kAspect{"appearances", 0.25, false, 4.0};
 constexpr Limits kSamplesGiven{"samples", 1.0, false, 10000.0, true};
 constexpr Limits kNegativesGiven{"negatives", 1.0, false, 10000.0, true};
 constexpr Limits kCorrectPx{"correct_px", 0.0, true, 100.0};
@@ -54,6 +56,15 @@ void check_axis(const Limits& l, const std::vector<double>& axis) {
   for (double x : axis) check(l, x);
 }
 
+constexpr const char* kBackgrounds[] = {"enclosure", "photo-walls", "photo-floor", "photo"};
+
+void check_background(const std::string& name) {
+  for (const char* b : kBackgrounds)
+    if (name == b) return;
+  throw std::invalid_argument("stress option backgrounds: '" + name +
+                              "' is not one of enclosure, photo-walls, photo-floor, photo");
+}
+
 }  // namespace
 
 StressGrid StressGrid::quick() {
@@ -66,6 +77,9 @@ StressGrid StressGrid::quick() {
   g.jpegs = {100, 50, 20};
   g.distances = {0.4, 1.0, 2.0, 3.0};
   g.angles = {0, 30, 60};
+  g.appearances = {"white-primary", "black-print", "none-print", "grey-print-glossy", "white-print-a0.6",
+                   "white-print-a1.6"};
+  g.backgrounds = {"enclosure", "photo"};
   return g;
 }
 
@@ -79,6 +93,10 @@ StressGrid StressGrid::full() {
   g.jpegs = {100, 90, 75, 50, 30, 15};
   g.distances = {0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0};
   g.angles = {0, 15, 30, 45, 60, 70};
+  g.appearances = {"white-primary", "white-print", "black-primary", "black-print", "grey-primary", "grey-print",
+                   "none-primary", "none-print", "white-primary-glossy", "grey-print-glossy", "black-print-glossy",
+                   "white-print-a0.6", "white-print-a1.6", "none-print-a0.6", "none-print-a1.6"};
+  g.backgrounds = {"enclosure", "photo-walls", "photo-floor", "photo"};
   return g;
 }
 
@@ -97,7 +115,53 @@ StressGrid StressOptions::resolved_grid() const {
                                 {&g.temperatures, &d.temperatures}, {&g.noises, &d.noises}, {&g.blurs, &d.blurs},
                                 {&g.jpegs, &d.jpegs}, {&g.distances, &d.distances}, {&g.angles, &d.angles}})
     if (axis->empty()) *axis = *fallback;
+  if (g.appearances.empty()) g.appearances = d.appearances;
+  if (g.backgrounds.empty()) g.backgrounds = d.backgrounds;
   return g;
+}
+
+StressLook parse_stress_look(const std::string& name) {
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("stress option appearances: '" + name + "' " + why +
+                                 "; a look is frame-inks[-glossy][-a<aspect>] with frame white|black|grey|none, "
+                                 "inks primary|print, aspect in [0.25, 4] (e.g. none-print-a0.6)");
+  };
+  std::vector<std::string> parts;
+  for (std::size_t at = 0;;) {
+    const std::size_t dash = name.find('-', at);
+    parts.push_back(name.substr(at, dash == std::string::npos ? std::string::npos : dash - at));
+    if (dash == std::string::npos) break;
+    at = dash + 1;
+  }
+  if (parts.size() < 2 || parts.size() > 4) throw bad("is not a look");
+  StressLook look;
+  look.frame_colour = parts[0];
+  if (look.frame_colour != "white" && look.frame_colour != "black" && look.frame_colour != "grey" &&
+      look.frame_colour != "none")
+    throw bad("has no frame colour");
+  look.inks = parts[1];
+  if (look.inks != "primary" && look.inks != "print") throw bad("has no inks");
+  bool glossy = false, aspect = false;
+  for (std::size_t i = 2; i < parts.size(); ++i) {
+    if (parts[i] == "glossy" && !glossy && !aspect) {
+      glossy = true;
+      look.material = "glossy";
+    } else if (parts[i].size() > 1 && parts[i][0] == 'a' && !aspect) {
+      aspect = true;
+      std::size_t used = 0;
+      double x = 0;
+      try {
+        x = std::stod(parts[i].substr(1), &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != parts[i].size() - 1 || !problem(kAspect, x).empty()) throw bad("has a bad aspect");
+      look.block_aspect = x;
+    } else {
+      throw bad("has an unknown part '" + parts[i] + "'");
+    }
+  }
+  return look;
 }
 
 void validate(const StressOptions& o) {
@@ -107,6 +171,7 @@ void validate(const StressOptions& o) {
       throw std::invalid_argument("stress option detectors: '" + d + "' is not one of paper, refined, opencv_baseline");
   check(kSamples, o.samples);
   check(kNegatives, o.negatives);
+  if (o.photo_samples != -1) check(kPhotoSamples, o.photo_samples);
   check(kCorrectPx, o.correct_px);
   check(kEnvelopeRate, o.envelope_rate);
   const StressGrid& g = o.grid;
@@ -118,6 +183,8 @@ void validate(const StressOptions& o) {
   check_axis(kJpegs, g.jpegs);
   check_axis(kDistances, g.distances);
   check_axis(kAngles, g.angles);
+  for (const std::string& look : g.appearances) parse_stress_look(look);
+  for (const std::string& b : g.backgrounds) check_background(b);
   for (const sim::Distractor& d : o.distractors)
     if (d.shape != "box" && d.shape != "sphere" && d.shape != "plate")
       throw std::invalid_argument("stress option distractors: shape '" + d.shape + "' is not one of box, sphere, plate");
@@ -168,6 +235,28 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
     for (const auto& [limits, target] : axes)
       if (key == limits->key) *target = axis(value, *limits), known = true;
     if (known) continue;
+    if (key == "appearances" || key == "backgrounds") {
+      std::vector<std::string>& names = key == "appearances" ? o.grid.appearances : o.grid.backgrounds;
+      const char* allowed = key == "appearances" ? "looks frame-inks[-glossy][-a<aspect>]"
+                                                 : "of enclosure, photo-walls, photo-floor, photo";
+      if (!value.IsSequence() || value.size() == 0)
+        throw std::invalid_argument(where(value) + key + ": expected a non-empty list of names " + allowed);
+      names.clear();
+      for (const YAML::Node& n : value) {
+        if (!n.IsScalar())
+          throw std::invalid_argument(where(n) + key + ": expected names " + allowed + ", not a list or map");
+        try {
+          if (key == "appearances")
+            parse_stress_look(n.Scalar());
+          else
+            check_background(n.Scalar());
+        } catch (const std::invalid_argument& e) {
+          throw std::invalid_argument(where(n) + e.what());
+        }
+        names.push_back(n.Scalar());
+      }
+      continue;
+    }
     if (key == "quick") {
       try {
         o.quick = value.as<bool>();
@@ -178,6 +267,8 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       o.samples = static_cast<int>(number(value, kSamplesGiven));
     } else if (key == kNegatives.key) {
       o.negatives = static_cast<int>(number(value, kNegativesGiven));
+    } else if (key == kPhotoSamples.key) {
+      o.photo_samples = static_cast<int>(number(value, kPhotoSamples));
     } else if (key == kCorrectPx.key) {
       o.correct_px = number(value, kCorrectPx);
     } else if (key == kEnvelopeRate.key) {
@@ -198,8 +289,9 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       }
     } else {
       throw std::invalid_argument(where(entry.first) + "unknown key '" + key +
-                                  "'; allowed quick, samples, negatives, correct_px, envelope_rate, detectors, casts, "
-                                  "illuminations, temperatures, noises, blurs, jpegs, distances, angles");
+                                  "'; allowed quick, samples, negatives, photo_samples, correct_px, envelope_rate, "
+                                  "detectors, casts, illuminations, temperatures, noises, blurs, jpegs, distances, "
+                                  "angles, appearances, backgrounds");
     }
   }
 }

@@ -18,6 +18,60 @@ std::string describe(const nlohmann::json& interval, const char* unit) {
   return s.str();
 }
 
+std::string cell_name(const StressCell& c) {
+  std::string name = c.sweep + " ";
+  if (!c.variant.empty()) return name + c.variant;
+  name += format_double(c.a);
+  if (c.sweep == "cast_illumination") name.append(" x ").append(format_double(c.b));
+  return name;
+}
+
+std::string percent(double x) { return format_double(std::round(x * 100)) + "%"; }
+
+// Per detector: the share of cells whose rendered rate agrees with the photo rate, and
+// every cell that does not.
+std::string transfer_section(const StressResult& r, const StressOptions& o) {
+  const std::vector<TransferRow> rows = stress_transfer(r);
+  std::ostringstream md;
+  md << "\n## Transfer\n\n";
+  if (rows.empty()) {
+    md << "No photo composites (photo_samples 0): the rendered rates are not checked against photographs.\n";
+    return md.str();
+  }
+  md << "Each cell's conditions also on " << o.resolved_photo_samples()
+     << " photo composites (the identifier on photographs, docs/stress.md). A cell agrees when |rendered - photo| "
+        "<= max("
+     << format_double(kTransferMinMargin)
+     << ", 2 x the binomial standard error of the difference).\n\n"
+        "| detector | cells that agree | rendered higher | photo higher | photo false positives |\n"
+        "|---|---|---|---|---|\n";
+  for (const std::string& d : o.detectors) {
+    int n = 0, agree = 0, higher = 0, lower = 0;
+    for (const TransferRow& t : rows) {
+      if (t.cell->detector != d) continue;
+      ++n;
+      if (t.agrees) ++agree;
+      else if (t.difference > 0) ++higher;
+      else ++lower;
+    }
+    md << "| " << d << " | " << agree << " of " << n << " (" << percent(n ? double(agree) / n : 0.0) << ") | "
+       << higher << " | " << lower << " | "
+       << format_double(std::round(r.summary.at(d)["photo_false_positive_rate"].get<double>() * 1000) / 1000)
+       << " |\n";
+  }
+  for (const std::string& d : o.detectors) {
+    std::string list;
+    for (const TransferRow& t : rows) {
+      if (t.cell->detector != d || t.agrees) continue;
+      list += std::string("  - ") + cell_name(*t.cell) + ": rendered " + percent(t.rendered) + ", photo " + percent(t.photo) +
+              " (" + (t.difference > 0 ? "+" : "") + format_double(std::round(t.difference * 100)) +
+              " points; margin " + format_double(std::round(t.margin * 100)) + ")\n";
+    }
+    md << "\n- `" << d << "`: " << (list.empty() ? "every cell agrees.\n" : "cells that do not agree:\n" + list);
+  }
+  return md.str();
+}
+
 }  // namespace
 
 std::string stress_report(const StressResult& r, const StressOptions& o, double seconds) {
@@ -65,26 +119,62 @@ std::string stress_report(const StressResult& r, const StressOptions& o, double 
     md << "False positives on identifier-free images: "
        << format_double(std::round(e["false_positive_rate"].get<double>() * 1000) / 10) << "%.\n";
   }
+  for (const std::string& d : o.detectors) {
+    const nlohmann::json& e = r.summary.at(d);
+    std::string looks, grounds;
+    for (const auto& v : e["appearances"]) looks.append(looks.empty() ? "" : ", ").append(v.get<std::string>());
+    for (const auto& v : e["backgrounds"]) grounds.append(grounds.empty() ? "" : ", ").append(v.get<std::string>());
+    if (!r.appearances.empty())
+      md << "- `" << d << "` keeps " << format_double(o.envelope_rate * 100) << "% on the looks: "
+         << (looks.empty() ? "none" : looks) << " (of " << r.appearances.size() << ").\n";
+    if (!r.backgrounds.empty())
+      md << "- `" << d << "` keeps " << format_double(o.envelope_rate * 100) << "% in front of: "
+         << (grounds.empty() ? "none" : grounds) << " (of " << r.backgrounds.size() << ").\n";
+  }
+  md << transfer_section(r, o);
   md << "\nHeat maps of the correct-detection rate over cast x illumination: "
-     << "`heatmap-<detector>.png`. Every cell: `results.csv`.\n";
+     << "`heatmap-<detector>.png`. Every cell: `results.csv`; the transfer of each: `transfer.csv`.\n";
   return md.str();
 }
 
 std::string stress_results_csv(const StressResult& r) {
   std::ostringstream csv;
-  csv << "sweep,a,b,detector,samples,found,correct,detection_rate,negatives,false_positives,false_positive_rate,"
-         "centre_error_median_px\n";
-  for (const StressCell& c : r.cells)
-    csv << c.sweep << ',' << num(c.a) << ',' << num(c.b) << ',' << c.detector << ',' << c.samples << ',' << c.found
-        << ',' << c.correct << ',' << num(c.detection_rate()) << ',' << c.negatives << ',' << c.false_positives << ','
-        << num(c.false_positive_rate()) << ',' << num(c.centre_error_median_px) << '\n';
+  csv << "sweep,a,b,variant,detector,samples,found,correct,detection_rate,negatives,false_positives,"
+         "false_positive_rate,centre_error_median_px,photo_samples,photo_correct,photo_rate,photo_negatives,"
+         "photo_false_positives,photo_false_positive_rate\n";
+  for (const StressCell& c : r.cells) {
+    csv << c.sweep << ',' << num(c.a) << ',' << num(c.b) << ',' << c.variant << ',' << c.detector << ','
+        << c.samples << ',' << c.found << ',' << c.correct << ',' << num(c.detection_rate()) << ',' << c.negatives
+        << ',' << c.false_positives << ',' << num(c.false_positive_rate()) << ',' << num(c.centre_error_median_px)
+        << ',' << c.photo_samples << ',' << c.photo_correct << ',' << (c.photo_samples ? num(c.photo_rate()) : "")
+        << ',' << c.photo_negatives << ',' << c.photo_false_positives << ','
+        << (c.photo_negatives ? num(c.photo_false_positive_rate()) : "") << '\n';
+  }
+  return csv.str();
+}
+
+std::string stress_transfer_csv(const StressResult& r) {
+  std::ostringstream csv;
+  csv << "sweep,a,b,variant,detector,samples,rendered_rate,photo_samples,photo_rate,difference,margin,verdict\n";
+  for (const TransferRow& t : stress_transfer(r)) {
+    const StressCell& c = *t.cell;
+    csv << c.sweep << ',' << num(c.a) << ',' << num(c.b) << ',' << c.variant << ',' << c.detector << ','
+        << c.samples << ',' << num(t.rendered) << ',' << c.photo_samples << ',' << num(t.photo) << ','
+        << num(t.difference) << ',' << num(t.margin) << ',' << (t.agrees ? "agrees" : "differs") << '\n';
+  }
   return csv.str();
 }
 
 nlohmann::json stress_summary(const StressResult& r, const StressOptions& o, double seconds) {
   nlohmann::json summary = r.summary;
-  summary["_grid"] = {{"quick", o.quick}, {"width", r.width}, {"height", r.height}, {"seconds", seconds},
-                      {"correct_px", o.correct_px}, {"envelope_rate", o.envelope_rate}};
+  summary["_grid"] = {{"quick", o.quick},
+                      {"width", r.width},
+                      {"height", r.height},
+                      {"seconds", seconds},
+                      {"correct_px", o.correct_px},
+                      {"envelope_rate", o.envelope_rate},
+                      {"photo_samples", o.resolved_photo_samples()},
+                      {"transfer_min_margin", kTransferMinMargin}};
   return summary;
 }
 

@@ -1,6 +1,8 @@
 // Colour-robustness stress tests (lfsim stress, docs/stress.md): sweeps of colour cast,
-// illumination, colour temperature, noise, blur, JPEG quality, and the identifier's
-// distance and angle, running every detector on the same images at each cell.
+// illumination, colour temperature, noise, blur, JPEG quality, the identifier's distance,
+// angle and look, and the surroundings, running every detector on the same images at each
+// cell; and at each cell the same conditions on photo composites (the photo rate), so that
+// the report can say where the rendered verdict transfers to photographs.
 #pragma once
 
 #include "lfsim/sim/render/render_config.hpp"
@@ -42,6 +44,14 @@ struct StressGrid {
   // Plate angle to the camera, deg (each sample turned left or right at random). Range
   // [0, 89]; typ. 0 .. 70; the first value is the nominal one (typ. 0).
   std::vector<double> angles;
+  // The identifier's look, each a name frame-inks[-glossy][-a<aspect>]: frame white | black |
+  // grey | none, inks primary | print, glossy the plate's material, aspect block width /
+  // height in [0.25, 4] (default 1). E.g. white-primary, none-print, grey-print-glossy,
+  // white-print-a0.6 (leader.identifier.*, docs/scenes.md).
+  std::vector<std::string> appearances;
+  // The surroundings: enclosure (the scene's own walls and floor), photo-walls, photo-floor,
+  // photo (both): walls and floor with pattern photo, photographs picked from the seed.
+  std::vector<std::string> backgrounds;
 
   static StressGrid quick();  // the small grid (under a minute at 640x480)
   static StressGrid full();
@@ -52,6 +62,8 @@ struct StressOptions {
   StressGrid grid;              // axes to sweep; empty ones from the quick or full grid
   int samples = 0;              // positives per cell, [1, 10000]; 0 = 6 quick, 16 full
   int negatives = 0;            // identifier-free images per cell, [1, 10000]; 0 = 3 quick, 6 full
+  int photo_samples = -1;       // photo composites per cell, [0, 10000]; 0 = no photo rate;
+                                // -1 = 8 quick, 24 full
   std::vector<std::string> detectors{"paper", "refined", "opencv_baseline"};
   double correct_px = 1.0;      // px, (0, 100]: a detection within this of the true centre is correct
   double envelope_rate = 0.99;  // (0, 1]: a cell is inside a detector's envelope at this correct rate
@@ -69,15 +81,26 @@ struct StressOptions {
   StressGrid resolved_grid() const;
   int resolved_samples() const { return samples > 0 ? samples : (quick ? 6 : 16); }
   int resolved_negatives() const { return negatives > 0 ? negatives : (quick ? 3 : 6); }
+  int resolved_photo_samples() const { return photo_samples >= 0 ? photo_samples : (quick ? 8 : 24); }
 };
+
+// A look of the appearance axis, parsed from its name (StressGrid::appearances).
+struct StressLook {
+  std::string frame_colour = "white";  // white | black | grey | none
+  std::string inks = "primary";        // primary | print
+  std::string material = "matte";      // matte | glossy
+  double block_aspect = 1.0;           // block width / height, [0.25, 4]
+};
+// Throws std::invalid_argument naming the look and what is allowed.
+StressLook parse_stress_look(const std::string& name);
 
 // Throws std::invalid_argument with one line naming the first bad option (its key, as in a
 // grid file and, with "--", on the command line) and the allowed range.
 void validate(const StressOptions& options);
 
 // Reads a grid file (YAML or JSON: a map with any of the keys quick, samples, negatives,
-// correct_px, envelope_rate, detectors, casts, illuminations, temperatures, noises, blurs,
-// jpegs, distances, angles; docs/stress.md) onto `options`. An unknown key or a bad value
+// photo_samples, correct_px, envelope_rate, detectors, casts, illuminations, temperatures,
+// noises, blurs, jpegs, distances, angles, appearances, backgrounds; docs/stress.md) onto `options`. An unknown key or a bad value
 // throws std::invalid_argument naming the file, line and key.
 void load_stress_grid(const std::string& path, StressOptions& options);
 
@@ -86,9 +109,12 @@ void parse_stress_grid(const std::string& text, const std::string& name, StressO
 
 // One (sweep cell, detector) result.
 struct StressCell {
-  std::string sweep;     // cast_illumination | temperature | noise | blur | jpeg | distance | angle
-  double a = 0.0;        // the sweep's parameter (cast: green gain; see docs/stress.md)
+  std::string sweep;     // cast_illumination | temperature | noise | blur | jpeg | distance | angle |
+                         // appearance | background
+  double a = 0.0;        // the sweep's parameter (cast: green gain; appearance: block aspect;
+                         // background: its index on the axis; see docs/stress.md)
   double b = 0.0;        // second parameter (cast_illumination: illumination scale), else 0
+  std::string variant;   // appearance: the look's name; background: its name; else empty
   std::string detector;
   int samples = 0;       // positives
   int found = 0;         // positives with a detection
@@ -96,15 +122,43 @@ struct StressCell {
   int negatives = 0;
   int false_positives = 0;  // detections on negatives
   double centre_error_median_px = 0.0;  // over found positives; NaN if none
+  // The same conditions on photo composites (PhotoCorpus, docs/stress.md "Photo rate").
+  int photo_samples = 0;          // composites with the identifier
+  int photo_correct = 0;          // detections within correct_px on them
+  int photo_negatives = 0;        // identifier-free photographs with painted red/green objects
+  int photo_false_positives = 0;  // detections on them
 
   double detection_rate() const { return samples ? double(correct) / samples : 0.0; }
   double false_positive_rate() const { return negatives ? double(false_positives) / negatives : 0.0; }
+  double photo_rate() const { return photo_samples ? double(photo_correct) / photo_samples : 0.0; }
+  double photo_false_positive_rate() const {
+    return photo_negatives ? double(photo_false_positives) / photo_negatives : 0.0;
+  }
 };
+
+struct StressResult;
+
+// Does the rendered rate predict the photo rate? One row per cell with photo composites.
+struct TransferRow {
+  const StressCell* cell = nullptr;
+  double rendered = 0.0;    // cell->detection_rate()
+  double photo = 0.0;       // cell->photo_rate()
+  double difference = 0.0;  // rendered - photo
+  double margin = 0.0;      // max(kTransferMinMargin, 2 x the standard error of the difference)
+  bool agrees = false;      // |difference| <= margin
+};
+// The smallest margin: below it a difference is not worth a verdict at these sample sizes.
+constexpr double kTransferMinMargin = 0.15;
+// The verdict of one rendered and one photo rate, with the binomial standard error of the
+// difference sqrt(p1 (1 - p1) / n1 + p2 (1 - p2) / n2) (docs/stress.md, "Transfer").
+TransferRow transfer_of(const StressCell& cell);
+std::vector<TransferRow> stress_transfer(const StressResult& r);
 
 struct StressResult {
   std::vector<StressCell> cells;
   // The axes of each sweep, in order (for heat maps and envelopes).
   std::vector<double> casts, illuminations, temperatures, noises, blurs, jpegs, distances, angles;
+  std::vector<std::string> appearances, backgrounds;
   nlohmann::json summary;  // per detector: the envelope in which it keeps envelope_rate
   int width = 0, height = 0;
 };
@@ -121,10 +175,13 @@ std::vector<const StressCell*> cells_of(const StressResult& r, const std::string
 // format_double, NaN as an empty field.
 std::string stress_results_csv(const StressResult& r);
 
+// transfer.csv (docs/stress.md): one row per (cell, detector) with photo composites.
+std::string stress_transfer_csv(const StressResult& r);
+
 // summary.json: r.summary plus `_grid` (quick, resolution, seconds, criteria).
 nlohmann::json stress_summary(const StressResult& r, const StressOptions& o, double seconds);
 
-// report.md: every detector's envelope as a table and in words.
+// report.md: every detector's envelope as a table and in words, and the transfer to photos.
 std::string stress_report(const StressResult& r, const StressOptions& o, double seconds);
 
 }  // namespace lfsim::harness

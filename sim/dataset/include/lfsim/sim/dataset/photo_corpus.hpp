@@ -16,11 +16,12 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace lfsim::test {
+namespace lfsim::sim::dataset {
 
 enum class FrameColour { white, black, grey, none };
 const char* to_string(FrameColour f);
@@ -57,6 +58,30 @@ struct PhotoSample {
   std::string background;   // path of the photograph
 };
 
+// Every condition of one composite fixed to a value (PhotoCorpus::make with conditions):
+// what a stress cell sets (docs/stress.md, "Photo rate"). What is not here still varies
+// from image to image: the photograph and its crop, where the plate lies in the image, its
+// pitch (+-10 deg) and roll (+-3 deg), the printed inks' spread, the lighting across the
+// plate, and the lens (Gaussian sigma in [0, max_blur_px]).
+struct PhotoConditions {
+  bool identifier = true;         // false: identifier-free, with painted red/green objects
+  FrameColour frame = FrameColour::white;
+  bool print_inks = true;         // process inks as a camera sees them (the corpus's printed
+                                  // red and green); false: the renderer's primary albedos
+  double aspect = 1.0;            // 1; block height / width (the plate coordinates' `aspect`)
+  double block_px = 20;           // px; a block's width at the plate centre; typ. 6 .. 60
+  double focal_px = 500;          // px; the camera's focal length (fx); typ. 400 .. 700
+  double yaw_deg = 0;             // deg; plate turned about the vertical axis, [-89, 89]
+  double green_gain = 1;          // 1; white-balance gain on green (the cast); typ. 0.5 .. 3
+  std::array<double, 3> rgb_gains{1, 1, 1};  // 1; linear R, G, B factors (a light's colour
+                                             // against the fixed white balance)
+  double brightness = 1;          // 1; exposure factor on linear light; typ. 0.05 .. 8
+  double read_noise = 0;          // linear full scale; Gaussian sigma before the tone curve
+                                  // (read noise e- / full well e-); typ. 0.002 .. 0.03
+  double motion_blur_px = 0;      // px; horizontal box blur over the exposure; typ. 0 .. 20
+  int jpeg_quality = 100;         // [1, 100]; 100 = no JPEG
+};
+
 class PhotoCorpus {
  public:
   // Loads every photograph found under `dirs` (throws std::runtime_error when none loads).
@@ -64,6 +89,9 @@ class PhotoCorpus {
   std::size_t photos() const { return photos_.size(); }
   // Image number `index` of the corpus with this seed: independent of the other indices.
   PhotoSample make(std::uint64_t seed, std::uint64_t index) const;
+  // Image number `index` with every condition of `c` (a random stream of its own; the
+  // images above are unchanged by it).
+  PhotoSample make(std::uint64_t seed, std::uint64_t index, const PhotoConditions& c) const;
 
  private:
   PhotoCorpusConfig cfg_;
@@ -71,4 +99,4 @@ class PhotoCorpus {
   std::vector<std::string> names_;
 };
 
-}  // namespace lfsim::test
+}  // namespace lfsim::sim::dataset

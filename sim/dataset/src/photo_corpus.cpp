@@ -1,6 +1,7 @@
 // Photo composites of the identifier (see photo_corpus.hpp).
-#include "lfsim/test/photo_corpus.hpp"
+#include "lfsim/sim/dataset/photo_corpus.hpp"
 
+#include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/photo_files.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -12,7 +13,7 @@
 #include <numbers>
 #include <stdexcept>
 
-namespace lfsim::test {
+namespace lfsim::sim::dataset {
 
 namespace {
 
@@ -117,26 +118,31 @@ void draw_plate(cv::Mat& img, const Plate& p) {
 // centre): yaw about the vertical axis, pitch about the horizontal one, a small roll, at the
 // distance where a block is `block_px` wide at the plate centre, placed so that its centre
 // projects to (cu, cv). H = K [s r1, s r2, t] maps plate blocks to pixels.
-cv::Matx33d plate_homography(Rng& rng, int width, int height, double block_px, double extent_blocks) {
-  const double f = rng.uniform(420, 700);
-  const double yaw = rng.uniform(-55, 55) * std::numbers::pi / 180;
-  const double pitch = rng.uniform(-35, 35) * std::numbers::pi / 180;
-  const double roll = rng.uniform(-12, 12) * std::numbers::pi / 180;
+cv::Matx33d plate_homography_at(double f, double yaw, double pitch, double roll, double block_px, double cu,
+                               double cv_, int width, int height) {
   const cv::Matx33d Ry(std::cos(yaw), 0, std::sin(yaw), 0, 1, 0, -std::sin(yaw), 0, std::cos(yaw));
   const cv::Matx33d Rx(1, 0, 0, 0, std::cos(pitch), -std::sin(pitch), 0, std::sin(pitch), std::cos(pitch));
   const cv::Matx33d Rz(std::cos(roll), -std::sin(roll), 0, std::sin(roll), std::cos(roll), 0, 0, 0, 1);
   const cv::Matx33d R = Ry * Rx * Rz;
   // Distance: a block of world width 1 at depth Z spans about f / Z px.
   const double Z = f / block_px;
-  const double margin = extent_blocks * block_px * 1.6 + 4;
-  const double cu = rng.uniform(margin, std::max(margin + 1, width - margin));
-  const double cv_ = rng.uniform(margin, std::max(margin + 1, height - margin));
   const double cx = 0.5 * (width - 1), cy = 0.5 * (height - 1);
   const cv::Vec3d t((cu - cx) * Z / f, (cv_ - cy) * Z / f, Z);
   const cv::Matx33d K(f, 0, cx, 0, f, cy, 0, 0, 1);
   // Plate coordinates are in block widths on both axes (y spans [-aspect, aspect]).
   const cv::Matx33d M(R(0, 0), R(0, 1), t[0], R(1, 0), R(1, 1), t[1], R(2, 0), R(2, 1), t[2]);
   return K * M;
+}
+
+cv::Matx33d plate_homography(Rng& rng, int width, int height, double block_px, double extent_blocks) {
+  const double f = rng.uniform(420, 700);
+  const double yaw = rng.uniform(-55, 55) * std::numbers::pi / 180;
+  const double pitch = rng.uniform(-35, 35) * std::numbers::pi / 180;
+  const double roll = rng.uniform(-12, 12) * std::numbers::pi / 180;
+  const double margin = extent_blocks * block_px * 1.6 + 4;
+  const double cu = rng.uniform(margin, std::max(margin + 1, width - margin));
+  const double cv_ = rng.uniform(margin, std::max(margin + 1, height - margin));
+  return plate_homography_at(f, yaw, pitch, roll, block_px, cu, cv_, width, height);
 }
 
 // Smallest side of the four blocks in the image, px.
@@ -347,4 +353,103 @@ PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index) const {
   return s;
 }
 
-}  // namespace lfsim::test
+PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index, const PhotoConditions& c) const {
+  // A stream apart from make(seed, index)'s: the fixed images never repeat a random one.
+  Rng rng((seed * 0x100000001b3ull ^ (index + 1) * 0x9e3779b97f4a7c15ull) + 0xc0ffee5eedull);
+  PhotoSample s;
+  const std::size_t pi = static_cast<std::size_t>(rng.next() % photos_.size());
+  s.background = names_[pi];
+  cv::Mat bg = random_crop(rng, photos_[pi], cfg_.width, cfg_.height);
+  cv::Mat img;
+  bg.convertTo(img, CV_32FC3);
+
+  s.has_identifier = c.identifier;
+  if (c.identifier) {
+    Plate p;
+    p.aspect = c.aspect;
+    if (c.print_inks) {
+      p.red = printed_red(rng);
+      p.green = printed_green(rng);
+    } else {
+      // The renderer's albedos under a light that puts a white frame at about 215-250.
+      const IdentifierInks inks = identifier_inks("primary");
+      const double light = rng.uniform(0.8, 1.1);
+      const auto level = [&](const Eigen::Vector3d& a) {
+        const auto l = [&](double x) { return static_cast<float>(255.0 * std::pow(x * light, 1 / 2.2)); };
+        return Colour(l(a.z()), l(a.y()), l(a.x()));
+      };
+      p.red = level(inks.red);
+      p.green = level(inks.green);
+    }
+    p.shade = rng.uniform(-0.3, 0.3);
+    s.frame = c.frame;
+    p.has_frame = c.frame != FrameColour::none;
+    p.frame = rng.uniform(0.15, 0.6);
+    const float fc = c.frame == FrameColour::white  ? static_cast<float>(rng.uniform(215, 250))
+                     : c.frame == FrameColour::black ? static_cast<float>(rng.uniform(15, 50))
+                                                     : static_cast<float>(rng.uniform(100, 160));
+    p.frame_colour = Colour(fc, fc, fc);
+    const double deg = std::numbers::pi / 180;
+    const double pitch = rng.uniform(-10, 10) * deg, roll = rng.uniform(-3, 3) * deg;
+    const double margin = (1.0 + p.frame + p.aspect) * c.block_px * 1.6 + 4;
+    const double cu = rng.uniform(margin, std::max(margin + 1, cfg_.width - margin));
+    const double cv_ = rng.uniform(margin, std::max(margin + 1, cfg_.height - margin));
+    p.H = plate_homography_at(c.focal_px, c.yaw_deg * deg, pitch, roll, c.block_px, cu, cv_, cfg_.width, cfg_.height);
+    draw_plate(img, p);
+    const cv::Point2d centre = apply(p.H, 0, 0);
+    s.u = centre.x;
+    s.v = centre.y;
+    s.block_px = smallest_block_side(p.H, p.aspect);
+  } else {
+    s.painted = true;
+    paint_objects(rng, img);
+  }
+
+  // Camera, on linear light: exposure and gains, lens and motion blur, read noise, then the
+  // tone curve, 8 bits and JPEG: the order of the CMOS model's stages.
+  s.brightness = c.brightness;
+  s.green_gain = c.green_gain;
+  const std::array<double, 3> g{c.rgb_gains[2], c.rgb_gains[1] * c.green_gain, c.rgb_gains[0]};  // B, G, R
+  s.cast = std::max({std::abs(g[0] - 1), std::abs(g[1] - 1), std::abs(g[2] - 1)});
+  static const Gamma gamma;
+  for (int y = 0; y < img.rows; ++y) {
+    Colour* row = img.ptr<Colour>(y);
+    for (int x = 0; x < img.cols; ++x)
+      for (int k = 0; k < 3; ++k)
+        row[x][k] = gamma.lin(row[x][k]) * static_cast<float>(g[static_cast<std::size_t>(k)] * c.brightness);
+  }
+  s.blur_px = rng.uniform(0, cfg_.max_blur_px);
+  if (s.blur_px > 0.05) cv::GaussianBlur(img, img, cv::Size(0, 0), s.blur_px);
+  if (c.motion_blur_px > 0) {
+    // A box of width L px centred on each pixel, its end taps weighted by their overlap.
+    const double L = c.motion_blur_px;
+    const int half = static_cast<int>(std::ceil(0.5 * L - 0.5));
+    cv::Mat kernel(1, 2 * half + 1, CV_32F);
+    for (int i = -half; i <= half; ++i)
+      kernel.at<float>(0, i + half) = static_cast<float>(
+          std::max(0.0, std::min(i + 0.5, 0.5 * L) - std::max(i - 0.5, -0.5 * L)) / std::max(L, 1.0));
+    kernel /= cv::sum(kernel)[0];
+    cv::filter2D(img, img, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+  }
+  for (int y = 0; y < img.rows; ++y) {
+    Colour* row = img.ptr<Colour>(y);
+    for (int x = 0; x < img.cols; ++x)
+      for (int k = 0; k < 3; ++k) {
+        const float noisy = row[x][k] + (c.read_noise > 0 ? static_cast<float>(c.read_noise * rng.normal()) : 0.f);
+        row[x][k] = gamma.srgb(noisy);
+      }
+  }
+  cv::Mat bytes8;
+  img.convertTo(bytes8, CV_8UC3);
+  s.jpeg_quality = c.jpeg_quality;
+  if (c.jpeg_quality >= 100) {
+    s.bgr8 = bytes8;
+  } else {
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", bytes8, jpeg, {cv::IMWRITE_JPEG_QUALITY, c.jpeg_quality});
+    s.bgr8 = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+  }
+  return s;
+}
+
+}  // namespace lfsim::sim::dataset
