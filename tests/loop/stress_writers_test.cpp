@@ -61,10 +61,12 @@ TEST(StressWriters, ResultsCsvHeaderAndValues) {
   std::getline(csv, first);
   std::getline(csv, second);
   EXPECT_EQ(header,
-            "sweep,a,b,detector,samples,found,correct,detection_rate,negatives,false_positives,"
-            "false_positive_rate,centre_error_median_px");
-  EXPECT_EQ(first, "blur,0.1,0,refined,16,16,15,0.9375,6,1,0.16666666666666666,0.123456789");
-  EXPECT_TRUE(second.ends_with(",refined,16,0,0,0,6,1,0.16666666666666666,")) << second;  // NaN: empty
+            "sweep,a,b,variant,detector,samples,found,correct,detection_rate,negatives,false_positives,"
+            "false_positive_rate,centre_error_median_px,photo_samples,photo_correct,photo_rate,photo_negatives,"
+            "photo_false_positives,photo_false_positive_rate");
+  // No photo composites: their rates are empty, as NaN is.
+  EXPECT_EQ(first, "blur,0.1,0,,refined,16,16,15,0.9375,6,1,0.16666666666666666,0.123456789,0,0,,0,0,");
+  EXPECT_TRUE(second.ends_with(",refined,16,0,0,0,6,1,0.16666666666666666,,0,0,,0,0,")) << second;  // NaN: empty
 }
 
 TEST(StressWriters, SummaryKeepsTheEnvelopesAndAddsTheGrid) {

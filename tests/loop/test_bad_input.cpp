@@ -98,6 +98,8 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "junk.jpg") << "xx";
     std::ofstream(dir_ / "photo-floor.yaml") << "world:\n  floor: {pattern: photo, texture: gone.jpg}\n";
     fs::create_directories(dir_ / "no-photos");
+    std::ofstream(dir_ / "grid-look.yaml") << "quick: true\nappearances: [white-primary, pink-print]\n";
+    std::ofstream(dir_ / "grid-photo.yaml") << "photo_samples: 2.5\n";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -252,6 +254,18 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        "--set: dataset.camera_stages.yuv.formats: element 1: unknown value '411' (allowed: 444, 422, 420)", {"ds"}},
       {"dataset --count 1 --set 'dataset.camera_stages.defocus.models=[]' --out ds", 2,
        "--set: dataset.camera_stages.defocus.models: expected at least 1 name", {"ds"}},
+      // Stress looks, surroundings and photo samples: each bad value named with what is allowed.
+      {"stress --appearances white-neon --out st", 2, "lfsim stress: stress option appearances: 'white-neon' has no inks",
+       {"st"}},
+      {"stress --appearances white-print-a9 --out st", 2, "appearances: 'white-print-a9' has a bad aspect", {"st"}},
+      {"stress --appearances white-print-shiny --out st", 2, "'white-print-shiny' has an unknown part 'shiny'", {"st"}},
+      {"stress --backgrounds beach --out st", 2,
+       "stress option backgrounds: 'beach' is not one of enclosure, photo-walls, photo-floor, photo", {"st"}},
+      {"stress --photo-samples -1 --out st", 2, "lfsim stress: --photo-samples: Value -1 not in range 0 to 10000", {"st"}},
+      {"stress --grid grid-look.yaml --out st", 2, "grid-look.yaml:2: stress option appearances: 'pink-print' has no frame",
+       {"st"}},
+      {"stress --grid grid-photo.yaml --out st", 2,
+       "grid-photo.yaml:1: photo_samples: 2.5 is outside the allowed range [0, 10000] (whole numbers)", {"st"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

@@ -106,10 +106,12 @@ TEST_F(Cli, DatasetThenCheck) {
 }
 
 TEST_F(Cli, StressQuickWritesItsReport) {
-  const CliResult r = lfsim("stress --quick --samples 2 --out " + path("s") + " --set camera.width=160 --set camera.height=120");
+  const CliResult r = lfsim("stress --quick --samples 2 --photo-samples 2 --appearances white-primary,none-print "
+                            "--backgrounds enclosure --out " + path("s") + " --set camera.width=160 --set camera.height=120");
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f : {"results.csv", "summary.json", "report.md", "heatmap-paper.png", "heatmap-refined.png",
-                        "heatmap-opencv_baseline.png"}) {
+  EXPECT_NE(r.out.find("## Transfer"), std::string::npos) << r.out;
+  for (const char* f : {"results.csv", "transfer.csv", "summary.json", "report.md", "heatmap-paper.png",
+                        "heatmap-refined.png", "heatmap-opencv_baseline.png"}) {
     SCOPED_TRACE(f);
     EXPECT_GT(fs::file_size(dir_ / "s" / f), 0u);
   }

@@ -23,6 +23,11 @@ class StressSweep : public ::testing::Test {
     StressOptions o;
     o.quick = true;
     o.detectors = {"paper", "refined"};
+    // Two looks and the scene's own surroundings, without photo composites: the photo rate
+    // and the other axes have tests of their own (test_stress_transfer.cpp) at 320x240.
+    o.grid.appearances = {"white-primary", "none-print-a0.6"};
+    o.grid.backgrounds = {"enclosure"};
+    o.photo_samples = 0;
     result_ = new StressResult(run_stress(scene, o));
   }
   static void TearDownTestSuite() {
@@ -48,7 +53,9 @@ TEST_F(StressSweep, EveryGridPointHasOneCellPerDetector) {
       {"blur", r.blurs.size()},
       {"jpeg", r.jpegs.size()},
       {"distance", r.distances.size()},
-      {"angle", r.angles.size()}};
+      {"angle", r.angles.size()},
+      {"appearance", r.appearances.size()},
+      {"background", r.backgrounds.size()}};
   std::size_t total = 0;
   for (const char* det : {"paper", "refined"})
     for (const auto& [sweep, points] : sweeps) {

@@ -5,7 +5,6 @@
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/dataset/photo_corpus.hpp"
-#include "lfsim/sim/render/photo_texture.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/detector.hpp"
@@ -423,8 +422,7 @@ sim::Scene with_background(const sim::Scene& scene, const std::string& backgroun
   const auto photo = [&](const std::array<double, 2>& size_m) {
     sim::Material m;
     m.pattern = "photo";
-    m.texture = files[static_cast<std::size_t>(pick.next() % files.size())];
-    m.texture_hash = sim::load_photo_texture(m.texture).hash;
+    m.texture = files[static_cast<std::size_t>(pick.next() % files.size())];  // texture_hash: unused, not a scene hash
     m.texture_size_m = size_m;
     return m;
   };
@@ -442,11 +440,7 @@ void run_look_sweeps(StressResult& result, CellScorer& scorer, const sim::Scene&
                      int n_pos, int n_neg, const std::vector<Shot>& negatives, const PhotoCell& nominal) {
   for (std::size_t i = 0; i < result.appearances.size(); ++i) {
     const StressLook look = parse_stress_look(result.appearances[i]);
-    sim::Scene s = scene;
-    s.leader.identifier.frame_colour = look.frame_colour;
-    s.leader.identifier.inks = look.inks;
-    s.leader.identifier.material = look.material;
-    s.leader.identifier.block_aspect = look.block_aspect;
+    const sim::Scene s = with_stress_look(scene, look);
     ShotSampler shots(s);
     const PhotoCell photo_look = nominal_photo_cell(s.leader.identifier, ref);
     PhotoCell photo = nominal;
@@ -527,6 +521,15 @@ nlohmann::json envelope_of(const StressResult& result, const std::string& det, d
 }
 
 }  // namespace
+
+sim::Scene with_stress_look(const sim::Scene& scene, const StressLook& look) {
+  sim::Scene s = scene;
+  s.leader.identifier.frame_colour = look.frame_colour;
+  s.leader.identifier.inks = look.inks;
+  s.leader.identifier.material = look.material;
+  s.leader.identifier.block_aspect = look.block_aspect;
+  return s;
+}
 
 TransferRow transfer_of(const StressCell& c) {
   TransferRow t;

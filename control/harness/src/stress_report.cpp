@@ -56,7 +56,7 @@ std::string transfer_section(const StressResult& r, const StressOptions& o) {
     }
     md << "| " << d << " | " << agree << " of " << n << " (" << percent(n ? double(agree) / n : 0.0) << ") | "
        << higher << " | " << lower << " | "
-       << format_double(std::round(r.summary.at(d)["photo_false_positive_rate"].get<double>() * 1000) / 1000)
+       << format_double(std::round(r.summary.at(d).value("photo_false_positive_rate", 0.0) * 1000) / 1000)
        << " |\n";
   }
   for (const std::string& d : o.detectors) {
@@ -122,8 +122,10 @@ std::string stress_report(const StressResult& r, const StressOptions& o, double 
   for (const std::string& d : o.detectors) {
     const nlohmann::json& e = r.summary.at(d);
     std::string looks, grounds;
-    for (const auto& v : e["appearances"]) looks.append(looks.empty() ? "" : ", ").append(v.get<std::string>());
-    for (const auto& v : e["backgrounds"]) grounds.append(grounds.empty() ? "" : ", ").append(v.get<std::string>());
+    if (e.contains("appearances"))
+      for (const auto& v : e.at("appearances")) looks.append(looks.empty() ? "" : ", ").append(v.get<std::string>());
+    if (e.contains("backgrounds"))
+      for (const auto& v : e.at("backgrounds")) grounds.append(grounds.empty() ? "" : ", ").append(v.get<std::string>());
     if (!r.appearances.empty())
       md << "- `" << d << "` keeps " << format_double(o.envelope_rate * 100) << "% on the looks: "
          << (looks.empty() ? "none" : looks) << " (of " << r.appearances.size() << ").\n";

@@ -271,11 +271,14 @@ std::vector<std::string> default_photo_dirs() { return vision::default_photo_dir
 
 PhotoCorpus::PhotoCorpus(const std::vector<std::string>& dirs, const PhotoCorpusConfig& cfg) : cfg_(cfg) {
   const std::vector<std::string> files = vision::list_photo_files(dirs);
+  // About 1000 px on the short side: enough for crops of 45-100 % rescaled to 640 x 480;
+  // for outputs of 240 rows or fewer half of it, decoded at a quarter of the size (faster).
+  const bool small = cfg.height <= 240;
+  const double short_side = small ? 500.0 : 1000.0;
   for (const std::string& f : files) {
-    cv::Mat m = cv::imread(f, cv::IMREAD_REDUCED_COLOR_2);
+    cv::Mat m = cv::imread(f, small ? cv::IMREAD_REDUCED_COLOR_4 : cv::IMREAD_REDUCED_COLOR_2);
     if (m.empty()) continue;
-    // About 1000 px on the short side: enough for crops of 45-100 % rescaled to 640 x 480.
-    const double s = 1000.0 / std::min(m.cols, m.rows);
+    const double s = short_side / std::min(m.cols, m.rows);
     if (s < 1) cv::resize(m, m, cv::Size(), s, s, cv::INTER_AREA);
     photos_.push_back(m);
     names_.push_back(f);

@@ -93,6 +93,8 @@ struct StressLook {
 };
 // Throws std::invalid_argument naming the look and what is allowed.
 StressLook parse_stress_look(const std::string& name);
+// `scene` with its identifier drawn in `look` (a cell of the appearance axis).
+sim::Scene with_stress_look(const sim::Scene& scene, const StressLook& look);
 
 // Throws std::invalid_argument with one line naming the first bad option (its key, as in a
 // grid file and, with "--", on the command line) and the allowed range.
