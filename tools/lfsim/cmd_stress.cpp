@@ -107,7 +107,7 @@ const Register stress_command(120, [](CLI::App& root) {
                   "YAML or JSON file of stress options (keys as the flags below, without --; docs/stress.md); "
                   "flags given override it")
       ->check(CLI::ExistingFile);
-  app->add_flag("--quick", o.quick, "A small grid (under a minute)");
+  app->add_flag("--quick", o.quick, "A small grid (about a minute at 640x480)");
   // 0 means "the default" inside StressOptions only: given on the command line it is refused.
   app->add_option("--samples", o.samples, "Positive images per cell, 1 .. 10000 (default 6 quick, 16 full)")
       ->check(CLI::Range(1, 10000));

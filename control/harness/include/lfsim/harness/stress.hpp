@@ -53,12 +53,12 @@ struct StressGrid {
   // photo (both): walls and floor with pattern photo, photographs picked from the seed.
   std::vector<std::string> backgrounds;
 
-  static StressGrid quick();  // the small grid (under a minute at 640x480)
+  static StressGrid quick();  // the small grid (about a minute at 640x480 on 2 cores)
   static StressGrid full();
 };
 
 struct StressOptions {
-  bool quick = false;           // a small grid (under a minute at 640x480): StressGrid::quick()
+  bool quick = false;           // a small grid (about a minute at 640x480 on 2 cores): StressGrid::quick()
   StressGrid grid;              // axes to sweep; empty ones from the quick or full grid
   int samples = 0;              // positives per cell, [1, 10000]; 0 = 6 quick, 16 full
   int negatives = 0;            // identifier-free images per cell, [1, 10000]; 0 = 3 quick, 6 full
