@@ -22,7 +22,7 @@ sim::Scene small_scene() {
 }
 
 // One value per camera and geometry axis, a normal and a saturating illumination, two
-// looks and two surroundings: 12 cells of 3 renders and 6 composites each.
+// looks and three surroundings: 13 cells of 3 renders and 6 composites each.
 StressOptions small_grid() {
   StressOptions o;
   o.quick = true;
@@ -39,7 +39,7 @@ StressOptions small_grid() {
   o.grid.distances = {1.0};
   o.grid.angles = {0};
   o.grid.appearances = {"white-primary", "none-print-a0.6"};
-  o.grid.backgrounds = {"enclosure", "photo"};
+  o.grid.backgrounds = {"enclosure", "photo", "composite"};
   return o;
 }
 
@@ -63,7 +63,7 @@ StressResult* StressPhotoRate::first_ = nullptr;
 
 TEST_F(StressPhotoRate, EveryCellHasItsPhotoCompositesAndATransferRow) {
   ASSERT_EQ(cells_of(*first_, "appearance", "refined").size(), 2u);
-  ASSERT_EQ(cells_of(*first_, "background", "refined").size(), 2u);
+  ASSERT_EQ(cells_of(*first_, "background", "refined").size(), 3u);
   for (const StressCell& c : first_->cells) {
     SCOPED_TRACE(c.sweep + " " + c.variant + " " + std::to_string(c.a));
     EXPECT_EQ(c.photo_samples, 6);

@@ -135,7 +135,7 @@ const Register stress_command(120, [](CLI::App& root) {
                   "(docs/stress.md)")
       ->delimiter(',');
   app->add_option("--backgrounds", o.grid.backgrounds,
-                  "Comma-separated surroundings: enclosure, photo-walls, photo-floor, photo (docs/stress.md)")
+                  "Comma-separated surroundings: enclosure, photo-walls, photo-floor, photo, composite (docs/stress.md)")
       ->delimiter(',');
   app->add_flag("--json", args->json, "Print summary.json to stdout instead of the report");
   return Command{app, [args] { return stress(*args); }};

@@ -5,16 +5,20 @@
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/dataset/photo_corpus.hpp"
+#include "lfsim/sim/render/photo_texture.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/detector.hpp"
 #include "lfsim/vision/photo_files.hpp"
+
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 namespace lfsim::harness {
@@ -115,8 +119,14 @@ sim::CmosConfig reference_camera(const sim::CmosConfig& cmos) {
 // camera cell shares.
 class ShotSampler {
  public:
-  explicit ShotSampler(const sim::Scene& scene)
-      : scene_(scene), renderer_(scene), follower_(scene.follower.start), rng_(scene.seed * 0x9E3779B97F4A7C15ull + 7) {
+  // `backdrop` given: the foreground alone composited over that photograph (background
+  // composite), else the whole scene.
+  explicit ShotSampler(const sim::Scene& scene, const sim::PhotoTexture* backdrop = nullptr)
+      : scene_(scene),
+        renderer_(scene, backdrop ? sim::RenderLayers::foreground : sim::RenderLayers::all),
+        backdrop_(backdrop),
+        follower_(scene.follower.start),
+        rng_(scene.seed * 0x9E3779B97F4A7C15ull + 7) {
     const sim::Intrinsics& in = renderer_.intrinsics();
     half_fov_ = std::atan((in.width / 2.0) / in.fx);
   }
@@ -175,8 +185,36 @@ class ShotSampler {
       return std::nullopt;
     Shot s;
     s.radiance = out.radiance.clone();
+    if (backdrop_) composite(s.radiance, out.coverage, f);
     s.centre = out.labels.centre_px ? *out.labels.centre_px : Eigen::Vector2d(kNaN, kNaN);
     return s;
+  }
+
+  // As the dataset's composite source: the premultiplied foreground plus (1 - coverage) x
+  // the photograph (the image-aspect crop at its centre) lit like a Lambertian surface
+  // facing the camera (ambient and directional lights), in linear light.
+  void composite(cv::Mat& radiance, const cv::Mat& coverage, const lfsim::Pose2& f) {
+    if (backdrop_resized_.empty()) {
+      const cv::Mat& t = backdrop_->linear;
+      const double aspect = static_cast<double>(radiance.cols) / radiance.rows;
+      const int w = static_cast<int>(std::min<double>(t.cols, t.rows * aspect)), h = static_cast<int>(w / aspect);
+      const cv::Rect crop((t.cols - w) / 2, (t.rows - h) / 2, std::max(1, w), std::max(1, h));
+      cv::resize(t(crop), backdrop_resized_, radiance.size(), 0, 0,
+                 crop.width > radiance.cols ? cv::INTER_AREA : cv::INTER_LINEAR);
+    }
+    const Eigen::Vector3d n = -(sim::camera_pose_world(f, scene_.follower).linear() * Eigen::Vector3d::UnitZ());
+    Eigen::Vector3d e = Eigen::Vector3d::Zero();
+    for (const sim::LightState& l : sim::lights_at(scene_.lighting, 0.0)) {
+      if (l.type == "ambient") e += l.rgb;
+      else if (l.type == "directional") e += l.rgb * std::max(0.0, -n.dot(l.direction));
+    }
+    for (int y = 0; y < radiance.rows; ++y) {
+      const cv::Vec3f* b = backdrop_resized_.ptr<cv::Vec3f>(y);
+      const cv::Vec3f* a = coverage.ptr<cv::Vec3f>(y);
+      cv::Vec3f* o = radiance.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < radiance.cols; ++x)
+        for (int c = 0; c < 3; ++c) o[x][c] += (1.0f - a[x][c]) * static_cast<float>(e[c]) * b[x][c];
+    }
   }
 
   template <class PoseOf>
@@ -193,6 +231,8 @@ class ShotSampler {
 
   const sim::Scene& scene_;
   sim::Renderer renderer_;
+  const sim::PhotoTexture* backdrop_;
+  cv::Mat backdrop_resized_;  // the crop at the output size, made on first use
   lfsim::Pose2 follower_;
   SplitMix64 rng_;
   double half_fov_ = 0.0;
@@ -406,11 +446,8 @@ void run_geometry_sweeps(StressResult& result, CellScorer& scorer, ShotSampler& 
   }
 }
 
-// Walls and floor with photographs picked from the seed (background photo-walls,
-// photo-floor, photo); throws std::runtime_error when none is installed.
-sim::Scene with_background(const sim::Scene& scene, const std::string& background) {
-  sim::Scene out = scene;
-  if (background == "enclosure") return out;
+// The installed photographs; throws std::runtime_error naming the folders when there is none.
+std::vector<std::string> background_photos(const std::string& background) {
   const std::vector<std::string> dirs = vision::default_photo_dirs();
   const std::vector<std::string> files = vision::list_photo_files(dirs);
   if (files.empty()) {
@@ -418,6 +455,15 @@ sim::Scene with_background(const sim::Scene& scene, const std::string& backgroun
     for (const std::string& d : dirs) msg.append(" ").append(d);
     throw std::runtime_error(msg.append(" (install mate-backgrounds and ukui-wallpapers: setup.sh)"));
   }
+  return files;
+}
+
+// Walls and floor with photographs picked from the seed (background photo-walls,
+// photo-floor, photo); enclosure and composite keep the scene's.
+sim::Scene with_background(const sim::Scene& scene, const std::string& background) {
+  sim::Scene out = scene;
+  if (background == "enclosure" || background == "composite") return out;
+  const std::vector<std::string> files = background_photos(background);
   SplitMix64 pick(scene.seed * 0xD1B54A32D192ED03ull + 11);
   const auto photo = [&](const std::array<double, 2>& size_m) {
     sim::Material m;
@@ -453,7 +499,13 @@ void run_look_sweeps(StressResult& result, CellScorer& scorer, const sim::Scene&
   }
   for (std::size_t i = 0; i < result.backgrounds.size(); ++i) {
     const sim::Scene s = with_background(scene, result.backgrounds[i]);
-    ShotSampler shots(s);
+    std::optional<sim::PhotoTexture> backdrop;
+    if (result.backgrounds[i] == "composite") {
+      const std::vector<std::string> files = background_photos("composite");
+      SplitMix64 pick(scene.seed * 0xD1B54A32D192ED03ull + 13);
+      backdrop = sim::load_photo_texture(files[static_cast<std::size_t>(pick.next() % files.size())]);
+    }
+    ShotSampler shots(s, backdrop ? &*backdrop : nullptr);
     const std::vector<Shot> pos = shots.working_area(n_pos);
     append(result, scorer.score("background", static_cast<double>(i), 0, result.backgrounds[i],
                                 CellCamera{ref, {}, {1, 1, 1}}, pos, shots.negatives(n_neg), nominal));

@@ -56,13 +56,13 @@ void check_axis(const Limits& l, const std::vector<double>& axis) {
   for (double x : axis) check(l, x);
 }
 
-constexpr const char* kBackgrounds[] = {"enclosure", "photo-walls", "photo-floor", "photo"};
+constexpr const char* kBackgrounds[] = {"enclosure", "photo-walls", "photo-floor", "photo", "composite"};
 
 void check_background(const std::string& name) {
   for (const char* b : kBackgrounds)
     if (name == b) return;
   throw std::invalid_argument("stress option backgrounds: '" + name +
-                              "' is not one of enclosure, photo-walls, photo-floor, photo");
+                              "' is not one of enclosure, photo-walls, photo-floor, photo, composite");
 }
 
 }  // namespace
@@ -96,7 +96,7 @@ StressGrid StressGrid::full() {
   g.appearances = {"white-primary", "white-print", "black-primary", "black-print", "grey-primary", "grey-print",
                    "none-primary", "none-print", "white-primary-glossy", "grey-print-glossy", "black-print-glossy",
                    "white-print-a0.6", "white-print-a1.6", "none-print-a0.6", "none-print-a1.6"};
-  g.backgrounds = {"enclosure", "photo-walls", "photo-floor", "photo"};
+  g.backgrounds = {"enclosure", "photo-walls", "photo-floor", "photo", "composite"};
   return g;
 }
 
@@ -238,7 +238,7 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
     if (key == "appearances" || key == "backgrounds") {
       std::vector<std::string>& names = key == "appearances" ? o.grid.appearances : o.grid.backgrounds;
       const char* allowed = key == "appearances" ? "looks frame-inks[-glossy][-a<aspect>]"
-                                                 : "of enclosure, photo-walls, photo-floor, photo";
+                                                 : "of enclosure, photo-walls, photo-floor, photo, composite";
       if (!value.IsSequence() || value.size() == 0)
         throw std::invalid_argument(where(value) + key + ": expected a non-empty list of names " + allowed);
       names.clear();

@@ -50,7 +50,8 @@ struct StressGrid {
   // white-print-a0.6 (leader.identifier.*, docs/scenes.md).
   std::vector<std::string> appearances;
   // The surroundings: enclosure (the scene's own walls and floor), photo-walls, photo-floor,
-  // photo (both): walls and floor with pattern photo, photographs picked from the seed.
+  // photo (both): walls and floor with pattern photo, photographs picked from the seed;
+  // composite: the foreground alone over a photograph (the dataset's composite source).
   std::vector<std::string> backgrounds;
 
   static StressGrid quick();  // the small grid (about a minute at 640x480 on 2 cores)
