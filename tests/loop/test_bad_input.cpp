@@ -101,6 +101,8 @@ class BadInput : public testing::Test {
     // A dataset one of whose label files lacks a required key (detect-eval).
     fs::copy(LFSIM_TEST_DATA_DIR "/photo-corpus/render", dir_ / "ds-broken", fs::copy_options::recursive);
     std::ofstream(dir_ / "ds-broken/labels/000000003.json") << R"({"index": 3, "seed": 3})";
+    std::ofstream(dir_ / "grid-look.yaml") << "quick: true\nappearances: [white-primary, pink-print]\n";
+    std::ofstream(dir_ / "grid-photo.yaml") << "photo_samples: 2.5\n";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -265,6 +267,18 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"detect-eval ds-broken --detectors paper,yolo", 2, "--detectors: yolo not in {paper,refined,opencv_baseline}", {}},
       {"detect-eval ds-broken --found-px 0", 2, "--found-px: '0' is not a number in (0, 1000] px", {}},
       {"detect-eval ds-broken --csv gone/e.csv", 2, "lfsim detect-eval: --csv gone/e.csv: no such directory", {}},
+      // Stress looks, surroundings and photo samples: each bad value named with what is allowed.
+      {"stress --appearances white-neon --out st", 2, "lfsim stress: stress option appearances: 'white-neon' has no inks",
+       {"st"}},
+      {"stress --appearances white-print-a9 --out st", 2, "appearances: 'white-print-a9' has a bad aspect", {"st"}},
+      {"stress --appearances white-print-shiny --out st", 2, "'white-print-shiny' has an unknown part 'shiny'", {"st"}},
+      {"stress --backgrounds beach --out st", 2,
+       "stress option backgrounds: 'beach' is not one of enclosure, photo-walls, photo-floor, photo", {"st"}},
+      {"stress --photo-samples -1 --out st", 2, "lfsim stress: --photo-samples: Value -1 not in range 0 to 10000", {"st"}},
+      {"stress --grid grid-look.yaml --out st", 2, "grid-look.yaml:2: stress option appearances: 'pink-print' has no frame",
+       {"st"}},
+      {"stress --grid grid-photo.yaml --out st", 2,
+       "grid-photo.yaml:1: photo_samples: 2.5 is outside the allowed range [0, 10000] (whole numbers)", {"st"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

@@ -5,10 +5,10 @@
 // Each iteration detects in one frame; the frames are cycled. Counter `found` is the
 // fraction of iterations with a detection (all BM_Detect frames contain the identifier;
 // BM_DetectNoIdentifier runs the same clutter without it). BM_Detect/<mode>/photo_negative
-// cycles through 32 identifier-free photo composites (lfsim/test/photo_corpus.hpp, seed 1,
+// cycles through 32 identifier-free photo composites (lfsim/sim/dataset/photo_corpus.hpp, seed 1,
 // the first 32 indices without the identifier): the common case on a real camera, a
 // cluttered photograph with red and green in it and no identifier.
-#include "lfsim/test/photo_corpus.hpp"
+#include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
@@ -56,10 +56,10 @@ const std::vector<cv::Mat>& photo_negatives() {
   static const std::vector<cv::Mat> set = [] {
     constexpr std::size_t kFrames = 32;
     constexpr std::uint64_t kSeed = 1;
-    const lfsim::test::PhotoCorpus corpus(lfsim::test::default_photo_dirs());
+    const lfsim::sim::dataset::PhotoCorpus corpus(lfsim::sim::dataset::default_photo_dirs());
     std::vector<cv::Mat> out;
     for (std::uint64_t i = 0; out.size() < kFrames; ++i) {
-      lfsim::test::PhotoSample s = corpus.make(kSeed, i);
+      lfsim::sim::dataset::PhotoSample s = corpus.make(kSeed, i);
       if (!s.has_identifier) out.push_back(std::move(s.bgr8));
     }
     return out;
