@@ -43,8 +43,12 @@ TEST(ControlLaw, ImposesExponentialRangeAndBearingDecay) {
   const lfsim::Pose2 f0{0.3, -0.1, 0.7};
   for (int i = 0; i < 50; ++i) {
     SCOPED_TRACE("case " + std::to_string(i));
-    const Eigen::Vector2d p(ux(rng), uy(rng));
-    const Eigen::Vector2d V(uv(rng), uv(rng));  // leader ground velocity in F's axes
+    // Each vector's second component drawn first (argument order is unspecified; this is
+    // the order these cases were measured in).
+    const double py = uy(rng), px = ux(rng);
+    const double vy = uv(rng), vx = uv(rng);
+    const Eigen::Vector2d p(px, py);
+    const Eigen::Vector2d V(vx, vy);  // leader ground velocity in F's axes
     const lfsim::Twist2 u = ctl.control_law(p, V);
     const Eigen::Vector2d L0 = lfsim::follower_to_world(f0, kFront, p);
     const Eigen::Vector2d V_w = lfsim::follower_to_world(f0, 0.0, V) - Eigen::Vector2d(f0.x, f0.y);

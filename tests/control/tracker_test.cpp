@@ -16,6 +16,14 @@
 namespace lfsim::control {
 namespace {
 
+// (sigma_x n_x, sigma_y n_y) from two draws of `n01`, n_y drawn first: the order these
+// cases were measured in (two calls in one argument list run in an unspecified order, and
+// compilers differ).
+Eigen::Vector2d normal2(std::normal_distribution<double>& n01, std::mt19937_64& rng, const Eigen::Vector2d& sigma) {
+  const double y = n01(rng), x = n01(rng);
+  return {sigma.x() * x, sigma.y() * y};
+}
+
 constexpr double kFront = 0.15;  // m, pivot to F origin used throughout
 
 // Fine RK4 integration of a unicycle: independent of the closed form under test.
@@ -196,12 +204,11 @@ Consistency monte_carlo(int runs, int steps, std::uint64_t seed) {
   for (int run = 0; run < runs; ++run) {
     RelativeTracker tr(cfg);
     lfsim::Pose2 f{0.0, 0.0, 0.0};
-    Eigen::Vector2d L = lfsim::follower_to_world(
-        f, kFront, Eigen::Vector2d(0.2 * n01(rng), 0.9 + 0.2 * n01(rng)));  // leader in W
-    Eigen::Vector2d V(cfg.init_velocity_std * n01(rng), cfg.init_velocity_std * n01(rng));
+    Eigen::Vector2d L = lfsim::follower_to_world(f, kFront, normal2(n01, rng, {0.2, 0.2}) + Eigen::Vector2d(0.0, 0.9));
+    Eigen::Vector2d V = normal2(n01, rng, {cfg.init_velocity_std, cfg.init_velocity_std});
     auto measure = [&] {
       const Eigen::Vector2d p = lfsim::world_to_follower(f, kFront, L);
-      return Eigen::Vector2d(p + LR * Eigen::Vector2d(n01(rng), n01(rng)));
+      return Eigen::Vector2d(p + LR * normal2(n01, rng, {1.0, 1.0}));
     };
     tr.predict(0.0, {0.0, 0.0});
     tr.update(measure(), R);
@@ -209,7 +216,7 @@ Consistency monte_carlo(int runs, int steps, std::uint64_t seed) {
       const lfsim::Twist2 reported{0.3 + 0.1 * std::sin(0.1 * k), 0.5 * std::cos(0.05 * k)};
       const lfsim::Twist2 driven{reported.v + cfg.odom_sigma_v / std::sqrt(dt) * n01(rng),
                                reported.omega + cfg.odom_sigma_omega / std::sqrt(dt) * n01(rng)};
-      const Eigen::Vector2d a(cfg.sigma_a * n01(rng), cfg.sigma_a * n01(rng));
+      const Eigen::Vector2d a = normal2(n01, rng, {cfg.sigma_a, cfg.sigma_a});
       L += V * dt + 0.5 * a * dt * dt;
       V += a * dt;
       f = testing::drive(f, driven, dt);
@@ -278,7 +285,7 @@ TEST(RelativeTracker, ConvergesAndSmoothsBelowMeasurementNoise) {
     }
     tr.predict(k * dt, u);
     const Eigen::Vector2d p = lfsim::world_to_follower(f, kFront, L);
-    tr.update(p + sigma * Eigen::Vector2d(n01(rng), n01(rng)), R);
+    tr.update(p + sigma * normal2(n01, rng, {1.0, 1.0}), R);
     if (k >= 150) {
       sq_err += (tr.position() - p).squaredNorm() / 2.0;
       ++n;

@@ -63,7 +63,12 @@ inline std::vector<Correspondence> make_points(const PlaneHomography& h, int n, 
     const double y = range(rng);
     const double x = bearing(rng) * half_fov * y;
     Eigen::Vector2d uv = h.project(x, y);
-    if (sigma_px > 0.0) uv += sigma_px * Eigen::Vector2d(noise(rng), noise(rng));
+    if (sigma_px > 0.0) {
+      // v's noise drawn first: the order these cases were measured in (the order of two
+      // calls in one argument list is unspecified, and compilers differ).
+      const double nv = noise(rng), nu = noise(rng);
+      uv += sigma_px * Eigen::Vector2d(nu, nv);
+    }
     pts.push_back({x, y, uv.x(), uv.y()});
   }
   return pts;

@@ -7,7 +7,16 @@
 #include <array>
 #include <stdexcept>
 
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
 #if defined(__SANITIZE_ADDRESS__)
+#define LFSIM_GL_CONTEXT_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define LFSIM_GL_CONTEXT_ASAN 1
+#endif
+#endif
+
+#if defined(LFSIM_GL_CONTEXT_ASAN)
 // OSMesa keeps the buffer objects that OSMesaMakeCurrent creates in a global list and
 // never frees them (Mesa 22.3); they are not ours to free. Every executable that draws
 // links this file, so LeakSanitizer picks the suppression up without extra options.
