@@ -255,6 +255,24 @@ struct Gamma {
   }
 };
 
+// A random photograph (its name into `name`), cropped at random to w x h, as floats.
+cv::Mat background(Rng& rng, const std::vector<cv::Mat>& photos, const std::vector<std::string>& names, int w, int h,
+                   std::string& name) {
+  const std::size_t pi = static_cast<std::size_t>(rng.next() % photos.size());
+  name = names[pi];
+  cv::Mat img;
+  random_crop(rng, photos[pi], w, h).convertTo(img, CV_32FC3);
+  return img;
+}
+
+// The frame's grey level for its colour class (BGR 8-bit scale).
+Colour frame_colour(Rng& rng, FrameColour f) {
+  const float fc = f == FrameColour::white  ? static_cast<float>(rng.uniform(215, 250))
+                   : f == FrameColour::black ? static_cast<float>(rng.uniform(15, 50))
+                                             : static_cast<float>(rng.uniform(100, 160));
+  return Colour(fc, fc, fc);
+}
+
 }  // namespace
 
 const char* to_string(FrameColour f) {
@@ -293,11 +311,7 @@ PhotoCorpus::PhotoCorpus(const std::vector<std::string>& dirs, const PhotoCorpus
 PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index) const {
   Rng rng(seed * 0x100000001b3ull ^ (index + 1) * 0x9e3779b97f4a7c15ull);
   PhotoSample s;
-  const std::size_t pi = static_cast<std::size_t>(rng.next() % photos_.size());
-  s.background = names_[pi];
-  cv::Mat bg = random_crop(rng, photos_[pi], cfg_.width, cfg_.height);
-  cv::Mat img;
-  bg.convertTo(img, CV_32FC3);
+  cv::Mat img = background(rng, photos_, names_, cfg_.width, cfg_.height, s.background);
 
   s.has_identifier = rng.chance(cfg_.identifier_fraction);
   if (s.has_identifier) {
@@ -309,10 +323,7 @@ PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index) const {
     s.frame = static_cast<FrameColour>(rng.integer(0, 3));
     p.has_frame = s.frame != FrameColour::none;
     p.frame = rng.uniform(0.15, 0.6);
-    const float fc = s.frame == FrameColour::white  ? static_cast<float>(rng.uniform(215, 250))
-                     : s.frame == FrameColour::black ? static_cast<float>(rng.uniform(15, 50))
-                                                     : static_cast<float>(rng.uniform(100, 160));
-    p.frame_colour = Colour(fc, fc, fc);
+    p.frame_colour = frame_colour(rng, s.frame);
     const double block = rng.log_uniform(cfg_.block_min_px, cfg_.block_max_px);
     p.H = plate_homography(rng, cfg_.width, cfg_.height, block, 1.0 + p.frame + p.aspect);
     draw_plate(img, p);
@@ -360,11 +371,7 @@ PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index, const Pho
   // A stream apart from make(seed, index)'s: the fixed images never repeat a random one.
   Rng rng((seed * 0x100000001b3ull ^ (index + 1) * 0x9e3779b97f4a7c15ull) + 0xc0ffee5eedull);
   PhotoSample s;
-  const std::size_t pi = static_cast<std::size_t>(rng.next() % photos_.size());
-  s.background = names_[pi];
-  cv::Mat bg = random_crop(rng, photos_[pi], cfg_.width, cfg_.height);
-  cv::Mat img;
-  bg.convertTo(img, CV_32FC3);
+  cv::Mat img = background(rng, photos_, names_, cfg_.width, cfg_.height, s.background);
 
   s.has_identifier = c.identifier;
   if (c.identifier) {
@@ -388,10 +395,7 @@ PhotoSample PhotoCorpus::make(std::uint64_t seed, std::uint64_t index, const Pho
     s.frame = c.frame;
     p.has_frame = c.frame != FrameColour::none;
     p.frame = rng.uniform(0.15, 0.6);
-    const float fc = c.frame == FrameColour::white  ? static_cast<float>(rng.uniform(215, 250))
-                     : c.frame == FrameColour::black ? static_cast<float>(rng.uniform(15, 50))
-                                                     : static_cast<float>(rng.uniform(100, 160));
-    p.frame_colour = Colour(fc, fc, fc);
+    p.frame_colour = frame_colour(rng, c.frame);
     const double deg = std::numbers::pi / 180;
     const double pitch = rng.uniform(-10, 10) * deg, roll = rng.uniform(-3, 3) * deg;
     const double margin = (1.0 + p.frame + p.aspect) * c.block_px * 1.6 + 4;
