@@ -53,6 +53,7 @@ ChromaClassifier::ChromaClassifier(const WhiteBalance& wb, const ChromaConfig& c
           static_cast<int>(std::lround(x * wb.gain_bgr[c] * 64.0));
   margin_q8_ = static_cast<int>(std::lround(cfg.margin * 256.0));
   blue_q8_ = static_cast<int>(std::lround(cfg.green_blue_weight * 256.0));
+  red_blue_q8_ = static_cast<int>(std::lround(cfg.red_blue_weight * 256.0));
   floor3_q_ = static_cast<int>(std::lround(3.0 * cfg.floor_levels * 64.0));
   eps_q_ = 24 * 64;  // 24 levels: keeps the chroma of near-black pixels near 0
 }

@@ -248,6 +248,14 @@ struct RingResult {
 constexpr double kMaxBoundaryAsymmetrySamples = 3.0;
 // Smallest ratio of the mean |D| of two opposite (same-colour) sectors.
 constexpr double kMinOppositeContrastRatio = 0.35;
+// Relative ring test: the smallest sector's mean |r - g| (levels) over the largest one's. A
+// camera's balance at its limit leaves a printed red about +30 levels where the green is
+// -250 (ratio 0.12); a dark or white patch beside red blocks stays within a few levels of 0.
+constexpr double kMinRelativeSectorShare = 0.1;
+// Relative ring test: smallest ratio of two opposite sectors' mean |r - g| in levels, and the
+// largest difference of their mean blue share b / (r + g + b).
+constexpr double kMinRelativeOppositeRatio = 0.5;
+constexpr double kMaxOppositeBlueShareGap = 0.1;
 
 // The ring's sample directions alpha_n = 2 pi n / kRingSamples: cos, sin and sin 2 alpha,
 // evaluated once (every ring test on every candidate uses the same ones).
@@ -272,7 +280,7 @@ const RingDirections& ring_directions() {
 template <class MinLevel>
 RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const ChromaPatch& patch,
                      double u, double v, double rho, double min_contrast, double min_luma_ratio,
-                     bool stored_sign, MinLevel&& min_level) {
+                     bool stored_sign, bool relative, MinLevel&& min_level) {
   constexpr int kN = kRingSamples;
   RingResult res;
   std::array<float, kN> d{};
@@ -285,8 +293,22 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
     d[n] = patch.at(x, y);
     px_u[n] = x;
     px_v[n] = y;
-    cy += d[n] * dir.sin2[n];
   }
+  const std::array<float, kN> d_stored = d;  // chroma before it is taken relative
+  if (relative) {
+    // Chroma about the midpoint of the two diagonals: the mean of the ring's first and third
+    // quartiles, one inside each pair of sectors on a checker. Where the camera's balance has
+    // pushed both inks one way (a red gone salmon, a green gone white) the difference between
+    // the diagonals survives; the stored-sign test below still wants red sectors redder than
+    // green as stored, and green sectors greener than red.
+    std::array<float, kN> sorted = d;
+    std::nth_element(sorted.begin(), sorted.begin() + kN / 4, sorted.end());
+    const float q1 = sorted[kN / 4];
+    std::nth_element(sorted.begin(), sorted.begin() + 3 * kN / 4, sorted.end());
+    const float mid = 0.5f * (q1 + sorted[3 * kN / 4]);
+    for (float& x : d) x -= mid;
+  }
+  for (std::size_t n = 0; n < kN; ++n) cy += d[n] * dir.sin2[n];
   // Red diagonal top-right (alpha = -45 deg) doubles to -90 deg: cy must be negative
   // (|doubled angle + 90| < 90 deg; the real part does not enter).
   if (!(cy < 0)) return res;
@@ -309,7 +331,7 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
     }
   if (start < 0) return res;  // no sign change at all
   std::vector<int> run_len, run_sign;
-  std::vector<double> run_abs;
+  std::vector<double> run_abs, run_abs_stored;
   std::vector<int> run_first;  // position (m, from `start`) of each run's first sample
   int run_last_m = 0;
   std::array<int, kN> run_of{};  // run index of each sample, -1 for zeros
@@ -323,11 +345,13 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
       run_sign.push_back(cur);
       run_len.push_back(0);
       run_abs.push_back(0);
+      run_abs_stored.push_back(0);
       run_first.push_back(m);
     }
     run_last_m = m;
     ++run_len.back();
     run_abs.back() += std::abs(d[n]);
+    run_abs_stored.back() += std::abs(d_stored[n]);
     run_of[n] = static_cast<int>(run_len.size()) - 1;
   }
   if (run_len.size() != 4) return res;
@@ -358,9 +382,11 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   }
   // Both red blocks are the same ink under nearly the same light, and so are both green
   // ones: opposite sectors have similar contrast. A background that only happens to lean
-  // red or green beside a painted patch does not match the patch.
+  // red or green beside a painted patch does not match the patch. Compared on the chroma
+  // as it is, not about the midpoint: a white or grey patch in a green block's place is
+  // near 0 there, where the green block is not.
   for (std::size_t r = 0; r < 2; ++r) {
-    const double a = run_abs[r] / run_len[r], b = run_abs[r + 2] / run_len[r + 2];
+    const double a = run_abs_stored[r] / run_len[r], b = run_abs_stored[r + 2] / run_len[r + 2];
     if (std::min(a, b) < kMinOppositeContrastRatio * std::max(a, b)) {
       return res;
     }
@@ -377,7 +403,7 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
       if (std::min(a, b) < min_luma_ratio * std::max(a, b)) return res;
     }
   }
-  std::array<double, 4> run_lv{}, run_raw{};
+  std::array<double, 4> run_lv{}, run_raw{}, run_blue{};
   for (std::size_t n = 0; n < kN; ++n) {
     if (run_of[n] < 0) continue;
     // Bilinear r' - g' (and r - g as stored) at the ring point (inside the patch, hence
@@ -398,6 +424,10 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
         const std::uint8_t* p = detail::px(bgr8, x, y);
         return static_cast<double>(p[2]) - static_cast<double>(p[1]);
       });
+    if (relative) {
+      const std::uint8_t* p = detail::px(bgr8, x0, y0);
+      run_blue[r] += p[0] / (p[0] + p[1] + p[2] + 24.0);
+    }
   }
   // The camera's own balance may leave a cast, but it does not make a printed red greener
   // than green: each sector leans the same way in the stored pixels as after grey world.
@@ -406,7 +436,21 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   if (stored_sign)
     for (std::size_t r = 0; r < 4; ++r)
       if (!(run_raw[r] * run_sign[r] > 0)) return res;
-  const double need = min_level();
+  double need = min_level();
+  if (relative) {
+    // Opposite sectors are one ink under nearly the same light: alike in |r - g| and in
+    // their share of blue (a green block's opposite is not a cyan or blue background).
+    for (std::size_t r = 0; r < 2; ++r) {
+      const double a = run_lv[r] / run_len[r], b = run_lv[r + 2] / run_len[r + 2];
+      if (std::min(a, b) < kMinRelativeOppositeRatio * std::max(a, b)) return res;
+      if (std::abs(run_blue[r] / run_len[r] - run_blue[r + 2] / run_len[r + 2]) > kMaxOppositeBlueShareGap) return res;
+    }
+    // About the midpoint, a dark, white or grey patch in a block's place would count as the
+    // weaker ink: each sector must keep a share of the strongest one's |r - g| in levels.
+    double strongest = 0;
+    for (std::size_t r = 0; r < 4; ++r) strongest = std::max(strongest, run_lv[r] / run_len[r]);
+    need = std::max(need, kMinRelativeSectorShare * strongest);
+  }
   for (std::size_t r = 0; r < 4; ++r)
     if (run_lv[r] / run_len[r] < need) return res;
   res.ok = true;
@@ -620,7 +664,7 @@ constexpr double kInnerRingMinPx = 3.0;
 constexpr double kMaxInnerBoundaryShiftRad = 20.0 * std::numbers::pi / 180.0;
 
 VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
-                                 const Candidate& c, RingSignalFloor& min_level) {
+                                 const Candidate& c, RingSignalFloor& min_level, bool relative) {
   // Samples around the window for the central differences and the bilinear reads.
   constexpr int kWindowBorderPx = 4;
   VerifiedCentre out;
@@ -645,13 +689,13 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
     const double du = out.u - c.u(), dv = out.v - c.v();
     if (du * du + dv * dv > max_shift * max_shift) continue;
     out.ring = ring_test(bgr8, cls, patch, out.u, out.v, rho, cfg.min_ring_contrast, cfg.min_opposite_luma_ratio,
-                         cfg.ring_stored_sign, min_level);
+                         cfg.ring_stored_sign || relative, relative, min_level);
     if (out.ring.ok && rho * kInnerRingFraction >= kInnerRingMinPx) {
       // The block edges pass through the centre, so a smaller ring sees the same boundary
       // angles; parallel stripes, whose edges pass beside it, show them elsewhere or not
       // at all.
       const RingResult inner = ring_test(bgr8, cls, patch, out.u, out.v, rho * kInnerRingFraction,
-                                         0.5 * cfg.min_ring_contrast, 0.0, false, [] { return 0.0; });
+                                         0.5 * cfg.min_ring_contrast, 0.0, false, relative, [] { return 0.0; });
       bool same = inner.ok;
       for (const double a : out.ring.boundary_rad) {
         double nearest = 1e9;
@@ -670,14 +714,14 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
 // Refines and verifies the candidates with most marks (up to max_candidates); the winner
 // has the most marks, then the highest ring contrast.
 Detection best_verified(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
-                        std::vector<Candidate>& cands, RingSignalFloor& min_level) {
+                        std::vector<Candidate>& cands, RingSignalFloor& min_level, bool relative) {
   Detection best;
   best.candidates = static_cast<int>(cands.size());
   std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.count > b.count; });
   if (static_cast<int>(cands.size()) > cfg.max_candidates) cands.resize(static_cast<std::size_t>(cfg.max_candidates));
 
   for (const Candidate& c : cands) {
-    const VerifiedCentre centre = refine_and_verify(bgr8, cls, cfg, c, min_level);
+    const VerifiedCentre centre = refine_and_verify(bgr8, cls, cfg, c, min_level, relative);
     if (!centre.ring.ok) continue;
     if (best.found && (c.count < best.marks || (c.count == best.marks && centre.ring.contrast <= best.score)))
       continue;
@@ -695,9 +739,11 @@ Detection best_verified(const cv::Mat& bgr8, const ChromaClassifier& cls, const 
   return best;
 }
 
-// One detection pass with the colour test on pixels balanced by `wb`.
-Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const WhiteBalance& wb) {
-  const ChromaClassifier cls(wb, cfg.chroma);
+// One detection pass with the colour test `chroma` on pixels balanced by `wb`; `relative`:
+// the ring test's chroma about its diagonals' midpoint; `dense`: the dense grid may follow.
+Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const WhiteBalance& wb,
+                          const ChromaConfig& chroma, bool relative, bool dense) {
+  const ChromaClassifier cls(wb, chroma);
   RingSignalFloor min_level(bgr8, cls, cfg);
   CandidateSearch search(bgr8, cls, cfg);
 
@@ -705,12 +751,12 @@ Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const 
   // and more at a fraction of the cost; only when it yields no verified checker is the
   // dense grid searched, with the small probes that far identifiers need.
   search.scan(cfg.refined_interval_px, search.max_offset_px());
-  Detection best = best_verified(bgr8, cls, cfg, search.candidates(), min_level);
-  if (best.found || cfg.refined_dense_interval_px <= 0) return best;
+  Detection best = best_verified(bgr8, cls, cfg, search.candidates(), min_level, relative);
+  if (best.found || cfg.refined_dense_interval_px <= 0 || !dense) return best;
   const int sparse_candidates = best.candidates;
   search.candidates().clear();
   search.scan(cfg.refined_dense_interval_px, cfg.refined_dense_max_offset_px);
-  best = best_verified(bgr8, cls, cfg, search.candidates(), min_level);
+  best = best_verified(bgr8, cls, cfg, search.candidates(), min_level, relative);
   best.candidates += sparse_candidates;
   return best;
 }
@@ -731,13 +777,12 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   // scene, is then the better guess, and the search is repeated on the unbalanced pixels.
   // The structural check is the same in both passes, so the second adds no looser test.
   const WhiteBalance grey_world = estimate_white_balance(bgr8, cfg.white_balance);
-  Detection best = detect_balanced(bgr8, cfg, grey_world);
+  Detection best = detect_balanced(bgr8, cfg, grey_world, cfg.chroma, false, true);
   if (best.found || !cfg.refined_unbalanced_retry) return best;
   const bool mild = std::all_of(grey_world.gain_bgr.begin(), grey_world.gain_bgr.end(),
                                 [](double g) { return std::abs(g - 1.0) <= kRetryGainDeparture; });
-  if (mild) return best;
   const int first_candidates = best.candidates;
-  best = detect_balanced(bgr8, cfg, WhiteBalance{});
+  best = detect_balanced(bgr8, cfg, WhiteBalance{}, cfg.retry_chroma, true, !mild || cfg.refined_retry_dense_always);
   best.candidates += first_candidates;
   return best;
 }

@@ -64,7 +64,7 @@ struct WhiteBalance {
 WhiteBalance estimate_white_balance(const cv::Mat& bgr8, const WhiteBalanceConfig& cfg = {});
 
 // Refined classifier on white-balanced values r', g', b' (8-bit scale):
-//   red   if r' - max(g', b') > margin * (r' + g' + b') / 3 + floor
+//   red   if r' - max(g', v b') > margin * (r' + g' + b') / 3 + floor
 //   green if g' - max(r', w b') > margin * (r' + g' + b') / 3 + floor
 // Scale-invariant (the margin is relative) except for `floor`, which rejects dark noise.
 // Green is weighed against only a share w of blue: a printed green (cyan and yellow inks
@@ -77,6 +77,10 @@ struct ChromaConfig {
   double floor_levels = 6;   // 8-bit levels; absolute dominance floor against sensor noise (typ. 6)
   double green_blue_weight = 0.7;  // 1; w above, the share of b' a green must exceed (typ. 0.7;
                                    // 1 = blue counts as much as red)
+  double red_blue_weight = 1.0;  // 1; v above, the share of b' a red must exceed (typ. 1; 0 =
+                                 // red and green told apart by r' - g' alone, as the refined
+                                 // detector's retry on the camera's pixels does: a camera's
+                                 // balance at its limit turns a printed red magenta or salmon)
 };
 class ChromaClassifier {
  public:
@@ -85,7 +89,8 @@ class ChromaClassifier {
   PixelClass operator()(const std::uint8_t* bgr) const {
     const int b = lut_[0][bgr[0]], g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     const int thr3 = ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
-    const int mgb = g > b ? g : b;
+    const int vb = (red_blue_q8_ * b) >> 8;
+    const int mgb = g > vb ? g : vb;
     if (3 * (r - mgb) > thr3) return PixelClass::red;
     const int wb = (blue_q8_ * b) >> 8;
     const int mrb = r > wb ? r : wb;
@@ -98,7 +103,8 @@ class ChromaClassifier {
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     if (3 * (r - g) <= floor3_q_) return false;
     const int b = lut_[0][bgr[0]];
-    const int mgb = g > b ? g : b;
+    const int vb = (red_blue_q8_ * b) >> 8;
+    const int mgb = g > vb ? g : vb;
     return 3 * (r - mgb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
   }
   // Same as operator()(bgr) == PixelClass::green, with the same kind of early exit.
@@ -124,6 +130,7 @@ class ChromaClassifier {
   std::array<std::array<int, 256>, 3> lut_{};  // balanced channel value * 2^6, per B, G, R
   int margin_q8_ = 0;
   int blue_q8_ = 256;  // green_blue_weight * 2^8
+  int red_blue_q8_ = 256;  // red_blue_weight * 2^8
   int floor3_q_ = 0;  // 3 * floor * 2^6
   int eps_q_ = 1;
 };

@@ -65,6 +65,14 @@ struct DetectorConfig {
                                          // balanced them (photographs are often not grey on
                                          // average; docs/vision-detection.md)
   ChromaConfig chroma{};               // refined colour test (colour.hpp)
+  ChromaConfig retry_chroma{.margin = 0.10, .red_blue_weight = 0.0};
+      // colour test of the retry on the camera's pixels: r' - g' alone, with a smaller margin
+      // (a camera's white balance at its limit turns a printed red salmon or magenta and a
+      // green white or cyan; what survives is which diagonal is redder). Its ring test is
+      // relative too: the ring's chroma is taken about the midpoint of its two diagonals.
+  bool refined_retry_dense_always = false;  // the retry's dense grid also where grey world
+                                             // moved no gain by more than 25 % (off: sparse
+                                             // grid only there, blocks >= ~6 px)
   double merge_radius_px = 6;   // px; coarse marks closer than this to a candidate join it (typ. 6)
   int max_candidates = 24;      // 1; candidates refined and verified per frame, most marks first
   int saddle_max_iter = 12;     // 1; iterations of the saddle refinement (typ. converges in 3-6)
