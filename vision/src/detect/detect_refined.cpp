@@ -320,7 +320,9 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   int clash = 0;
   for (int n = 0; n < kN / 2; ++n)
     if (sgn[static_cast<std::size_t>(n)] * sgn[static_cast<std::size_t>(n + kN / 2)] < 0) ++clash;
-  if (clash > kN / 20) return res;
+  // About the midpoint (the relative pass) the weaker ink's samples lie nearer 0, where
+  // smeared edges tip more of them: one more clashing pair is allowed there.
+  if (clash > kN / 20 + (relative ? 1 : 0)) return res;
   // Runs of equal non-zero sign around the circle (zeros, at edges, are skipped).
   int start = -1;
   for (int n = 0; n < kN; ++n)
@@ -404,6 +406,7 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
     }
   }
   std::array<double, 4> run_lv{}, run_raw{}, run_blue{};
+  std::array<int, 4> run_votes{};  // relative: samples leaning the run's way as stored
   for (std::size_t n = 0; n < kN; ++n) {
     if (run_of[n] < 0) continue;
     // Bilinear r' - g' (and r - g as stored) at the ring point (inside the patch, hence
@@ -419,11 +422,14 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
     run_lv[r] += std::abs(bilinear([&](int x, int y) {
       return static_cast<double>(cls.red_minus_green_levels(detail::px(bgr8, x, y)));
     }));
-    if (stored_sign)
-      run_raw[r] += bilinear([&](int x, int y) {
+    if (stored_sign) {
+      const double raw = bilinear([&](int x, int y) {
         const std::uint8_t* p = detail::px(bgr8, x, y);
         return static_cast<double>(p[2]) - static_cast<double>(p[1]);
       });
+      run_raw[r] += raw;
+      run_votes[r] += raw * run_sign[r] > 0;
+    }
     if (relative) {
       const std::uint8_t* p = detail::px(bgr8, x0, y0);
       run_blue[r] += p[0] / (p[0] + p[1] + p[2] + 24.0);
@@ -433,9 +439,11 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   // than green: each sector leans the same way in the stored pixels as after grey world.
   // Grey world on a scene of one strong colour (a teal wall) can reach its clamp and turn
   // dark neutral pixels red or green; the stored pixels show they are not.
+  // About the midpoint, a sector's samples next to a much stronger ink lean that ink's way
+  // as stored, so there the test is by majority: most of the sector's samples, not their sum.
   if (stored_sign)
     for (std::size_t r = 0; r < 4; ++r)
-      if (!(run_raw[r] * run_sign[r] > 0)) return res;
+      if (relative ? 2 * run_votes[r] <= run_len[r] : !(run_raw[r] * run_sign[r] > 0)) return res;
   double need = min_level();
   if (relative) {
     // Opposite sectors are one ink under nearly the same light: alike in |r - g| and in
@@ -660,6 +668,8 @@ struct VerifiedCentre {
 // least kInnerRingMinPx (smaller rings sample the blur of the centre); its boundaries must
 // lie within kMaxInnerBoundaryShiftRad (20 deg) of the outer ring's.
 constexpr double kInnerRingFraction = 0.6;
+// The relative pass's alternative to the inner ring: this multiple of the first ring's radius.
+constexpr double kOuterRingFraction = 1.5;
 constexpr double kInnerRingMinPx = 3.0;
 constexpr double kMaxInnerBoundaryShiftRad = 20.0 * std::numbers::pi / 180.0;
 
@@ -672,7 +682,9 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
                             cfg.saddle_window_min_px, cfg.saddle_window_max_px);
   const double rho = std::clamp(cfg.ring_radius_per_offset * c.kmax, cfg.ring_radius_min_px, cfg.ring_radius_max_px);
   const double max_shift = cfg.max_saddle_shift_px + cfg.saddle_shift_per_offset * c.kmax;
-  const int r = h0 + kWindowBorderPx + static_cast<int>(std::ceil(std::max(max_shift, rho)));
+  // The relative pass may check a second ring outside the first (below), and needs the room.
+  const double rho_outer = kOuterRingFraction * rho;
+  const int r = h0 + kWindowBorderPx + static_cast<int>(std::ceil(std::max(max_shift, relative ? rho_outer : rho)));
   const cv::Rect rect = cv::Rect(static_cast<int>(std::lround(c.u())) - r, static_cast<int>(std::lround(c.v())) - r,
                                  2 * r + 1, 2 * r + 1) &
                         cv::Rect(0, 0, bgr8.cols, bgr8.rows);
@@ -696,12 +708,23 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
       // at all.
       const RingResult inner = ring_test(bgr8, cls, patch, out.u, out.v, rho * kInnerRingFraction,
                                          0.5 * cfg.min_ring_contrast, 0.0, false, relative, [] { return 0.0; });
-      bool same = inner.ok;
-      for (const double a : out.ring.boundary_rad) {
-        double nearest = 1e9;
-        for (const double b : inner.boundary_rad)
-          nearest = std::min(nearest, std::abs(std::remainder(a - b, 2.0 * std::numbers::pi)));
-        same = same && nearest <= kMaxInnerBoundaryShiftRad;
+      auto same_boundaries = [&](const RingResult& other) {
+        bool same = other.ok;
+        for (const double a : out.ring.boundary_rad) {
+          double nearest = 1e9;
+          for (const double b : other.boundary_rad)
+            nearest = std::min(nearest, std::abs(std::remainder(a - b, 2.0 * std::numbers::pi)));
+          same = same && nearest <= kMaxInnerBoundaryShiftRad;
+        }
+        return same;
+      };
+      bool same = same_boundaries(inner);
+      if (!same && relative) {
+        // Chroma denoising and 4:2:0 / 4:2:2 chroma smear the red/green edges over 4-5 px, so
+        // that the inner ring sees mostly edge. A ring outside the first one, still inside the
+        // blocks where they are that large, tells a stripe from a checker as well.
+        same = same_boundaries(ring_test(bgr8, cls, patch, out.u, out.v, rho_outer, cfg.min_ring_contrast,
+                                         0.0, false, relative, [] { return 0.0; }));
       }
       if (!same) {
         out.ring.ok = false;
