@@ -188,6 +188,31 @@ TEST(PMark, ColourSwappedCheckerNeverPasses) {
     for (int i = 0; i < 64; ++i) ASSERT_FALSE(p_mark(img, i, j, 10));
 }
 
+// A camera whose white balance sat at its limit (red gain 4, blue 0.44, measured on the
+// photo corpus) turns the printed red salmon and the green cyan; the frame around is grey,
+// so grey world changes nothing and the first pass's colour test finds no red. The retry's
+// test by r - g alone and its ring about the diagonals' midpoint find the checker, at its
+// centre; with the first pass's colour test in the retry, nothing is found.
+TEST(DetectRefined, RetryFindsACheckerWhoseRedTheCameraTurnedSalmon) {
+  // Sharp synthetic checker (5 x 5 samples per pixel): the saddle fit is exact to well
+  // under this; 0.25 px would be a centre pulled by one block.
+  constexpr double kCentreTolPx = 0.1;
+  test::CheckerSpec spec;
+  spec.H = test::checker_homography(48.3, 47.6, 16, 5);
+  spec.red = {191, 159, 141};
+  spec.green = {1, 254, 195};
+  spec.board = {150, 150, 150};
+  cv::Mat img = test::grey_image(96, 96, 140);
+  test::draw_checker(img, spec);
+  const Detection d = detect_identifier(img);
+  ASSERT_TRUE(d.found);
+  EXPECT_NEAR(d.u, 48.3, kCentreTolPx);
+  EXPECT_NEAR(d.v, 47.6, kCentreTolPx);
+  DetectorConfig strict;
+  strict.retry_chroma = strict.chroma;
+  EXPECT_FALSE(detect_identifier(img, strict).found);
+}
+
 TEST(DetectorApi, RejectsBadImagesAndConfig) {
   EXPECT_THROW(detect_identifier(cv::Mat()), std::invalid_argument);
   EXPECT_THROW(detect_identifier(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), std::invalid_argument);

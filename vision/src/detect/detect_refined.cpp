@@ -248,10 +248,6 @@ struct RingResult {
 constexpr double kMaxBoundaryAsymmetrySamples = 3.0;
 // Smallest ratio of the mean |D| of two opposite (same-colour) sectors.
 constexpr double kMinOppositeContrastRatio = 0.35;
-// Relative ring test: the smallest sector's mean |r - g| (levels) over the largest one's. A
-// camera's balance at its limit leaves a printed red about +30 levels where the green is
-// -250 (ratio 0.12); a dark or white patch beside red blocks stays within a few levels of 0.
-constexpr double kMinRelativeSectorShare = 0.1;
 // Relative ring test: smallest ratio of two opposite sectors' mean |r - g| in levels, and the
 // largest difference of their mean blue share b / (r + g + b).
 constexpr double kMinRelativeOppositeRatio = 0.5;
@@ -444,7 +440,6 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
   if (stored_sign)
     for (std::size_t r = 0; r < 4; ++r)
       if (relative ? 2 * run_votes[r] <= run_len[r] : !(run_raw[r] * run_sign[r] > 0)) return res;
-  double need = min_level();
   if (relative) {
     // Opposite sectors are one ink under nearly the same light: alike in |r - g| and in
     // their share of blue (a green block's opposite is not a cyan or blue background).
@@ -453,12 +448,8 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
       if (std::min(a, b) < kMinRelativeOppositeRatio * std::max(a, b)) return res;
       if (std::abs(run_blue[r] / run_len[r] - run_blue[r + 2] / run_len[r + 2]) > kMaxOppositeBlueShareGap) return res;
     }
-    // About the midpoint, a dark, white or grey patch in a block's place would count as the
-    // weaker ink: each sector must keep a share of the strongest one's |r - g| in levels.
-    double strongest = 0;
-    for (std::size_t r = 0; r < 4; ++r) strongest = std::max(strongest, run_lv[r] / run_len[r]);
-    need = std::max(need, kMinRelativeSectorShare * strongest);
   }
+  const double need = min_level();
   for (std::size_t r = 0; r < 4; ++r)
     if (run_lv[r] / run_len[r] < need) return res;
   res.ok = true;

@@ -19,7 +19,9 @@
 //             verified (two edge directions crossing at the saddle; four alternating
 //             sectors on a ring, opposite sectors alike in chroma and brightness, leaning
 //             the same way in the stored pixels, red sectors where the layout puts them)
-//             before it may win.
+//             before it may win. Where none verifies, a retry on the pixels as stored tells
+//             the inks apart by r - g alone and tests the ring about the midpoint of its
+//             two diagonals (a camera's balance at its limit moves both inks one way).
 #pragma once
 
 #include "lfsim/vision/colour.hpp"
