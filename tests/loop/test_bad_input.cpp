@@ -279,6 +279,9 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        {"st"}},
       {"stress --grid grid-photo.yaml --out st", 2,
        "grid-photo.yaml:1: photo_samples: 2.5 is outside the allowed range [0, 10000] (whole numbers)", {"st"}},
+      // The pattern filter: an unknown filter named with those allowed, no image left.
+      {"render --frame 0 --set camera.pattern_filter=blur --out f.png", 2,
+       "lfsim render: --set: camera.pattern_filter: unknown value 'blur' (allowed: box, none)", {"f.png"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

@@ -127,8 +127,10 @@ TEST(Appearance, PrintInksAreTheDocumentedAlbedosThroughTheIdealCamera) {
   EXPECT_LT(green_seen[1][1], 0.6f * green_seen[0][1]);
 }
 
-// A pixel is covered by a quad when its centre is (no multisampling here), so the first
-// and last pixels of a block along a row lie within 1 px of the labelled edges.
+// A pixel is covered by a quad when its centre is (no multisampling, the pattern
+// point-sampled: camera.pattern_filter none), so the first and last pixels of a block
+// along a row lie within 1 px of the labelled edges. The box-filtered edges, blends of
+// the two sides, are checked by their saddle (image_test.cpp).
 constexpr double kEdgeTolPx = 1.0;
 
 TEST(Appearance, BlockAspectKeepsTheLabelledGridOnTheRenderedEdges) {
@@ -136,6 +138,7 @@ TEST(Appearance, BlockAspectKeepsTheLabelledGridOnTheRenderedEdges) {
     SCOPED_TRACE(aspect);
     Scene s = lit_scene();
     s.leader.identifier.block_aspect = aspect;
+    s.camera.pattern_filter = "none";
     Renderer r(s);
     const RenderOutput& out = r.render(test::start_state(s));
     const auto& g = *out.labels.grid_px;

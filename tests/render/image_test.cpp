@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <string>
 
 namespace lfsim::sim {
 namespace {
@@ -69,6 +70,37 @@ TEST(Image, SaddlePointMatchesCentreLabel) {
       const cv::Point2f p = saddle(out.radiance, centre + Eigen::Vector2d(1.5, -1.0), out.labels.block_px);
       EXPECT_NEAR(p.x, centre.x(), kSaddleTolPx);
       EXPECT_NEAR(p.y, centre.y(), kSaddleTolPx);
+    }
+  }
+}
+
+// At one sample per pixel the box-filtered checker (camera.pattern_filter: box) gives
+// every pixel on an internal edge its exact area coverage, so the saddle is found
+// within a few hundredths of a pixel; point-sampled (none), the edges snap to whole
+// pixels and the saddle is off by up to half a pixel. Largest error seen over the cases
+// below: 0.034 px filtered, 0.43 px point-sampled.
+constexpr double kFilteredSaddleTolPx = 0.08;
+
+TEST(Image, SaddlePointAtOneSamplePerPixelNeedsThePatternFilter) {
+  for (const char* filter : {"box", "none"}) {
+    Scene s = test::small_scene(320, 240);
+    s.camera.pattern_filter = filter;
+    s.leader.identifier.block_size_m = 0.05;
+    Renderer r(s);
+    double worst = 0.0;
+    // Lateral offsets that put the saddle at different sub-pixel phases.
+    for (const double lateral : {0.0, 0.0013, 0.0027, 0.0041, 0.0055, 0.0069}) {
+      SCOPED_TRACE(::testing::Message() << filter << " lateral " << lateral);
+      const RenderOutput& out = r.render({0.0, {1.1, lateral, 0.05}, {0.0, 0.0, 0.0}});
+      ASSERT_TRUE(out.labels.visible);
+      const Eigen::Vector2d centre = *out.labels.centre_px;
+      const cv::Point2f p = saddle(out.radiance, centre + Eigen::Vector2d(1.5, -1.0), out.labels.block_px);
+      worst = std::max(worst, std::hypot(p.x - centre.x(), p.y - centre.y()));
+    }
+    if (std::string(filter) == "box") {
+      EXPECT_LT(worst, kFilteredSaddleTolPx);
+    } else {
+      EXPECT_GT(worst, 2.0 * kFilteredSaddleTolPx);  // the check above would fail without the filter
     }
   }
 }
@@ -238,7 +270,7 @@ TEST(Image, DeterministicAndGolden) {
   if (gl.find("llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6") == std::string::npos) {
     GTEST_SKIP() << "golden hash recorded on Mesa 22.3.6 llvmpipe; this is " << gl;
   }
-  constexpr std::uint64_t kGolden = 11928112660854924261ull;
+  constexpr std::uint64_t kGolden = 815884767908936657ull;
   EXPECT_EQ(test::fnv1a(test::srgb8(ia)), kGolden);
 }
 

@@ -205,8 +205,12 @@ Mesh build_static(const Scene& s, bool surroundings = true) {
 // The leader in its own frame: x forward, y left, z up, origin at the body centre on
 // the floor. The identifier plate is the vertical plane x = -(L/2 + back_offset_m).
 // A glossy plate goes to `plate` (its own program adds the specular lobe); a matte one
-// to `m` with the body, in the order it always had there.
-void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate) {
+// to `m` with the body, in the order it always had there, unless the pattern is
+// box-filtered (`filtered`): then every plate goes to `plate`, its vertices carry albedo
+// 1 and the plate's own coordinates (right, up from the checker centre, m), and the
+// plate program draws the checker and frame from them (render/shaders.cpp). The quads
+// stay those of the unfiltered plate, so the id pass sees the same checker geometry.
+void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate, bool filtered) {
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
   const double L = r.footprint[0], W = r.footprint[1];
   const double clearance = 0.5 * r.wheel_radius_m;
@@ -223,14 +227,17 @@ void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate) {
                {kWheel, Pattern::plain, 1.0});
   }
   const IdentifierConfig& id = r.identifier;
-  Mesh& pm = id.material == "glossy" ? plate : m;
+  Mesh& pm = filtered || id.material == "glossy" ? plate : m;
+  const std::size_t first = pm.vertices().size();
   // b: block height, w: block width (b x block_aspect).
   const double xp = -0.5 * L - id.back_offset_m, h = id.centre_height_m, b = id.block_size_m;
   const double w = id.block_aspect * b;
   // As seen from behind, "right" is the leader's -y.
   auto P = [&](double right, double up) { return Eigen::Vector3d(xp, -right, h + up); };
   const IdentifierInks inks = identifier_inks(id.inks);
-  const Surface red{inks.red, Pattern::identifier, 1.0}, green{inks.green, Pattern::identifier, 1.0};
+  const Eigen::Vector3d one = Eigen::Vector3d::Ones();
+  const Surface red{filtered ? one : inks.red, Pattern::identifier, 1.0};
+  const Surface green{filtered ? one : inks.green, Pattern::identifier, 1.0};
   pm.quad(P(-w, 0), P(0, 0), P(0, b), P(-w, b), green);  // top left
   pm.quad(P(0, 0), P(w, 0), P(w, b), P(0, b), red);      // top right
   pm.quad(P(-w, -b), P(0, -b), P(0, 0), P(-w, 0), red);  // bottom left
@@ -238,12 +245,31 @@ void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate) {
   const std::optional<Eigen::Vector3d> frame = identifier_frame_albedo(id.frame_colour);
   if (frame && id.border_m > 0.0) {
     const double ox = w + id.border_m, oy = b + id.border_m;
-    const Surface s{*frame, Pattern::plain, 1.0};
+    const Surface s{filtered ? one : *frame, Pattern::plain, 1.0};
     pm.quad(P(-ox, b), P(ox, b), P(ox, oy), P(-ox, oy), s);
     pm.quad(P(-ox, -oy), P(ox, -oy), P(ox, -b), P(-ox, -b), s);
     pm.quad(P(-ox, -b), P(-w, -b), P(-w, b), P(-ox, b), s);
     pm.quad(P(w, -b), P(ox, -b), P(ox, b), P(w, b), s);
   }
+  if (filtered) pm.map_uv(first, [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(-p.y(), p.z() - h); });
+}
+
+// The plate program's pattern uniforms (kPlateFragmentShader): inks, frame albedo, and
+// the block's width and height, or a size no footprint reaches where there is no frame.
+struct PlateLook {
+  Eigen::Vector3f red, green, frame;
+  Eigen::Vector2f block;
+};
+PlateLook plate_look(const IdentifierConfig& id) {
+  const IdentifierInks inks = identifier_inks(id.inks);
+  const std::optional<Eigen::Vector3d> frame = identifier_frame_albedo(id.frame_colour);
+  constexpr float kNoEdge = 1e6f;  // m
+  const bool framed = frame && id.border_m > 0.0;
+  return {inks.red.cast<float>(), inks.green.cast<float>(),
+          framed ? Eigen::Vector3f(frame->cast<float>()) : Eigen::Vector3f(Eigen::Vector3f::Zero()),
+          framed ? Eigen::Vector2f(static_cast<float>(id.block_aspect * id.block_size_m),
+                                   static_cast<float>(id.block_size_m))
+                 : Eigen::Vector2f(kNoEdge, kNoEdge)};
 }
 
 GLuint compile(GLenum type, const char* src) {
@@ -263,7 +289,8 @@ GLuint compile(GLenum type, const char* src) {
 struct Program {
   GLuint id = 0;
   GLint model = -1, clip = -1, camera_pos = -1, ambient = -1, n_dir = -1, dir = -1, dir_rgb = -1,
-        n_point = -1, point_pos = -1, point_rgb = -1, specular = -1, shininess = -1;
+        n_point = -1, point_pos = -1, point_rgb = -1, specular = -1, shininess = -1, ink_red = -1,
+        ink_green = -1, frame = -1, block = -1;
 
   void build(const char* vs_src, const char* fs_src) {
     const GLuint vs = compile(GL_VERTEX_SHADER, vs_src);
@@ -290,6 +317,10 @@ struct Program {
     point_rgb = u("u_point_rgb");
     specular = u("u_specular");
     shininess = u("u_shininess");
+    ink_red = u("u_ink_red");
+    ink_green = u("u_ink_green");
+    frame = u("u_frame");
+    block = u("u_block");
   }
 };
 
@@ -420,6 +451,7 @@ struct Renderer::Impl {
   GLuint floor_texture = 0, wall_texture = 0;
   Program id;
   Program glossy;
+  Program plate;     // a matte plate when the pattern is box-filtered
   Program coverage;  // foreground only: 1 wherever a surface is
   GpuMesh leader_mesh;
   GpuMesh plate_mesh;
@@ -431,6 +463,7 @@ struct Renderer::Impl {
   RenderOutput output;
 
   bool needs_remap() const { return out.distorted(); }
+  bool filtered() const { return scene.camera.pattern_filter == "box"; }
   // A render-resolution image to the output: box-filtered by the supersample factor (into
   // `box`), then remapped through the lens distortion where there is one. `dst` shares
   // the source's data where neither applies.
@@ -502,8 +535,9 @@ struct Renderer::Impl {
     target = std::make_unique<render::RenderTarget>(rw * ss, rh * ss, scene.camera.msaa_samples);
     for (int p = 0; p <= kPatterns; ++p) {
       const int define = p < kPatterns ? p : static_cast<int>(Pattern::photo_floor);
-      const std::string fs = "#version 330 core\n#define PATTERN " + std::to_string(define) + "\n" +
-                             render::kColourFragmentShader;
+      std::string fs = "#version 330 core\n#define PATTERN ";
+      fs.append(std::to_string(define)).append("\n#define PATTERN_FILTER ").append(filtered() ? "1\n" : "0\n");
+      fs.append(render::kColourFragmentShader);
       colour[static_cast<std::size_t>(p)].build(render::kColourVertexShader, fs.c_str());
     }
     id.build(render::kIdVertexShader, render::kIdFragmentShader);
@@ -511,19 +545,26 @@ struct Renderer::Impl {
     if (surroundings) bind_textures(scene.world);
     const std::array<Mesh, kSlots> parts = split_by_pattern(build_static(scene, surroundings));
     for (std::size_t p = 0; p < parts.size(); ++p) world_mesh[p].upload(parts[p]);
-    Mesh leader, plate;
-    build_leader(scene.leader, leader, plate);
+    Mesh leader, plate_part;
+    build_leader(scene.leader, leader, plate_part, filtered());
     leader_mesh.upload(leader);
-    plate_mesh.upload(plate);
-    if (!plate.empty()) build_glossy();
+    plate_mesh.upload(plate_part);
+    if (!plate_part.empty()) build_plate_program(scene.leader.identifier);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
     fine.create(rh * ss, rw * ss, CV_32FC3);
   }
 
-  void build_glossy() {
-    if (glossy.id == 0) glossy.build(render::kColourVertexShader, render::kGlossyFragmentShader);
+  // The program that draws `look`'s plate (built when first needed).
+  Program& plate_program(const IdentifierConfig& look) { return look.material == "glossy" ? glossy : plate; }
+  void build_plate_program(const IdentifierConfig& look) {
+    Program& p = plate_program(look);
+    if (p.id != 0) return;
+    std::string fs = "#version 330 core\n#define PATTERN_FILTER ";
+    fs.append(filtered() ? "1" : "0").append("\n#define GLOSSY ").append(&p == &glossy ? "1\n" : "0\n");
+    fs.append(render::kPlateFragmentShader);
+    p.build(render::kColourVertexShader, fs.c_str());
   }
 
   // The texture of a photo material (loaded on first use), else 0. Throws
@@ -702,9 +743,9 @@ void Renderer::set_leader_look(const std::array<double, 3>& colour, const Identi
   changed.colour = colour;
   changed.identifier = identifier;
   Mesh leader, plate;
-  build_leader(changed, leader, plate);  // throws before any change
+  build_leader(changed, leader, plate, m.filtered());  // throws before any change
   m.ctx->make_current();
-  if (!plate.empty()) m.build_glossy();
+  if (!plate.empty()) m.build_plate_program(changed.identifier);
   m.leader_mesh.refill(leader);
   m.plate_mesh.refill(plate);
   m.scene.leader = changed;
@@ -722,6 +763,7 @@ Renderer::~Renderer() {
     }
     if (impl_->id.id != 0) glDeleteProgram(impl_->id.id);
     if (impl_->glossy.id != 0) glDeleteProgram(impl_->glossy.id);
+    if (impl_->plate.id != 0) glDeleteProgram(impl_->plate.id);
     if (impl_->coverage.id != 0) glDeleteProgram(impl_->coverage.id);
     impl_->target.reset();
   }
@@ -786,10 +828,19 @@ const RenderOutput& Renderer::render(const RenderState& st) {
     draw(m.colour[p], m.world_mesh[p], identity);
   }
   if (m.plate_mesh.count > 0) {
-    use_colour(m.glossy);
-    glUniform1f(m.glossy.specular, static_cast<float>(m.scene.leader.identifier.specular));
-    glUniform1f(m.glossy.shininess, static_cast<float>(m.scene.leader.identifier.shininess));
-    draw(m.glossy, m.plate_mesh, model);
+    const IdentifierConfig& look = m.scene.leader.identifier;
+    const Program& prog = m.plate_program(look);
+    use_colour(prog);
+    glUniform1f(prog.specular, static_cast<float>(look.specular));
+    glUniform1f(prog.shininess, static_cast<float>(look.shininess));
+    if (m.filtered()) {
+      const PlateLook p = plate_look(look);
+      glUniform3fv(prog.ink_red, 1, p.red.data());
+      glUniform3fv(prog.ink_green, 1, p.green.data());
+      glUniform3fv(prog.frame, 1, p.frame.data());
+      glUniform2fv(prog.block, 1, p.block.data());
+    }
+    draw(prog, m.plate_mesh, model);
   }
   for (const std::size_t slot : {kFloorSlot, kWallSlot}) {
     if (m.world_mesh[slot].count == 0) continue;

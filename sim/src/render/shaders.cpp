@@ -56,9 +56,21 @@ void main() {
 // Patterns are procedural in surface metres, but for the photo pattern (5), which samples
 // its surface's texture (u_photo, trilinear: the mipmaps keep a far, tilted floor free of
 // moire) at v_uv in copies of the photograph. The program
-// is compiled once per pattern (the source is prefixed with "#define PATTERN n"):
-// llvmpipe runs both sides of a divergent branch, so one program with every pattern
-// behind ifs would pay for all of them on every fragment.
+// is compiled once per pattern (the source is prefixed with "#define PATTERN n" and
+// "#define PATTERN_FILTER f"): llvmpipe runs both sides of a divergent branch, so one
+// program with every pattern behind ifs would pay for all of them on every fragment.
+//
+// PATTERN_FILTER 1 (camera.pattern_filter: box) box-filters each pattern over the pixel's
+// footprint in pattern space, the bounding box of the pixel's image on the surface:
+// w = fwidth(x) = |dx/du_px| + |dx/dv_px| per pattern axis. A pulse train that is 1 where
+// fract(x) < d has the integral I(x) = floor(x) d + min(fract(x), d), so its box-filtered
+// value (the fraction of the footprint it covers) is (I(x + w/2) - I(x - w/2)) / w, exact
+// for any footprint. Lines along both axes combine as a + b - a b, which is exact for a
+// separable box because the box filter of a product of functions of u and of v is the
+// product of their filtered values. Per-cell random values are not integrated: their
+// deviation from the mean is scaled by 1/sqrt(cells under the footprint), the standard
+// deviation of a mean of that many independent cells. PATTERN_FILTER 0 point-samples
+// the pattern at the pixel centre (the images as they were before the filter).
 const char* const kColourFragmentShader = R"(
 in vec3 v_colour;
 in vec2 v_uv;
@@ -78,25 +90,65 @@ float hash(vec2 cell) {
   return float(h >> 8u) * (1.0 / 16777216.0);
 }
 
+#if PATTERN_FILTER
+// The fraction of [x - w/2, x + w/2] where fract(x) < d (see above). w is bounded
+// below so that a footprint far below a period does not divide rounding noise.
+float pulse_integral(float x, float d) { return floor(x) * d + min(fract(x), d); }
+float filtered_pulse(float x, float w, float d) {
+  float ww = max(w, 1e-4);
+  return (pulse_integral(x + 0.5 * ww, d) - pulse_integral(x - 0.5 * ww, d)) / ww;
+}
+// A per-cell value h in [0, 1) seen through a footprint of `cells` cells: its deviation
+// from the mean 1/2 shrinks as that of a mean of `cells` independent cells.
+float filtered_cell(float h, vec2 cells) { return 0.5 + (h - 0.5) * inversesqrt(max(1.0, cells.x * cells.y)); }
+#endif
+
 void main() {
   float g = 1.0;
 #if PATTERN == 1
   // tiles: 4 % grout lines, +-8 % per-tile variation
   vec2 q = v_uv / v_mat.y;
+#if PATTERN_FILTER
+  vec2 wq = fwidth(q);
+  float gu = filtered_pulse(q.x, wq.x, 0.04), gv = filtered_pulse(q.y, wq.y, 0.04);
+  float grout = gu + gv - gu * gv;
+  g = grout * 0.45 + (1.0 - grout) * (0.92 + 0.16 * filtered_cell(hash(floor(q)), wq + 1.0));
+#else
   vec2 f = fract(q);
   g = min(f.x, f.y) < 0.04 ? 0.45 : 0.92 + 0.16 * hash(floor(q));
+#endif
 #elif PATTERN == 2
   // carpet: 4 mm fibre noise on a coarse mottle
+#if PATTERN_FILTER
+  vec2 fibre = v_uv * 250.0, mottle = v_uv / v_mat.y;
+  g = (0.8 + 0.4 * filtered_cell(hash(floor(fibre)), fwidth(fibre) + 1.0)) *
+      (0.9 + 0.2 * filtered_cell(hash(floor(mottle)), fwidth(mottle) + 1.0));
+#else
   g = (0.8 + 0.4 * hash(floor(v_uv * 250.0))) * (0.9 + 0.2 * hash(floor(v_uv / v_mat.y)));
+#endif
 #elif PATTERN == 3
   // wood: staggered planks (period long, period/4 wide) with a wavy grain
   float period = v_mat.y;
   float w = 0.25 * period;
   float row = floor(v_uv.y / w);
   float x = v_uv.x + period * hash(vec2(row, 7.0));
+#if PATTERN_FILTER
+  // The footprint from v_uv, not from x: x jumps by the stagger between rows. The grain
+  // is a sinusoid in v_uv.y; its box filter over a width W scales the amplitude by
+  // sinc(300 W / 2).
+  vec2 wuv = fwidth(v_uv);
+  float a = 150.0 * wuv.y;
+  float sinc = a < 1e-3 ? 1.0 : sin(a) / a;
+  float grain = 0.9 + 0.1 * sinc * sin(v_uv.y * 300.0 + 4.0 * fract(x * 1.3 + 0.37 * row));
+  float lu = filtered_pulse(x / period, wuv.x / period, 0.01), lv = filtered_pulse(v_uv.y / w, wuv.y / w, 0.04);
+  float line = lu + lv - lu * lv;
+  g = line * 0.55 + (1.0 - line) * (0.8 + 0.35 * filtered_cell(hash(vec2(row, floor(x / period))),
+                                                                 vec2(wuv.x / period, wuv.y / w) + 1.0)) * grain;
+#else
   float grain = 0.9 + 0.1 * sin(v_uv.y * 300.0 + 4.0 * fract(x * 1.3 + 0.37 * row));
   g = (fract(x / period) < 0.01 || fract(v_uv.y / w) < 0.04)
           ? 0.55 : (0.8 + 0.35 * hash(vec2(row, floor(x / period)))) * grain;
+#endif
 #endif
 #if PATTERN == 5
   o_radiance = v_colour * texture(u_photo, v_uv).rgb;
@@ -106,15 +158,52 @@ void main() {
 }
 )";
 
-// Blinn-Phong with the usual energy-normalising factor (s + 8) / (8 pi) (Akenine-Moller,
-// Haines, Hoffman, Real-Time Rendering, 3rd ed., 2008), the 1/pi folded into the lights as
-// for the Lambertian term: radiance += k_s (s + 8) / 8 (n.h)^s E_l, where E_l is the light's
-// irradiance (n.l) I, h the half vector of the light and view directions, k_s =
-// u_specular, s = u_shininess. Ambient light has no direction and adds no lobe.
-const char* const kGlossyFragmentShader = R"(#version 330 core
+// The identifier plate (the program of a glossy plate, and of every plate under
+// PATTERN_FILTER 1). The source is prefixed with "#define PATTERN_FILTER f" and
+// "#define GLOSSY g".
+//
+// PATTERN_FILTER 1: the plate's vertices carry albedo 1 (v_colour is the irradiance) and
+// v_uv = (right, up) in metres from the checker centre, as seen from behind. The whole
+// plate, checker and frame, is one pattern box-filtered over the pixel's footprint
+// (w = fwidth(v_uv), as for the floor): a step at e filtered by a box of width w is
+// S(x, e) = clamp((x - e)/w + 1/2, 0, 1), the covered fraction of the footprint, so the
+// columns and rows of the checker cover L = S(x, -bw) - S(x, 0), R = S(x, 0) - S(x, bw),
+// B = S(y, -b) - S(y, 0), T = S(y, 0) - S(y, b) (bw the block width, b its height), and
+// by separability the blocks cover green = L T + R B, red = R T + L B, the frame the
+// rest. Every internal edge, the checker's saddle included, thus carries its exact area
+// coverage; the plate's outline stays a silhouette edge. Without a frame u_block is
+// huge: the checker's outer edges are its outline.
+//
+// GLOSSY 1: Blinn-Phong with the usual energy-normalising factor (s + 8) / (8 pi)
+// (Akenine-Moller, Haines, Hoffman, Real-Time Rendering, 3rd ed., 2008), the 1/pi folded
+// into the lights as for the Lambertian term: radiance += k_s (s + 8) / 8 (n.h)^s E_l,
+// where E_l is the light's irradiance (n.l) I, h the half vector of the light and view
+// directions, k_s = u_specular, s = u_shininess. Ambient light has no direction and adds
+// no lobe.
+const char* const kPlateFragmentShader = R"(
 in vec3 v_colour;
+in vec2 v_uv;
 in vec3 v_world;
 in vec3 v_normal;
+layout(location = 0) out vec3 o_radiance;
+#if PATTERN_FILTER
+uniform vec3 u_ink_red;
+uniform vec3 u_ink_green;
+uniform vec3 u_frame;
+uniform vec2 u_block;  // m, block width and height; huge without a frame
+
+float step_box(float x, float e, float w) { return clamp((x - e) / w + 0.5, 0.0, 1.0); }
+
+vec3 plate_albedo(vec2 p) {
+  vec2 w = max(fwidth(p), vec2(1e-7));
+  float s0x = step_box(p.x, 0.0, w.x), s0y = step_box(p.y, 0.0, w.y);
+  float l = step_box(p.x, -u_block.x, w.x) - s0x, r = s0x - step_box(p.x, u_block.x, w.x);
+  float b = step_box(p.y, -u_block.y, w.y) - s0y, t = s0y - step_box(p.y, u_block.y, w.y);
+  float green = l * t + r * b, red = r * t + l * b;
+  return green * u_ink_green + red * u_ink_red + (1.0 - green - red) * u_frame;
+}
+#endif
+#if GLOSSY
 uniform vec3 u_camera_pos;
 uniform int u_n_dir;
 uniform vec3 u_dir[8];
@@ -124,8 +213,14 @@ uniform vec3 u_point_pos[8];
 uniform vec3 u_point_rgb[8];
 uniform float u_specular;
 uniform float u_shininess;
-layout(location = 0) out vec3 o_radiance;
+#endif
 void main() {
+#if PATTERN_FILTER
+  vec3 c = plate_albedo(v_uv) * v_colour;
+#else
+  vec3 c = v_colour;
+#endif
+#if GLOSSY
   vec3 n = normalize(v_normal);
   vec3 v = normalize(u_camera_pos - v_world);
   vec3 s = vec3(0.0);
@@ -141,7 +236,10 @@ void main() {
     float nl = dot(n, l);
     if (nl > 0.0) s += u_point_rgb[i] * (nl / d2 * pow(max(0.0, dot(n, normalize(l + v))), u_shininess));
   }
-  o_radiance = v_colour + u_specular * (u_shininess + 8.0) / 8.0 * s;
+  o_radiance = c + u_specular * (u_shininess + 8.0) / 8.0 * s;
+#else
+  o_radiance = c;
+#endif
 }
 )";
 

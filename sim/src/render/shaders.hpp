@@ -6,13 +6,15 @@ namespace lfsim::sim::render {
 inline constexpr int kMaxLights = 8;  // per type (directional, point)
 
 // Colour pass: linear radiance. The fragment source has no #version line: prefix
-// "#version 330 core\n#define PATTERN n\n" (render/mesh.hpp's Pattern).
+// "#version 330 core\n#define PATTERN n\n#define PATTERN_FILTER f\n" (render/mesh.hpp's
+// Pattern; f = 1 box-filters the pattern over the pixel, 0 point-samples it).
 extern const char* const kColourVertexShader;
 extern const char* const kColourFragmentShader;
-// A glossy identifier plate: the colour pass's Lambertian radiance plus a Blinn-Phong
-// lobe per fragment (uniforms u_specular, u_shininess). Complete source, with the
-// colour vertex shader.
-extern const char* const kGlossyFragmentShader;
+// The identifier plate, with the colour vertex shader: prefix "#version 330 core\n
+// #define PATTERN_FILTER f\n#define GLOSSY g\n". f = 1: the checker and frame drawn
+// box-filtered from the plate's coordinates (uniforms u_ink_red, u_ink_green, u_frame,
+// u_block); g = 1: plus a Blinn-Phong lobe per fragment (u_specular, u_shininess).
+extern const char* const kPlateFragmentShader;
 // Id pass: 1 on identifier-checker fragments, 0 elsewhere.
 extern const char* const kIdVertexShader;
 extern const char* const kIdFragmentShader;

@@ -27,6 +27,11 @@ struct CameraOptics {
   // 4 x 2 puts edges within 1/16 px but costs about 5x (docs/performance.md).
   int msaa_samples = 1;  // 1 | 2 | 4; 4 = llvmpipe's maximum
   int supersample = 1;   // 1..4, render at this multiple of the resolution and box-filter
+  // box: the procedural patterns (the identifier's checker and frame, the floor's and
+  // walls' tiles, carpet, wood) are box-filtered over each pixel's footprint in the
+  // fragment shader, so their edges carry exact area coverage at one sample per pixel;
+  // none: point-sampled at the pixel centre (the images as they were before the filter).
+  std::string pattern_filter = "box";  // box | none
 };
 
 struct Light {
@@ -90,7 +95,9 @@ inline const auto& optics() {
       number("msaa_samples", &C::msaa_samples, "", Range::closed(1, 4),
              "GL multisamples per pixel: 1, 2 or 4 (4 costs about 5x)"),
       number("supersample", &C::supersample, "", Range::closed(1, 4),
-             "render at this multiple of the resolution and box-filter down"));
+             "render at this multiple of the resolution and box-filter down"),
+      core::added(core::name("pattern_filter", &C::pattern_filter, {"box", "none"},
+                             "procedural patterns box-filtered over each pixel (box) or point-sampled (none)")));
   return t;
 }
 inline const auto& light() {
