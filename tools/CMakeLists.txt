@@ -35,3 +35,8 @@ if(TARGET lfsim_test_support)
   add_executable(lfsim_eval_detect_photos ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_photos.cpp)
   target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::dataset lfsim::test_support lfsim_options)
 endif()
+
+# The identifier's saddle point in rendered frames against its label, with the pattern
+# filter on and off (docs/rendering.md, "Pattern filter").
+add_executable(lfsim_eval_render_edges ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_render_edges.cpp)
+target_link_libraries(lfsim_eval_render_edges PRIVATE lfsim::harness lfsim_options)
