@@ -270,7 +270,7 @@ TEST(Image, DeterministicAndGolden) {
   if (gl.find("llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6") == std::string::npos) {
     GTEST_SKIP() << "golden hash recorded on Mesa 22.3.6 llvmpipe; this is " << gl;
   }
-  constexpr std::uint64_t kGolden = 815884767908936657ull;
+  constexpr std::uint64_t kGolden = 1096768806192518325ull;
   EXPECT_EQ(test::fnv1a(test::srgb8(ia)), kGolden);
 }
 

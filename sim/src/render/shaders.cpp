@@ -68,8 +68,8 @@ void main() {
 // for any footprint. Lines along both axes combine as a + b - a b, which is exact for a
 // separable box because the box filter of a product of functions of u and of v is the
 // product of their filtered values. Per-cell random values are not integrated: their
-// deviation from the mean is scaled by 1/sqrt(cells under the footprint), the standard
-// deviation of a mean of that many independent cells. PATTERN_FILTER 0 point-samples
+// deviation from the mean fades linearly to none as the footprint's width plus height
+// grows to one cell, which removes their aliasing noise far away. PATTERN_FILTER 0 point-samples
 // the pattern at the pixel centre (the images as they were before the filter).
 const char* const kColourFragmentShader = R"(
 in vec3 v_colour;
@@ -93,14 +93,19 @@ float hash(vec2 cell) {
 #if PATTERN_FILTER
 // The fraction of [x - w/2, x + w/2] where fract(x) < d (see above). w is bounded
 // below so that a footprint far below a period does not divide rounding noise.
-float pulse_integral(float x, float d) { return floor(x) * d + min(fract(x), d); }
-float filtered_pulse(float x, float w, float d) {
-  float ww = max(w, 1e-4);
+// floor(x) d + min(fract(x), d) = min(x - (1 - d) floor(x), d (floor(x) + 1)).
+vec2 pulse_integral(vec2 x, float d) {
+  vec2 n = floor(x);
+  return min(x - (1.0 - d) * n, d * (n + 1.0));
+}
+vec2 filtered_pulse(vec2 x, vec2 w, float d) {
+  vec2 ww = max(w, vec2(1e-4));
   return (pulse_integral(x + 0.5 * ww, d) - pulse_integral(x - 0.5 * ww, d)) / ww;
 }
-// A per-cell value h in [0, 1) seen through a footprint of `cells` cells: its deviation
-// from the mean 1/2 shrinks as that of a mean of `cells` independent cells.
-float filtered_cell(float h, vec2 cells) { return 0.5 + (h - 0.5) * inversesqrt(max(1.0, cells.x * cells.y)); }
+// A per-cell value h in [0, 1) seen through a footprint `cells` cells wide: its deviation
+// from the mean 1/2 fades linearly, to none where the footprint's width plus height
+// reaches one cell (no division: this runs on every floor fragment).
+float filtered_cell(float h, vec2 cells) { return 0.5 + (h - 0.5) * clamp(1.0 - cells.x - cells.y, 0.0, 1.0); }
 #endif
 
 void main() {
@@ -110,9 +115,9 @@ void main() {
   vec2 q = v_uv / v_mat.y;
 #if PATTERN_FILTER
   vec2 wq = fwidth(q);
-  float gu = filtered_pulse(q.x, wq.x, 0.04), gv = filtered_pulse(q.y, wq.y, 0.04);
-  float grout = gu + gv - gu * gv;
-  g = grout * 0.45 + (1.0 - grout) * (0.92 + 0.16 * filtered_cell(hash(floor(q)), wq + 1.0));
+  vec2 l = filtered_pulse(q, wq, 0.04);
+  float grout = l.x + l.y - l.x * l.y;
+  g = grout * 0.45 + (1.0 - grout) * (0.92 + 0.16 * filtered_cell(hash(floor(q)), wq));
 #else
   vec2 f = fract(q);
   g = min(f.x, f.y) < 0.04 ? 0.45 : 0.92 + 0.16 * hash(floor(q));
@@ -121,8 +126,8 @@ void main() {
   // carpet: 4 mm fibre noise on a coarse mottle
 #if PATTERN_FILTER
   vec2 fibre = v_uv * 250.0, mottle = v_uv / v_mat.y;
-  g = (0.8 + 0.4 * filtered_cell(hash(floor(fibre)), fwidth(fibre) + 1.0)) *
-      (0.9 + 0.2 * filtered_cell(hash(floor(mottle)), fwidth(mottle) + 1.0));
+  g = (0.8 + 0.4 * filtered_cell(hash(floor(fibre)), fwidth(fibre))) *
+      (0.9 + 0.2 * filtered_cell(hash(floor(mottle)), fwidth(mottle)));
 #else
   g = (0.8 + 0.4 * hash(floor(v_uv * 250.0))) * (0.9 + 0.2 * hash(floor(v_uv / v_mat.y)));
 #endif
@@ -140,10 +145,11 @@ void main() {
   float a = 150.0 * wuv.y;
   float sinc = a < 1e-3 ? 1.0 : sin(a) / a;
   float grain = 0.9 + 0.1 * sinc * sin(v_uv.y * 300.0 + 4.0 * fract(x * 1.3 + 0.37 * row));
-  float lu = filtered_pulse(x / period, wuv.x / period, 0.01), lv = filtered_pulse(v_uv.y / w, wuv.y / w, 0.04);
+  float lu = filtered_pulse(vec2(x / period), vec2(wuv.x / period), 0.01).x;
+  float lv = filtered_pulse(vec2(v_uv.y / w), vec2(wuv.y / w), 0.04).x;
   float line = lu + lv - lu * lv;
   g = line * 0.55 + (1.0 - line) * (0.8 + 0.35 * filtered_cell(hash(vec2(row, floor(x / period))),
-                                                                 vec2(wuv.x / period, wuv.y / w) + 1.0)) * grain;
+                                                                 vec2(wuv.x / period, wuv.y / w))) * grain;
 #else
   float grain = 0.9 + 0.1 * sin(v_uv.y * 300.0 + 4.0 * fract(x * 1.3 + 0.37 * row));
   g = (fract(x / period) < 0.01 || fract(v_uv.y / w) < 0.04)
