@@ -52,7 +52,24 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(glm REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# The renderer's OpenGL back-ends (docs/rendering.md, "Back-ends"): EGL (Mesa's
+# surfaceless platform, or a GPU's EGL device) and OSMesa (gone from Mesa 25.1). Each is
+# built when found unless turned off; at least one is needed.
+pkg_check_modules(EGL IMPORTED_TARGET egl)
+pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+option(LFSIM_WITH_EGL "Build the EGL render back-end (default: ON when libEGL is found)" ${EGL_FOUND})
+option(LFSIM_WITH_OSMESA "Build the OSMesa render back-end (default: ON when OSMesa is found)" ${OSMESA_FOUND})
+if(LFSIM_WITH_EGL AND NOT EGL_FOUND)
+  message(FATAL_ERROR "LFSIM_WITH_EGL is ON but pkg-config finds no egl (Debian: libegl-dev libegl-mesa0)")
+endif()
+if(LFSIM_WITH_OSMESA AND NOT OSMESA_FOUND)
+  message(FATAL_ERROR "LFSIM_WITH_OSMESA is ON but pkg-config finds no osmesa (Debian: libosmesa6-dev)")
+endif()
+if(NOT LFSIM_WITH_EGL AND NOT LFSIM_WITH_OSMESA)
+  message(FATAL_ERROR "no render back-end: turn on LFSIM_WITH_EGL or LFSIM_WITH_OSMESA (docs/rendering.md)")
+endif()
+# The GL headers the renderer compiles against (GL/glcorearb.h), whichever back-end.
+find_path(LFSIM_GLCOREARB_DIR GL/glcorearb.h REQUIRED)
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(ZLIB REQUIRED)
@@ -114,13 +131,13 @@ add_subdirectory(tools)
 
 # What runs on a robot never needs the simulator.
 lfsim_forbid_dependencies(lfsim_control lfsim_sim lfsim_harness lfsim_dataset box2d::box2d yaml-cpp
-                          PkgConfig::OSMESA)
+                          PkgConfig::OSMESA PkgConfig::EGL)
 lfsim_forbid_dependencies(lfsim_vision lfsim_control lfsim_sim lfsim_harness lfsim_dataset
-                          box2d::box2d yaml-cpp PkgConfig::OSMESA)
+                          box2d::box2d yaml-cpp PkgConfig::OSMESA PkgConfig::EGL)
 if(TARGET lfsim_test_support)
   # tests/deploy links it: it must not bring the simulator with it.
   lfsim_forbid_dependencies(lfsim_test_support lfsim_sim lfsim_harness lfsim_dataset box2d::box2d
-                            yaml-cpp PkgConfig::OSMESA)
+                            yaml-cpp PkgConfig::OSMESA PkgConfig::EGL)
 endif()
 
 if(LFSIM_FUZZ)

@@ -1,14 +1,30 @@
 # lfsim::sim: the simulated world (world/, scene/), the renderer (render/) and the
-# CMOS camera model (camera/). Box2D and OSMesa stay PRIVATE: no public header shows them.
+# CMOS camera model (camera/). Box2D, EGL and OSMesa stay PRIVATE: no public header shows them.
 # It builds on lfsim::control only for the controller settings a scene carries.
 file(GLOB_RECURSE LFSIM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# One source per render back-end, compiled when it is built (LFSIM_WITH_EGL, LFSIM_WITH_OSMESA).
+if(NOT LFSIM_WITH_EGL)
+  list(REMOVE_ITEM LFSIM_SIM_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/render/egl_context.cpp)
+endif()
+if(NOT LFSIM_WITH_OSMESA)
+  list(REMOVE_ITEM LFSIM_SIM_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/render/osmesa_context.cpp)
+endif()
 add_library(lfsim_sim ${LFSIM_SIM_SOURCES})
 add_library(lfsim::sim ALIAS lfsim_sim)
 target_include_directories(lfsim_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(lfsim_sim
   PUBLIC lfsim::core lfsim::vision lfsim::control Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE lfsim_options lfsim::io box2d::box2d yaml-cpp PkgConfig::OSMESA Threads::Threads glm::glm)
+  PRIVATE lfsim_options lfsim::io box2d::box2d yaml-cpp Threads::Threads glm::glm)
+target_include_directories(lfsim_sim SYSTEM PRIVATE ${LFSIM_GLCOREARB_DIR})
+if(LFSIM_WITH_EGL)
+  target_link_libraries(lfsim_sim PRIVATE PkgConfig::EGL)
+  target_compile_definitions(lfsim_sim PRIVATE LFSIM_HAVE_EGL=1)
+endif()
+if(LFSIM_WITH_OSMESA)
+  target_link_libraries(lfsim_sim PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(lfsim_sim PRIVATE LFSIM_HAVE_OSMESA=1)
+endif()
 target_compile_definitions(lfsim_sim PRIVATE LFSIM_VERSION="${PROJECT_VERSION}"
                            LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 

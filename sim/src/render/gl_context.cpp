@@ -1,10 +1,10 @@
 #include "render/gl_context.hpp"
 
 #include "render/gl.hpp"
-
-#include <GL/osmesa.h>
+#include "lfsim/sim/render/render_config.hpp"
 
 #include <array>
+#include <atomic>
 #include <stdexcept>
 
 // GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
@@ -26,42 +26,34 @@ extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so
 extern "C" const char* __lsan_default_options() { return "print_suppressions=0"; }
 #endif
 
-namespace lfsim::sim::render {
+namespace lfsim::sim {
+
+const std::vector<std::string>& built_render_backends() {
+  static const std::vector<std::string> built{
+#if defined(LFSIM_HAVE_EGL)
+      "egl",
+#endif
+#if defined(LFSIM_HAVE_OSMESA)
+      "osmesa",
+#endif
+  };
+  return built;
+}
+
+namespace render {
 namespace {
 
-class OsMesaContext final : public GlContext {
- public:
-  OsMesaContext() {
-    const std::array<int, 11> attribs{OSMESA_FORMAT,  OSMESA_RGBA,         OSMESA_DEPTH_BITS,
-                                      0,              OSMESA_PROFILE,      OSMESA_CORE_PROFILE,
-                                      OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION,
-                                      3,              0};
-    ctx_ = OSMesaCreateContextAttribs(attribs.data(), nullptr);
-    if (ctx_ == nullptr) {
-      throw std::runtime_error("OSMesa: cannot create an OpenGL 3.3 core context");
-    }
-    make_current();
-  }
-  ~OsMesaContext() override { OSMesaDestroyContext(ctx_); }
-  OsMesaContext(const OsMesaContext&) = delete;
-  OsMesaContext& operator=(const OsMesaContext&) = delete;
+std::atomic<std::uint64_t> next_serial{1};
+// The serial of the context this thread last made current (0: none). Our own record, not
+// eglGetCurrentContext or OSMesaGetCurrentContext: each library knows only its own
+// contexts, and making one current leaves the other's answer stale.
+thread_local std::uint64_t current_serial = 0;
 
-  void make_current() override {
-    // Binding again costs a framebuffer validation; one renderer per thread is the
-    // common case.
-    if (OSMesaGetCurrentContext() == ctx_) return;
-    // The window-system buffer is a dummy: all drawing goes to framebuffer objects.
-    if (OSMesaMakeCurrent(ctx_, dummy_.data(), GL_UNSIGNED_BYTE, kDummy, kDummy) == 0) {
-      throw std::runtime_error("OSMesa: OSMesaMakeCurrent failed");
-    }
-  }
-  std::string backend() const override { return "osmesa"; }
-
- private:
-  static constexpr int kDummy = 4;
-  OSMesaContext ctx_ = nullptr;
-  std::array<unsigned char, kDummy * kDummy * 4> dummy_{};
-};
+std::string built_backends_text() {
+  std::string out;
+  for (const std::string& b : built_render_backends()) out.append(out.empty() ? "" : ", ").append(b);
+  return out.empty() ? std::string("none") : out;
+}
 
 void check_fbo(const char* what) {
   const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
@@ -95,9 +87,48 @@ GLuint make_fbo(int w, int h, int samples, GLenum colour_format, GLuint& colour,
 
 }  // namespace
 
-std::unique_ptr<GlContext> make_osmesa_context() { return std::make_unique<OsMesaContext>(); }
+GlContext::GlContext() : serial_(next_serial.fetch_add(1)) {}
 
-std::unique_ptr<GlContext> make_default_context() { return make_osmesa_context(); }
+GlContext::~GlContext() {
+  if (current_serial == serial_) {
+    current_serial = 0;
+    current_gl_api = nullptr;
+  }
+}
+
+void GlContext::make_current() {
+  // Binding again costs a framebuffer validation; one renderer per thread is the
+  // common case.
+  if (current_serial == serial_) return;
+  bind();
+  current_serial = serial_;
+  current_gl_api = &api_;
+}
+
+std::unique_ptr<GlContext> make_context(const std::string& backend) {
+#if defined(LFSIM_HAVE_EGL)
+  if (backend == "egl") return make_egl_context();
+#endif
+#if defined(LFSIM_HAVE_OSMESA)
+  if (backend == "osmesa") return make_osmesa_context();
+#endif
+  if (backend != "auto") {
+    throw std::invalid_argument("render.backend: '" + backend + "' is not built into this lfsim (built: " +
+                                built_backends_text() + ")");
+  }
+  std::string why;
+#if defined(LFSIM_HAVE_EGL)
+  try {
+    return make_egl_context();
+  } catch (const BackendUnavailable& e) {
+    why = e.what();
+  }
+#endif
+#if defined(LFSIM_HAVE_OSMESA)
+  return make_osmesa_context();
+#endif
+  throw BackendUnavailable("render.backend auto: no back-end initialises (" + why + ")");
+}
 
 RenderTarget::RenderTarget(int width, int height, int samples)
     : width_(width), height_(height), samples_(samples) {
@@ -155,4 +186,5 @@ void RenderTarget::read_id(int x0, int y0, int w, int h, unsigned char* dst) con
   glReadPixels(x0, y0, w, h, GL_RED, GL_UNSIGNED_BYTE, dst);
 }
 
-}  // namespace lfsim::sim::render
+}  // namespace render
+}  // namespace lfsim::sim

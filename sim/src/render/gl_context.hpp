@@ -1,29 +1,72 @@
-// A current OpenGL >= 3.3 core context, behind an interface so that the backend
-// (OSMesa today; EGL surfaceless or GPU later: OSMesa is gone from Mesa 25.1) can be
-// swapped without touching the renderer. The renderer draws into its own
-// framebuffer objects (RenderTarget), so a backend only has to provide a context.
+// A current OpenGL >= 3.3 core context, behind an interface so that the back-end can be
+// swapped without touching the renderer: Mesa's EGL (surfaceless, or the EGL device
+// platform on a GPU) and OSMesa, removed from Mesa in 25.1. The renderer draws into its
+// own framebuffer objects (RenderTarget), so a back-end only has to provide a context
+// and the table of its GL entry points (render/gl.hpp).
 #pragma once
 
+#include "render/gl.hpp"
+
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace lfsim::sim::render {
 
 class GlContext {
  public:
-  virtual ~GlContext() = default;
-  // Makes this context current on the calling thread.
-  virtual void make_current() = 0;
-  // Backend name, e.g. "osmesa".
+  GlContext();
+  virtual ~GlContext();
+  GlContext(const GlContext&) = delete;
+  GlContext& operator=(const GlContext&) = delete;
+
+  // Makes this context current on the calling thread and its entry points the ones the
+  // gl* calls of this thread go through.
+  void make_current();
+  // Back-end name: "egl" or "osmesa".
   virtual std::string backend() const = 0;
+
+ protected:
+  // Binds the context in the back-end's own API; throws std::runtime_error.
+  virtual void bind() = 0;
+  // Fills api_ through the back-end's GetProcAddress; throws std::runtime_error naming
+  // the first entry point it lacks. Called by a derived constructor once bound.
+  template <class GetProc>
+  void load(const char* what, GetProc get) {
+    if (const char* missing = load_gl_api(api_, get)) {
+      throw std::runtime_error(std::string(what) + ": no address for " + missing);
+    }
+    current_gl_api = &api_;
+  }
+
+ private:
+  GlApi api_;
+  std::uint64_t serial_;  // never reused, unlike an address
 };
 
-// An OSMesa core-profile context (Mesa llvmpipe: no GPU, no display). Throws
-// std::runtime_error if the library cannot create a 3.3 core context.
-std::unique_ptr<GlContext> make_osmesa_context();
+// A back-end that is built in but cannot give a context here (no EGL display, no 3.3
+// core context): failed work on good input.
+class BackendUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
-// The default backend for this build.
-std::unique_ptr<GlContext> make_default_context();
+#if defined(LFSIM_HAVE_EGL)
+// An EGL context without a surface: the EGL device platform on a GPU that offers one,
+// else Mesa's surfaceless platform (llvmpipe; no display, no /dev/dri needed).
+std::unique_ptr<GlContext> make_egl_context();
+#endif
+#if defined(LFSIM_HAVE_OSMESA)
+// An OSMesa core-profile context (Mesa llvmpipe: no GPU, no display).
+std::unique_ptr<GlContext> make_osmesa_context();
+#endif
+
+// A context of `backend`: "egl", "osmesa", or "auto" (EGL when it initialises, OSMesa
+// otherwise). Throws std::invalid_argument for a name not built in, BackendUnavailable
+// when the back-end (for auto: every one) fails to initialise.
+std::unique_ptr<GlContext> make_context(const std::string& backend);
 
 // The renderer's framebuffers, all of one size: a float colour + depth target
 // (multisampled when samples > 1) resolved into a single-sample float target that is

@@ -498,7 +498,7 @@ struct Renderer::Impl {
   }
 
   void setup_gl() {
-    ctx = render::make_default_context();
+    ctx = render::make_context(scene.render.backend);
     target = std::make_unique<render::RenderTarget>(rw * ss, rh * ss, scene.camera.msaa_samples);
     for (int p = 0; p <= kPatterns; ++p) {
       const int define = p < kPatterns ? p : static_cast<int>(Pattern::photo_floor);
@@ -734,6 +734,8 @@ std::string Renderer::gl_description() const {
   return impl_->ctx->backend() + ": " + reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + " | " +
          reinterpret_cast<const char*>(glGetString(GL_VERSION));
 }
+
+std::string Renderer::backend() const { return impl_->ctx->backend(); }
 
 FrameLabels Renderer::labels(const RenderState& state) const {
   int n = 0;

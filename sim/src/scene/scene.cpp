@@ -244,6 +244,7 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   }
   sp::parse_cmos(r.child("cmos"), s.cmos);
   sp::parse_lighting(r.child("lighting"), s.lighting);
+  sp::parse_render_settings(r.child("render"), s.render);
   if (r.has("distractors")) s.distractors.clear();
   for (const yaml::Reader& d : r.list("distractors")) {
     Distractor dist;
@@ -284,6 +285,7 @@ void validate(const Scene& s) {
   }
   core::check_section(cmos_tables::config(), s.cmos, "cmos");
   core::check_section(render_tables::lighting(), s.lighting, "lighting");
+  core::check_section(render_tables::settings(), s.render, "render");
   for (std::size_t i = 0; i < s.distractors.size(); ++i)
     core::check_section(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "]");
   core::check_section(dataset_tables::config(), s.dataset, "dataset");
@@ -302,6 +304,7 @@ std::string canonical_scene_text(const Scene& s) {
   sp::write_table(render_tables::optics(), s.camera, "camera.", out);
   sp::write_table(cmos_tables::config(), s.cmos, "cmos.", out);
   sp::write_table(render_tables::lighting(), s.lighting, "lighting.", out);
+  sp::write_table(render_tables::settings(), s.render, "render.", out);
   sp::write_line(out, "distractors.size", std::to_string(s.distractors.size()));
   for (std::size_t i = 0; i < s.distractors.size(); ++i)
     sp::write_table(render_tables::distractor(), s.distractors[i], "distractors[" + std::to_string(i) + "].", out);
@@ -313,7 +316,7 @@ std::string scene_hash(const Scene& scene) { return core::fnv1a64_hex(canonical_
 
 const std::vector<std::string>& scene_key_sections() {
   static const std::vector<std::string> names{"world",  "robot", "leader_motion", "controller",  "camera",
-                                              "cmos",   "lighting", "distractors", "dataset"};
+                                              "cmos",   "lighting", "render", "distractors", "dataset"};
   return names;
 }
 
@@ -326,6 +329,7 @@ std::vector<core::KeyDoc> scene_keys(const std::string& section) {
   else if (section == "camera") core::describe(render_tables::optics(), CameraOptics{}, "", rows);
   else if (section == "cmos") core::describe(cmos_tables::config(), CmosConfig{}, "", rows);
   else if (section == "lighting") core::describe(render_tables::lighting(), LightingConfig{}, "", rows);
+  else if (section == "render") core::describe(render_tables::settings(), RenderSettings{}, "", rows);
   else if (section == "distractors") core::describe(render_tables::distractor(), Distractor{}, "[].", rows);
   else if (section == "dataset") core::describe(dataset_tables::config(), DatasetRandomisation{}, "", rows);
   else

@@ -17,6 +17,7 @@ void parse_controller(const yaml::Reader& r, ControllerSetup& out);
 // parse_render.cpp
 void parse_camera_optics(const yaml::Reader& r, CameraOptics& out);
 void parse_lighting(const yaml::Reader& r, LightingConfig& out);
+void parse_render_settings(const yaml::Reader& r, RenderSettings& out);
 void parse_distractor(const yaml::Reader& r, Distractor& out);
 
 // parse_cmos.cpp

@@ -26,6 +26,7 @@ struct Scene {
   CameraOptics camera;
   CmosConfig cmos;
   LightingConfig lighting;
+  RenderSettings render;  // the OpenGL back-end
   std::vector<Distractor> distractors;
   DatasetRandomisation dataset;  // `lfsim dataset` only
 };

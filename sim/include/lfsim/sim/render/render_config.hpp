@@ -29,6 +29,17 @@ struct CameraOptics {
   int supersample = 1;   // 1..4, render at this multiple of the resolution and box-filter
 };
 
+// How the renderer gets its OpenGL context (docs/rendering.md, "Back-ends").
+struct RenderSettings {
+  // auto | egl | osmesa; auto: EGL (a GPU's EGL device, else Mesa's surfaceless
+  // llvmpipe) when it initialises, OSMesa otherwise. llvmpipe gives the same bytes
+  // through either.
+  std::string backend = "auto";
+};
+
+// The back-ends built into this lfsim, in the order `auto` tries them ("egl", "osmesa").
+const std::vector<std::string>& built_render_backends();
+
 struct Light {
   std::string type = "directional";  // ambient | directional | point
   std::array<double, 3> direction{0.3, 0.2, -1.0};  // directional: direction of travel, W
@@ -91,6 +102,25 @@ inline const auto& optics() {
              "GL multisamples per pixel: 1, 2 or 4 (4 costs about 5x)"),
       number("supersample", &C::supersample, "", Range::closed(1, 4),
              "render at this multiple of the resolution and box-filter down"));
+  return t;
+}
+// A back-end this build lacks is bad input, like an unknown one.
+inline void check_settings(const RenderSettings& c) {
+  if (c.backend == "auto") return;
+  std::string built;
+  for (const std::string& b : built_render_backends()) {
+    if (b == c.backend) return;
+    built.append(built.empty() ? "" : ", ").append(b);
+  }
+  throw core::ConfigError("backend", std::string("'").append(c.backend).append("' is not built into this lfsim (built: ")
+                                         .append(built.empty() ? "none" : built).append(")"));
+}
+inline const auto& settings() {
+  using C = RenderSettings;
+  static const auto t = core::table<C>(
+      &check_settings,
+      core::added(core::name("backend", &C::backend, {"auto", "egl", "osmesa"},
+                             "OpenGL back-end; auto = EGL when it initialises, else OSMesa")));
   return t;
 }
 inline const auto& light() {

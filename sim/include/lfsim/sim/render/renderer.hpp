@@ -148,8 +148,10 @@ class Renderer {
   FrameLabels labels(const RenderState& state) const;
 
   const Intrinsics& intrinsics() const;
-  // "OpenGL renderer string | version" of the context in use.
+  // "BACKEND: OpenGL renderer string | version" of the context in use.
   std::string gl_description() const;
+  // The back-end in use, "egl" or "osmesa" (scene key render.backend; auto resolved).
+  std::string backend() const;
 
  private:
   struct Impl;
