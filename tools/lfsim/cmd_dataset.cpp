@@ -2,6 +2,7 @@
 // `lfsim dataset-check`: validates such a dataset. Formats and rules: docs/datasets.md.
 #include "command.hpp"
 
+#include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/dataset/check.hpp"
 #include "lfsim/sim/dataset/writer.hpp"
 #include "lfsim/sim/dataset/source.hpp"
@@ -57,6 +58,7 @@ int run_dataset(const DatasetArgs& a) {
   config.fsync = a.fsync;
   config.progress = !a.quiet && ::isatty(STDERR_FILENO);
   ds::validate_config(config);
+  sim::choose_render_threads(static_cast<int>(config.jobs));  // one renderer per worker
   const ds::SourceKind kind = ds::parse_source_kind(a.source);
 
   std::vector<sim::Override> overrides;

@@ -45,6 +45,7 @@ int run_render(const RenderOptions& o) {
   const std::size_t image_out = outputs.add("--out", o.out);
   const std::size_t labels_out = o.labels.empty() ? 0 : outputs.add("--labels", o.labels, OutputSet::Stdout::allowed);
   const sim::Scene scene = load_scene(o.scene);
+  sim::choose_render_threads(1);
 
   const double rate = scene.camera.rate_hz;
   const long long frame =

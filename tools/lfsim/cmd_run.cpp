@@ -123,6 +123,7 @@ struct RunArgs {
 
 int run(const RunArgs& a) {
   const sim::Scene scene = load_scene(a.scene);
+  const sim::RenderThreads threads = sim::choose_render_threads(1);
   // 0 would mean "the scene's duration" to the harness: given on the command line it is refused.
   if (a.duration && !(*a.duration > 0.0 && *a.duration <= 1e5))
     throw UsageError("--duration " + format_double(*a.duration) + ": allowed > 0 .. 1e5 s");
@@ -170,6 +171,7 @@ int run(const RunArgs& a) {
   metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
+  metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
 
   if (a.video) video.release();
   outputs.put(frames_out, control::frames_csv(result.frames));
@@ -188,6 +190,15 @@ int run(const RunArgs& a) {
                 m.detection_rate, m.centre_error_px_median, m.position_error_m_rmse);
     std::printf("  range RMSE %.4f m, bearing RMSE %.2f deg, follow range error RMSE %.4f m\n",
                 m.range_error_m_rmse, m.bearing_error_deg_rmse, m.follow_range_error_m_rmse);
+    const harness::StageTimes& st = result.times;
+    const std::string lp = threads.lp_num_threads.empty() ? std::string("unset") : threads.lp_num_threads;
+    const std::string why = threads.chosen_by == "lfsim"  ? std::string("lfsim: ").append(threads.reason)
+                            : threads.chosen_by == "user" ? std::string("set by the user")
+                                                          : std::string("llvmpipe's default");
+    std::printf("  render back-end %s, LP_NUM_THREADS %s (%s); seconds: physics %.2f, render %.2f, camera %.2f, "
+                "vision %.2f, control %.2f\n",
+                result.render_backend.c_str(), lp.c_str(), why.c_str(), st.physics, st.render, st.camera, st.vision,
+                st.control);
     std::printf("  max lost %.2f s, re-acquisitions %d, collisions %d, leader lost: %s\n",
                 m.max_lost_seconds, m.reacquisitions, m.collisions, m.leader_lost ? "yes" : "no");
     std::printf("  wrote %s/{metrics.json,frames.csv,trajectory.png,errors.png%s}\n", a.out.c_str(),
@@ -237,6 +248,7 @@ int calibrate_sim(const CalibrateSimArgs& a) {
   const std::size_t calibration_out = outputs.add("--out", a.out);
   const std::size_t plot_out = a.plot.empty() ? 0 : outputs.add_image("--plot", a.plot);
   const sim::Scene scene = load_scene(a.scene);
+  sim::choose_render_threads(1);
   harness::CalibrateSimOptions opts;
   opts.points = a.points;
   if (a.points < 4 || a.points > 1000) throw UsageError("--points " + std::to_string(a.points) + ": allowed 4 .. 1000");

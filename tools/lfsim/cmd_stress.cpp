@@ -3,6 +3,7 @@
 #include "common.hpp"
 #include "plot.hpp"
 
+#include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/harness/stress.hpp"
 
 #include <chrono>
@@ -66,6 +67,7 @@ int stress(StressArgs& a) {
   apply_flags(a.options, opts);
   harness::validate(opts);
   const sim::Scene scene = load_scene(a.scene);
+  sim::choose_render_threads(1);  // one renderer at a time
   ensure_directory("--out", a.out);
   const std::filesystem::path dir(a.out);
   OutputSet outputs;

@@ -93,6 +93,7 @@ RunResult Simulation::run(const RunOptions& options) {
 
   sim::World world(scene);
   sim::Renderer renderer(scene);
+  result.render_backend = renderer.backend();
   sim::CmosCamera camera(scene.cmos, scene.seed);
   const double fx = renderer.intrinsics().fx;
   if (s.controller->field_of_view() == 0.0 && scene.follower.camera.yaw_deg == 0.0) {

@@ -3,8 +3,14 @@
 #include "render/gl.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 
+#include "lfsim/sim/render/renderer.hpp"
+
+#include <algorithm>
 #include <array>
 #include <atomic>
+#include <cstdlib>
+#include <mutex>
+#include <thread>
 #include <stdexcept>
 
 // GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
@@ -38,6 +44,58 @@ const std::vector<std::string>& built_render_backends() {
 #endif
   };
   return built;
+}
+
+namespace {
+
+std::mutex threads_mutex;
+bool context_made = false;  // Mesa has read LP_NUM_THREADS: changing it is too late
+RenderThreads threads_state;
+bool threads_known = false;
+
+// The environment's value as Mesa will see it, before lfsim has chosen (caller locks).
+void observe_environment() {
+  if (threads_known) return;
+  threads_known = true;
+  if (const char* v = std::getenv("LP_NUM_THREADS")) {
+    threads_state.lp_num_threads = v;
+    threads_state.chosen_by = "user";
+  }
+}
+
+}  // namespace
+
+nlohmann::json RenderThreads::to_json() const {
+  return {{"lp_num_threads", lp_num_threads.empty() ? nlohmann::json(nullptr) : nlohmann::json(lp_num_threads)},
+          {"chosen_by", chosen_by.empty() ? std::string("llvmpipe default") : chosen_by},
+          {"reason", reason}};
+}
+
+RenderThreads choose_render_threads(int side_by_side) {
+  const std::lock_guard<std::mutex> lock(threads_mutex);
+  observe_environment();
+  if (context_made || !threads_state.chosen_by.empty()) return threads_state;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  // One renderer on a few cores: llvmpipe's threads only fight the loop's own thread
+  // (camera model, vision) for them; several renderers side by side already fill them.
+  if (side_by_side > 1) {
+    threads_state.reason = std::to_string(side_by_side).append(" renderers side by side");
+  } else if (cores <= kFewCores) {
+    threads_state.reason = std::string("one renderer on ").append(std::to_string(cores)).append(" cores");
+  } else {
+    return threads_state;  // one renderer with cores to spare: llvmpipe's default
+  }
+  static const std::string kZero = "0";
+  ::setenv("LP_NUM_THREADS", kZero.c_str(), 1);
+  threads_state.lp_num_threads = kZero;
+  threads_state.chosen_by = std::string("lfsim");
+  return threads_state;
+}
+
+RenderThreads render_threads() {
+  const std::lock_guard<std::mutex> lock(threads_mutex);
+  observe_environment();
+  return threads_state;
 }
 
 namespace render {
@@ -106,6 +164,11 @@ void GlContext::make_current() {
 }
 
 std::unique_ptr<GlContext> make_context(const std::string& backend) {
+  {
+    const std::lock_guard<std::mutex> lock(threads_mutex);
+    observe_environment();  // what Mesa reads now is what render_threads() reports
+    context_made = true;
+  }
 #if defined(LFSIM_HAVE_EGL)
   if (backend == "egl") return make_egl_context();
 #endif
@@ -113,8 +176,11 @@ std::unique_ptr<GlContext> make_context(const std::string& backend) {
   if (backend == "osmesa") return make_osmesa_context();
 #endif
   if (backend != "auto") {
-    throw std::invalid_argument("render.backend: '" + backend + "' is not built into this lfsim (built: " +
-                                built_backends_text() + ")");
+    throw std::invalid_argument(std::string("render.backend: '")
+                                    .append(backend)
+                                    .append("' is not built into this lfsim (built: ")
+                                    .append(built_backends_text())
+                                    .append(")"));
   }
   std::string why;
 #if defined(LFSIM_HAVE_EGL)
@@ -127,7 +193,7 @@ std::unique_ptr<GlContext> make_context(const std::string& backend) {
 #if defined(LFSIM_HAVE_OSMESA)
   return make_osmesa_context();
 #endif
-  throw BackendUnavailable("render.backend auto: no back-end initialises (" + why + ")");
+  throw BackendUnavailable(std::string("render.backend auto: no back-end initialises (").append(why).append(")"));
 }
 
 RenderTarget::RenderTarget(int width, int height, int samples)

@@ -200,6 +200,7 @@ nlohmann::json FrameLabels::to_json() const {
                        {"material", look.material},
                        {"specular", look.specular},
                        {"shininess", look.shininess}}}};
+  if (!render_backend.empty()) j["render"] = {{"backend", render_backend}};
   return j;
 }
 

@@ -587,6 +587,7 @@ struct Renderer::Impl {
   FrameLabels make_labels(const RenderState& st, std::vector<Eigen::Vector2d>* samples_fine,
                           int* n_samples) const {
     FrameLabels L;
+    L.render_backend = ctx->backend();
     L.t = st.t;
     L.intrinsics = out;
     L.leader = st.leader;

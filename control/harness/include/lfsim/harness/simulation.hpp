@@ -43,6 +43,7 @@ struct RunResult {
   Metrics metrics;
   std::vector<FrameRecord> frames;
   StageTimes times;
+  std::string render_backend;  // the renderer's GL back-end: "egl" | "osmesa"
 };
 
 // What the loop gives a per-frame observer (video writers, user checks).

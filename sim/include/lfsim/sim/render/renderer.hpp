@@ -93,9 +93,31 @@ struct FrameLabels {
   IdentifierConfig identifier_look;     // the leader's identifier as drawn (frame, inks, aspect, material)
   std::array<double, 3> leader_colour{0.0, 0.0, 0.0};  // linear RGB, the leader body's albedo
   nlohmann::json camera_effects = nlohmann::json::object();  // CmosCamera::last_parameters()
+  std::string render_backend;           // "egl" | "osmesa": the GL back-end that drew it
 
   nlohmann::json to_json() const;
 };
+
+// llvmpipe's rasteriser threads for this process (LP_NUM_THREADS; docs/rendering.md,
+// "Threads"). Mesa reads the variable once, when the first context is made.
+struct RenderThreads {
+  std::string lp_num_threads;  // the value in force; "" = unset: llvmpipe's default, one per core
+  std::string chosen_by;       // "user" (set before lfsim started) | "lfsim" (choose_render_threads)
+                               // | "" (nobody: llvmpipe's default)
+  std::string reason;          // why lfsim chose it, e.g. "4 renderers side by side"
+  nlohmann::json to_json() const;
+};
+
+// Sets LP_NUM_THREADS for the `side_by_side` renderers that will draw at once (1: one run;
+// N: --jobs N), unless the user set it: 0 (each renderer rasterises in its own thread)
+// when several renderers share the cores or the machine has at most kFewCores of them,
+// llvmpipe's default otherwise. Acts only before the first context of the process (and
+// only once); call it before any thread starts, as setenv is not thread-safe. Returns
+// what is in force.
+inline constexpr unsigned kFewCores = 4;
+RenderThreads choose_render_threads(int side_by_side);
+// What is in force now.
+RenderThreads render_threads();
 
 struct RenderOutput {
   cv::Mat radiance;  // CV_32FC3, linear R,G,B, rows top to bottom (reused between frames)
