@@ -3,6 +3,7 @@
 // leave behind. Every row has failed once (docs/errors.md states the policy).
 #include "lfsim/test/cli.hpp"
 #include "lfsim/test/files.hpp"
+#include "lfsim/sim/render/renderer.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -13,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -108,6 +110,41 @@ class BadInput : public testing::Test {
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
   const fs::path& dir_ = scratch_.path();
 };
+
+// Render back-ends that cannot serve: one asked for by name that does not initialise (EGL
+// without a vendor library) is failed work, exit 1, and leaves no output; one this build
+// lacks is bad input, exit 2, at its key.
+TEST_F(BadInput, RenderBackEndsThatCannotServe) {
+  struct EnvCase {
+    const char* env;
+    std::string args;
+    int code;
+    const char* fragment;
+  };
+  std::vector<EnvCase> cases{{"__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent",
+                              "render --frame 1 --set render.backend=egl --out a.png --labels a.json", 1,
+                              "lfsim render: error: render.backend egl: cannot initialise: EGL: "}};
+  for (const char* name : {"egl", "osmesa"}) {
+    const std::vector<std::string>& built = lfsim::sim::built_render_backends();
+    if (std::find(built.begin(), built.end(), name) != built.end()) continue;
+    cases.push_back({"", std::string("render --frame 1 --set render.backend=").append(name).append(" --out a.png"), 2,
+                     "is not built into this lfsim (built: "});
+  }
+  for (const EnvCase& c : cases) {
+    SCOPED_TRACE(c.args);
+    const fs::path cwd = fs::current_path();
+    fs::current_path(dir_);
+    const lfsim::test::CliResult r = lfsim::test::run_program(
+        "env", std::string(c.env).append(" ").append(lfsim::test::quote(LFSIM_CLI)).append(" ").append(c.args),
+        lfsim::test::Stderr::kSeparate);
+    fs::current_path(cwd);
+    EXPECT_EQ(r.code, c.code);
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "a.png"));
+    EXPECT_FALSE(fs::exists(dir_ / "a.json"));
+  }
+}
 
 TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
   const Case cases[] = {
@@ -279,6 +316,10 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        {"st"}},
       {"stress --grid grid-photo.yaml --out st", 2,
        "grid-photo.yaml:1: photo_samples: 2.5 is outside the allowed range [0, 10000] (whole numbers)", {"st"}},
+      // Render back-ends: a name that is none (one this build lacks: BadInput.RenderBackEnds...).
+      {"render --set render.backend=vulkan --out a.png", 2,
+       "lfsim render: --set: render.backend: unknown value 'vulkan' (allowed: auto, egl, osmesa)", {"a.png"}},
+      {"run --duration 0.2 --set render.backend=gl --out rb", 2, "--set: render.backend: unknown value 'gl'", {"rb"}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

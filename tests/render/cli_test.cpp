@@ -1,13 +1,17 @@
 // `lfsim render` end to end: files, labels, determinism, errors.
 #include "lfsim/test/cli.hpp"
 #include "lfsim/test/files.hpp"
+#include "lfsim/sim/render/renderer.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -50,6 +54,54 @@ TEST_F(RenderCli, SameFrameSameBytes) {
   EXPECT_EQ(read_text(path("a.png")), read_text(path("b.png")));
   // The default `normal` preset draws fresh noise per frame.
   EXPECT_NE(read_text(path("a.png")), read_text(path("c.png")));
+}
+
+// `env SETTINGS lfsim ARGS` (stderr apart): the CLI under a chosen environment.
+lfsim::test::CliResult run_with_env(const std::string& env, const std::string& args) {
+  return lfsim::test::run_program("env", env + " " + lfsim::test::quote(LFSIM_CLI) + " " + args,
+                                  lfsim::test::Stderr::kSeparate);
+}
+
+// The back-end that drew is in the labels and in a run's metrics.json, and the same
+// one both times (auto decides the same way in every process).
+TEST_F(RenderCli, LabelsAndRunMetricsNameTheBackEnd) {
+  ASSERT_EQ(run("--frame 1 --out " + path("a.png") + " --labels " + path("a.json")), 0);
+  const std::string backend = nlohmann::json::parse(read_text(path("a.json")))["render"]["backend"];
+  EXPECT_TRUE(backend == "egl" || backend == "osmesa") << backend;
+  const lfsim::test::CliResult r = run_with_env("-u LP_NUM_THREADS", "run --duration 0.2 --out " + path("run"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json m = nlohmann::json::parse(read_text(path("run/metrics.json")));
+  EXPECT_EQ(m["render"]["backend"], backend);
+  EXPECT_NE(r.out.find("render back-end " + backend), std::string::npos) << r.out;
+  // One renderer: 0 threads on a machine of few cores, llvmpipe's default on more.
+  const nlohmann::json& threads = m["render"]["threads"];
+  if (std::thread::hardware_concurrency() <= lfsim::sim::kFewCores) {
+    EXPECT_EQ(threads["lp_num_threads"], "0");
+    EXPECT_EQ(threads["chosen_by"], "lfsim");
+  } else {
+    EXPECT_TRUE(threads["lp_num_threads"].is_null());
+  }
+}
+
+// A value the user set is kept and reported as theirs.
+TEST_F(RenderCli, RunKeepsTheUsersThreadCount) {
+  const lfsim::test::CliResult r = run_with_env("LP_NUM_THREADS=1", "run --duration 0.2 --out " + path("run"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json m = nlohmann::json::parse(read_text(path("run/metrics.json")));
+  EXPECT_EQ(m["render"]["threads"]["lp_num_threads"], "1");
+  EXPECT_EQ(m["render"]["threads"]["chosen_by"], "user");
+  EXPECT_NE(r.out.find("LP_NUM_THREADS 1 (set by the user)"), std::string::npos) << r.out;
+}
+
+// Without any EGL vendor library (glvnd finds none), auto falls back to OSMesa, and the
+// labels say so.
+TEST_F(RenderCli, AutoFallsBackToOsmesaWithoutEgl) {
+  const std::vector<std::string>& built = lfsim::sim::built_render_backends();
+  if (std::find(built.begin(), built.end(), "osmesa") == built.end()) GTEST_SKIP() << "OSMesa not built in";
+  const lfsim::test::CliResult r = run_with_env("__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent",
+                                                "render --frame 1 --out " + path("a.png") + " --labels " + path("a.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(read_text(path("a.json")))["render"]["backend"], "osmesa");
 }
 
 TEST_F(RenderCli, BadInputExitsTwoAndWritesNothing) {

@@ -8,7 +8,15 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <iterator>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
 
 namespace lfsim::sim {
 namespace {
@@ -220,26 +228,118 @@ TEST(Image, NoPixelKeepsThePreviousFrame) {
   EXPECT_GT(second.at<cv::Vec3f>(119, 80)[1], 0.01f);  // the floor at the bottom row
 }
 
+// The golden renders, ONE table for every back-end: llvmpipe draws the same bytes through
+// EGL and OSMesa, so each case has one hash, recorded on the renderer string below
+// (Debian 12's Mesa 22.3.6, LLVM 15) and skipped on any other.
+constexpr const char* kGoldenRenderer = "llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6";
+struct GoldenCase {
+  const char* name;
+  Scene (*scene)();
+  RenderState state;
+  std::uint64_t srgb8_hash;  // test::fnv1a of test::srgb8(radiance)
+};
+const GoldenCase kGoldenCases[] = {
+    {"distorted-with-sphere",
+     [] {
+       Scene s = test::small_scene(160, 120);
+       s.distractors.push_back({"sphere", {1.4, 0.3, 0.1}, {0.1, 0.1, 0.1}, {0.05, 0.6, 0.05}});
+       s.camera.dist = {-0.2, 0.05, 0, 0, 0};
+       return s;
+     },
+     {0.5, {1.0, 0.05, 0.1}, {0.0, 0.0, 0.0}},
+     11928112660854924261ull},
+};
+
+Scene on_backend(Scene s, const std::string& backend) {
+  s.render.backend = backend;
+  return s;
+}
+
+// Every golden case on every back-end built in.
+class Golden : public testing::TestWithParam<std::tuple<std::string, std::size_t>> {};
+
 // Determinism: llvmpipe's results depend only on the Mesa/LLVM build and the CPU's
 // vector width, so two renders in one process give the same bytes, and the golden hash
-// below holds for the renderer string it names (Debian 12's Mesa 22.3.6, LLVM 15).
-TEST(Image, DeterministicAndGolden) {
-  Scene s = test::small_scene(160, 120);
-  s.distractors.push_back({"sphere", {1.4, 0.3, 0.1}, {0.1, 0.1, 0.1}, {0.05, 0.6, 0.05}});
-  s.camera.dist = {-0.2, 0.05, 0, 0, 0};
+// holds for the renderer string it names.
+TEST_P(Golden, DeterministicAndGolden) {
+  const auto& [backend, index] = GetParam();
+  const GoldenCase& c = kGoldenCases[index];
+  SCOPED_TRACE(c.name);
+  const Scene s = on_backend(c.scene(), backend);
   Renderer a(s), b(s);
-  const RenderState st{0.5, {1.0, 0.05, 0.1}, {0.0, 0.0, 0.0}};
-  const cv::Mat ia = a.render(st).radiance.clone();
-  const cv::Mat ib = b.render(st).radiance.clone();
-  const cv::Mat ia2 = a.render(st).radiance.clone();
+  ASSERT_EQ(a.backend(), backend);
+  const cv::Mat ia = a.render(c.state).radiance.clone();
+  const cv::Mat ib = b.render(c.state).radiance.clone();
+  const cv::Mat ia2 = a.render(c.state).radiance.clone();
   EXPECT_EQ(test::fnv1a(ia), test::fnv1a(ib));
   EXPECT_EQ(test::fnv1a(ia), test::fnv1a(ia2));
   const std::string gl = a.gl_description();
-  if (gl.find("llvmpipe (LLVM 15.0.6, 256 bits) | 4.5 (Core Profile) Mesa 22.3.6") == std::string::npos) {
-    GTEST_SKIP() << "golden hash recorded on Mesa 22.3.6 llvmpipe; this is " << gl;
+  if (gl.find(kGoldenRenderer) == std::string::npos) {
+    GTEST_SKIP() << "golden hash recorded on " << kGoldenRenderer << "; this is " << gl;
   }
-  constexpr std::uint64_t kGolden = 11928112660854924261ull;
-  EXPECT_EQ(test::fnv1a(test::srgb8(ia)), kGolden);
+  EXPECT_EQ(test::fnv1a(test::srgb8(ia)), c.srgb8_hash);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Golden,
+                         testing::Combine(testing::ValuesIn(built_render_backends()),
+                                          testing::Range<std::size_t>(0, std::size(kGoldenCases))),
+                         [](const testing::TestParamInfo<Golden::ParamType>& p) {
+                           std::string name = std::get<0>(p.param) + "_" + kGoldenCases[std::get<1>(p.param)].name;
+                           for (char& ch : name)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return name;
+                         });
+
+// Both back-ends in one process and one thread, drawing in turns: each context calls
+// through its own table of entry points, so neither draws with the other's objects.
+TEST(Backends, TakeTurnsInOneThreadWithTheSameBytes) {
+  const std::vector<std::string>& built = built_render_backends();
+  if (built.size() < 2) GTEST_SKIP() << "one back-end built in";
+  const GoldenCase& c = kGoldenCases[0];
+  Renderer egl(on_backend(c.scene(), "egl"));
+  Renderer osmesa(on_backend(c.scene(), "osmesa"));
+  const std::uint64_t first = test::fnv1a(egl.render(c.state).radiance);
+  EXPECT_EQ(test::fnv1a(osmesa.render(c.state).radiance), first);
+  EXPECT_EQ(test::fnv1a(egl.render(c.state).radiance), first);
+  Renderer egl_again(on_backend(c.scene(), "egl"));  // made while osmesa's context is current
+  EXPECT_EQ(test::fnv1a(osmesa.render(c.state).radiance), first);
+  EXPECT_EQ(test::fnv1a(egl_again.render(c.state).radiance), first);
+  EXPECT_EQ(osmesa.backend(), "osmesa");
+  EXPECT_EQ(egl_again.backend(), "egl");
+}
+
+// auto takes EGL wherever an EGL context can be made, OSMesa only otherwise; the labels
+// name the back-end that drew.
+TEST(Backends, AutoTakesEglWhereItInitialises) {
+  const Scene s = test::small_scene(64, 48);
+  Renderer automatic(s);
+  const std::vector<std::string>& built = built_render_backends();
+  const bool has_egl = std::find(built.begin(), built.end(), "egl") != built.end();
+  bool egl_works = false;
+  if (has_egl) {
+    try {
+      Renderer egl(on_backend(s, "egl"));
+      egl_works = true;
+    } catch (const std::runtime_error&) {
+    }
+  }
+  EXPECT_EQ(automatic.backend(), egl_works ? "egl" : "osmesa");
+  const FrameLabels labels = automatic.render(test::start_state(s)).labels;
+  EXPECT_EQ(labels.render_backend, automatic.backend());
+  EXPECT_EQ(labels.to_json()["render"]["backend"], automatic.backend());
+}
+
+// A name this build lacks is refused before any context is made.
+TEST(Backends, UnknownOrMissingBackendIsBadInput) {
+  Scene s = test::small_scene(64, 48);
+  EXPECT_THROW(Renderer(on_backend(s, "vulkan")), std::invalid_argument);
+  for (const std::string name : {"egl", "osmesa"}) {
+    const std::vector<std::string>& built = built_render_backends();
+    if (std::find(built.begin(), built.end(), name) != built.end()) continue;
+    SCOPED_TRACE(name);
+    EXPECT_THROW(validate(on_backend(s, name)), core::ConfigError);
+    EXPECT_THROW(Renderer(on_backend(s, name)), std::invalid_argument);
+  }
 }
 
 }  // namespace

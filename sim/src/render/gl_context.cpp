@@ -169,11 +169,19 @@ std::unique_ptr<GlContext> make_context(const std::string& backend) {
     observe_environment();  // what Mesa reads now is what render_threads() reports
     context_made = true;
   }
+  // A back-end asked for by name that does not initialise: failed work, named.
+  const auto named = [&](auto make) -> std::unique_ptr<GlContext> {
+    try {
+      return make();
+    } catch (const BackendUnavailable& e) {
+      throw BackendUnavailable(std::string("render.backend ").append(backend).append(": cannot initialise: ").append(e.what()));
+    }
+  };
 #if defined(LFSIM_HAVE_EGL)
-  if (backend == "egl") return make_egl_context();
+  if (backend == "egl") return named(make_egl_context);
 #endif
 #if defined(LFSIM_HAVE_OSMESA)
-  if (backend == "osmesa") return make_osmesa_context();
+  if (backend == "osmesa") return named(make_osmesa_context);
 #endif
   if (backend != "auto") {
     throw std::invalid_argument(std::string("render.backend: '")
