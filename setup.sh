@@ -11,6 +11,7 @@ packages=(
   libspng-dev libdeflate-dev zlib1g-dev libjpeg-dev
   mate-backgrounds ukui-wallpapers
   clang-15 libfuzzer-15-dev
+  slurm-wlm munge
 )
 
 missing=()
