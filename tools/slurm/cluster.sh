@@ -50,7 +50,7 @@ can_run() {
 live_pid() {
   local file=$1 pid
   [[ -f $file ]] || return 0
-  pid=$(tr -dc 0-9 <"$file")
+  pid=$(tr -dc 0-9 <"$file" 2>/dev/null || true)  # (its daemon may delete it meanwhile)
   # A zombie (dead, not yet reaped by an init that is slow to) counts as gone.
   if [[ -n $pid ]] && kill -0 "$pid" 2>/dev/null && [[ $(awk '{print $3}' "/proc/$pid/stat" 2>/dev/null) != Z ]]; then
     echo "$pid"
@@ -62,14 +62,19 @@ live_pid() {
 munge_works() { munge -n </dev/null 2>/dev/null | unmunge >/dev/null 2>&1; }
 
 write_conf() {
-  local node
+  local node ports
   node=$(slurmd -C | head -1)
+  # Ports from DIR, so that clusters of two build trees on one machine do not meet (the
+  # defaults 6817/6818 are left to a real installation).
+  ports=$((20000 + 2 * ($(cksum <<<"$dir" | cut -d' ' -f1) % 4000)))
   [[ $node == NodeName=* ]] || die "slurmd -C printed no node line: $node"
   # Written beside and renamed: a daemon never reads half a file.
   cat >"$conf.tmp" <<EOF
 # Written by tools/slurm/cluster.sh: a single-node cluster, everything under $dir.
 ClusterName=lfsim
 SlurmctldHost=$(hostname -s)
+SlurmctldPort=$ports
+SlurmdPort=$((ports + 1))
 SlurmUser=root
 AuthType=auth/munge
 CredType=cred/munge
