@@ -1,5 +1,6 @@
 // lfsim: command-line entry point. Subcommands live in cmd_*.cpp (see command.hpp).
 #include "command.hpp"
+#include "slurm.hpp"
 #include "lfsim/io/temporaries.hpp"
 
 #include <signal.h>
@@ -124,6 +125,7 @@ Register::Register(int order, CommandFactory factory) {
 int main(int argc, char** argv) {
   using namespace lfsim::cli;
   install_stop_handlers();
+  set_command_line(argc, argv);
   CLI::App app{"lfsim: simulation and synthetic-data test harness for vision-based "
                "leader-follower robots",
                "lfsim"};
