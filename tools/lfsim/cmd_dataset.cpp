@@ -1,6 +1,7 @@
 // `lfsim dataset`: labelled images from a scene, in folder, COCO or webdataset layout;
 // `lfsim dataset-check`: validates such a dataset. Formats and rules: docs/datasets.md.
 #include "command.hpp"
+#include "slurm.hpp"
 
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/dataset/check.hpp"
@@ -40,6 +41,8 @@ struct DatasetArgs {
   bool fsync = false;
   bool quiet = false;
   std::vector<std::string> sets;
+  SlurmOptions slurm;
+  bool shard_given = false;
 };
 
 int run_dataset(const DatasetArgs& a) {
@@ -58,6 +61,7 @@ int run_dataset(const DatasetArgs& a) {
   config.fsync = a.fsync;
   config.progress = !a.quiet && ::isatty(STDERR_FILENO);
   ds::validate_config(config);
+  validate_slurm_options(a.slurm, a.shard_given);
   sim::choose_render_threads(static_cast<int>(config.jobs));  // one renderer per worker
   const ds::SourceKind kind = ds::parse_source_kind(a.source);
 
@@ -71,6 +75,12 @@ int run_dataset(const DatasetArgs& a) {
   // One source now, so that photographs that are not there fail before any output.
   if (kind == ds::SourceKind::composite || !scene.dataset.backgrounds.photos.empty())
     ds::make_scene_sample_source(scene, config.seed, kind);
+  if (a.slurm.enabled) {
+    SlurmJob job = slurm_job("lfsim-dataset", a.out, a.slurm);
+    job.merge_argv.insert(job.merge_argv.end(),
+                          {"dataset-merge", job.dir.string(), "--shards", std::to_string(job.array_size)});
+    return submit_slurm(job);
+  }
   const ds::SourceFactory factory = [&scene, seed = config.seed, kind] {
     return ds::make_scene_sample_source(scene, seed, kind);
   };
@@ -89,6 +99,21 @@ int run_check(const std::string& dir) {
   std::cout << dir << ": " << ds::to_string(report.format) << ", " << report.samples << " samples, "
             << (report.problems.empty() ? "sound" : std::to_string(report.problems.size()) + " problems") << '\n';
   return report.problems.empty() ? kExitOk : kExitFailed;
+}
+
+// The merge step of `dataset --slurm` (or of --shard runs by hand into one directory).
+int run_merge(const std::string& dir, std::uint64_t shards) {
+  const ds::DatasetMergeReport report = ds::merge_dataset(dir, shards);
+  if (!report.missing.empty()) {
+    std::vector<std::pair<std::uint64_t, std::string>> missing;
+    for (const auto& [k, units] : report.missing) {
+      std::string what = std::to_string(units.size()) + " " + report.unit + (units.size() > 1 ? "s" : "") + " missing (";
+      for (std::size_t i = 0; i < units.size() && i < 5; ++i) what += (i ? ", " : "") + std::to_string(units[i]);
+      missing.emplace_back(k, what + (units.size() > 5 ? ", ...)" : ")"));
+    }
+    return report_missing_shards("dataset-merge", dir, shards, missing);
+  }
+  return run_check(dir);
 }
 
 const Register kDataset(60, [](CLI::App& root) {
@@ -115,8 +140,10 @@ const Register kDataset(60, [](CLI::App& root) {
   app->add_flag("--fsync", args->fsync, "fsync every file before its rename (survives power loss)");
   app->add_flag("--quiet", args->quiet, "No progress bar or summary");
   app->add_option("--set", args->sets, "Scene override key.path=value (repeatable)");
-  return Command{app, [args, seed, seed_opt] {
+  add_slurm_options(app, args->slurm);
+  return Command{app, [args, seed, seed_opt, app] {
                    if (seed_opt->count()) args->seed = *seed;
+                   args->shard_given = app->get_option("--shard")->count() > 0;
                    return run_dataset(*args);
                  }};
 });
@@ -127,6 +154,20 @@ const Register kDatasetCheck(61, [](CLI::App& root) {
                                       "Validate a dataset written by `lfsim dataset` (exit 0 sound, 1 problems)");
   app->add_option("dir", *dir, "Dataset directory")->required();
   return Command{app, [dir] { return run_check(*dir); }};
+});
+
+const Register kDatasetMerge(62, [](CLI::App& root) {
+  auto dir = std::make_shared<std::string>();
+  auto shards = std::make_shared<std::uint64_t>(0);
+  CLI::App* app = root.add_subcommand(
+      "dataset-merge",
+      "Put the run shards 0..N-1 of one dataset directory together (dataset --slurm's merge step): exit 1 names "
+      "each missing shard and the command that resubmits it; then as dataset-check");
+  app->add_option("dir", *dir, "Dataset directory")->required();
+  app->add_option("--shards", *shards, "N: the run shards (--array-size) that wrote it, 1..10000")
+      ->required()
+      ->check(CLI::Range(std::uint64_t{1}, kMaxArraySize));
+  return Command{app, [dir, shards] { return run_merge(*dir, *shards); }};
 });
 
 }  // namespace

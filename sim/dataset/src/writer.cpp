@@ -17,6 +17,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -538,6 +539,56 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
   stats.written = todo.size();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
+}
+
+DatasetMergeReport merge_dataset(const fs::path& dir, std::uint64_t run_shards) {
+  if (run_shards == 0) throw std::invalid_argument("--shards 0: at least 1 run shard expected");
+  const std::optional<json> m = read_manifest(dir);
+  if (!m) throw std::invalid_argument(dir.string() + ": no dataset.json (not a dataset, or no run shard has started)");
+  const std::string where = (dir / "dataset.json").string();
+  DatasetConfig c;
+  c.out_dir = dir;
+  std::uint64_t per_shard = 0;
+  try {
+    c.format = parse_dataset_format(m->at("format").get<std::string>());
+    c.count = m->at("count").get<std::uint64_t>();
+    c.encoding.codec = parse_image_codec(m->at("image_format").get<std::string>());
+    if (c.format == DatasetFormat::webdataset) {
+      c.shard_name = m->at("shard_name").get<std::string>();
+      per_shard = m->at("samples_per_shard").get<std::uint64_t>();
+    }
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(where + ": " + e.what());
+  }
+  if (c.count == 0 || c.count > kMaxCount || (c.format == DatasetFormat::webdataset && per_shard == 0))
+    throw std::invalid_argument(where + ": count or samples_per_shard out of range");
+
+  DatasetMergeReport report;
+  std::map<std::uint64_t, std::vector<std::uint64_t>> missing;
+  const std::string ext = image_extension(c.encoding.codec);
+  if (c.format == DatasetFormat::webdataset) {
+    report.unit = "tar shard";
+    for (std::uint64_t j = 0; j * per_shard < c.count; ++j) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "-%06llu.tar", static_cast<unsigned long long>(j));
+      if (!fs::exists(dir / (c.shard_name + buf))) missing[j % run_shards].push_back(j);
+    }
+  } else {
+    report.unit = "sample";
+    const auto complete = [&](const char* sub, const std::string& e) {
+      std::set<std::uint64_t> found;
+      std::error_code ec;
+      for (fs::directory_iterator it(dir / sub, ec), end; !ec && it != end; it.increment(ec))
+        if (auto i = detail::parse_sample_name(it->path().filename().string(), e)) found.insert(*i);
+      return found;
+    };
+    const std::set<std::uint64_t> images = complete("images", ext), labels = complete("labels", "json");
+    for (std::uint64_t i = 0; i < c.count; ++i)
+      if (!images.count(i) || !labels.count(i)) missing[i % run_shards].push_back(i);
+  }
+  report.missing.assign(missing.begin(), missing.end());
+  if (report.missing.empty()) make_writer(c, per_shard, {})->finish();
+  return report;
 }
 
 }  // namespace lfsim::sim::dataset

@@ -111,6 +111,21 @@ struct RunAbandoned : std::runtime_error {
 DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& factory,
                               const RunHooks& hooks = {});
 
+// What the run shards 0 .. N-1 of the dataset in one directory left undone: the units
+// (samples for folder and coco, tar shards for webdataset) not complete on disk, by the run
+// shard that makes them (unit % N).
+struct DatasetMergeReport {
+  std::string unit;  // "sample" or "tar shard"
+  std::vector<std::pair<std::uint64_t, std::vector<std::uint64_t>>> missing;  // (run shard, its units), ascending
+};
+
+// The merge step of run shards that wrote into `dir` (lfsim dataset-merge): reads its
+// dataset.json, finds the missing units and, when none is missing, rebuilds index.jsonl /
+// annotations.json from the files as the last run shard does, so that the directory holds
+// the bytes of one unsharded run. Deletes nothing (a run shard may still be writing). No
+// dataset.json or one that does not parse throws std::invalid_argument.
+DatasetMergeReport merge_dataset(const std::filesystem::path& dir, std::uint64_t run_shards);
+
 // The sample's file stem / tar key: the index as 9 digits.
 std::string sample_key(std::uint64_t index);
 
