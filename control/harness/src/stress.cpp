@@ -242,19 +242,30 @@ class ShotSampler {
 class CellScorer {
  public:
   // `corpus` null: no photo rate.
-  CellScorer(const StressOptions& opts, std::uint64_t seed, const sim::dataset::PhotoCorpus* corpus, double focal_px)
-      : opts_(opts), seed_(seed), corpus_(corpus), focal_px_(focal_px) {
+  CellScorer(const StressOptions& opts, std::uint64_t seed, const sim::dataset::PhotoCorpus* corpus, double focal_px,
+             StressShard shard)
+      : opts_(opts), seed_(seed), corpus_(corpus), focal_px_(focal_px), shard_(shard) {
     for (const std::string& name : opts.detectors) detectors_.push_back(vision::make_detector(name));
   }
 
+  // Whether the next sweep cell is this run shard's; a sweep whose cells render images of
+  // their own asks first and calls skip() for another shard's cell.
+  bool next_is_mine() const { return next_group_ % shard_.count == shard_.index; }
+  void skip() { ++next_group_; }
+  std::size_t groups() const { return next_group_; }
+
+  // Another shard's cell: counted, not scored (no cells).
   std::vector<StressCell> score(const std::string& sweep, double a, double b, const std::string& variant,
                                 const CellCamera& cam, const std::vector<Shot>& positives,
                                 const std::vector<Shot>& negs, const PhotoCell& photo) {
+    const std::size_t group = next_group_++;
+    if (group % shard_.count != shard_.index) return {};
     std::vector<StressCell> cells(detectors_.size());
     std::vector<std::vector<double>> errors(detectors_.size());
     for (std::size_t k = 0; k < detectors_.size(); ++k) {
       cells[k].sweep = sweep, cells[k].a = a, cells[k].b = b, cells[k].variant = variant;
       cells[k].detector = opts_.detectors[k];
+      cells[k].group = group;
     }
     sim::CmosCamera camera(cam.config, seed_);
     std::uint64_t frame = 0;
@@ -329,6 +340,8 @@ class CellScorer {
   std::uint64_t seed_;
   const sim::dataset::PhotoCorpus* corpus_;
   double focal_px_;
+  StressShard shard_;
+  std::size_t next_group_ = 0;  // sweep cells so far, in run order
   std::vector<std::unique_ptr<vision::IdentifierDetector>> detectors_;
 };
 
@@ -485,6 +498,10 @@ sim::Scene with_background(const sim::Scene& scene, const std::string& backgroun
 void run_look_sweeps(StressResult& result, CellScorer& scorer, const sim::Scene& scene, const sim::CmosConfig& ref,
                      int n_pos, int n_neg, const std::vector<Shot>& negatives, const PhotoCell& nominal) {
   for (std::size_t i = 0; i < result.appearances.size(); ++i) {
+    if (!scorer.next_is_mine()) {
+      scorer.skip();
+      continue;
+    }
     const StressLook look = parse_stress_look(result.appearances[i]);
     const sim::Scene s = with_stress_look(scene, look);
     ShotSampler shots(s);
@@ -498,6 +515,10 @@ void run_look_sweeps(StressResult& result, CellScorer& scorer, const sim::Scene&
                                 shots.working_area(n_pos), negatives, photo));
   }
   for (std::size_t i = 0; i < result.backgrounds.size(); ++i) {
+    if (!scorer.next_is_mine()) {
+      scorer.skip();
+      continue;
+    }
     const sim::Scene s = with_background(scene, result.backgrounds[i]);
     std::optional<sim::PhotoTexture> backdrop;
     if (result.backgrounds[i] == "composite") {
@@ -610,8 +631,15 @@ std::vector<const StressCell*> cells_of(const StressResult& r, const std::string
   return out;
 }
 
-StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
+void summarise_stress(StressResult& result, const StressOptions& opts) {
+  result.summary = nlohmann::json();
+  for (const std::string& det : opts.detectors)
+    result.summary[det] = envelope_of(result, det, opts.envelope_rate, result.ref_kelvin);
+}
+
+StressResult run_stress(const sim::Scene& input, const StressOptions& opts, StressShard shard) {
   validate(opts);
+  if (shard.count == 0 || shard.index >= shard.count) throw std::invalid_argument("stress: shard K/N needs 0 <= K < N");
   const int n_pos = opts.resolved_samples();
   const sim::Scene scene = stress_scene(input, opts.distractors);
   ShotSampler shots(scene);
@@ -623,6 +651,7 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
 
   const sim::CmosConfig ref = reference_camera(scene.cmos);
   const double ref_kelvin = scene.lighting.lights.empty() ? 5500.0 : scene.lighting.lights.front().colour_temperature_k;
+  result.ref_kelvin = ref_kelvin;
   set_axes(result, opts.resolved_grid(), ref_kelvin, ref.noise.read_noise_e);
 
   std::unique_ptr<sim::dataset::PhotoCorpus> corpus;
@@ -637,12 +666,14 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts) {
     }
   }
   const PhotoCell nominal = nominal_photo_cell(scene.leader.identifier, ref);
-  CellScorer scorer(opts, scene.seed, corpus.get(), shots.intrinsics().fx);
+  CellScorer scorer(opts, scene.seed, corpus.get(), shots.intrinsics().fx, shard);
   run_camera_sweeps(result, scorer, ref, ref_kelvin, base, negatives, nominal);
+  // The geometry sweeps draw their poses from one generator in turn: every shard renders
+  // them all, and scores only its own cells.
   run_geometry_sweeps(result, scorer, shots, ref, n_pos, nominal);
   run_look_sweeps(result, scorer, scene, ref, n_pos, opts.resolved_negatives(), negatives, nominal);
-  for (const std::string& det : opts.detectors)
-    result.summary[det] = envelope_of(result, det, opts.envelope_rate, ref_kelvin);
+  result.groups = scorer.groups();
+  if (shard.count == 1) summarise_stress(result, opts);
   return result;
 }
 

@@ -124,6 +124,7 @@ struct StressCell {
   int correct = 0;       // detections within correct_px
   int negatives = 0;
   int false_positives = 0;  // detections on negatives
+  std::size_t group = 0;  // the sweep cell's place in run order (one per cell, all detectors)
   double centre_error_median_px = 0.0;  // over found positives; NaN if none
   // The same conditions on photo composites (PhotoCorpus, docs/stress.md "Photo rate").
   int photo_samples = 0;          // composites with the identifier
@@ -164,11 +165,46 @@ struct StressResult {
   std::vector<std::string> appearances, backgrounds;
   nlohmann::json summary;  // per detector: the envelope in which it keeps envelope_rate
   int width = 0, height = 0;
+  double ref_kelvin = 5500.0;  // K, the scene's own light temperature (the envelopes' centre)
+  std::size_t groups = 0;      // sweep cells of the whole grid, every shard's
+};
+
+// Run shard K of N (lfsim stress --shard K/N): the sweep cells g (in run order) with
+// g % N == K. Every shard renders the shared images; the cells are scored once in all.
+struct StressShard {
+  std::uint64_t index = 0;  // K, 0 <= K < N
+  std::uint64_t count = 1;  // N >= 1
 };
 
 // Runs the sweeps on `scene`'s camera, lighting and identifier. Deterministic for a
-// given scene (its seed) and options. Bad options throw std::invalid_argument (validate).
-StressResult run_stress(const sim::Scene& scene, const StressOptions& options);
+// given scene (its seed) and options, and each cell the same whatever the shard. Bad
+// options throw std::invalid_argument (validate). With shard.count > 1 the result holds
+// only that shard's cells and no summary (merge_stress_shards makes both).
+StressResult run_stress(const sim::Scene& scene, const StressOptions& options, StressShard shard = {});
+
+// r.summary from r.cells: each detector's envelopes (r must hold every cell).
+void summarise_stress(StressResult& r, const StressOptions& options);
+
+// One run shard's results as a file (DIR/shards/stress-K-of-N.json): its cells, the
+// options the report needs, the axes and `seconds`; `run` (also recorded) is what must be
+// the same in every shard of one run.
+nlohmann::json stress_shard_json(const StressResult& r, const StressOptions& options, StressShard shard,
+                                 const std::string& scene_hash, double seconds);
+
+struct StressShardFile {
+  StressShard shard;
+  nlohmann::json run;  // equal in all shards of one run
+  double seconds = 0.0;
+  StressOptions options;  // quick, detectors, correct_px, envelope_rate, photo_samples
+  StressResult result;    // this shard's cells
+};
+// Parses stress_shard_json's text; throws std::invalid_argument naming `name`.
+StressShardFile parse_stress_shard(const std::string& text, const std::string& name);
+
+// The N shard files of one run (any order) as the result of one unsharded run, summary
+// included. Throws std::invalid_argument when they are not exactly the shards 0..N-1 of
+// one run.
+StressResult merge_stress_shards(const std::vector<StressShardFile>& shards);
 
 // The cells of one sweep and detector, in axis order.
 std::vector<const StressCell*> cells_of(const StressResult& r, const std::string& sweep,
