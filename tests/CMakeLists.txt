@@ -32,3 +32,22 @@ target_link_libraries(lfsim_sim_tests PRIVATE lfsim_sim_internals lfsim_dataset_
 target_link_libraries(lfsim_camera_tests PRIVATE lfsim_sim_internals)
 # The output layer (atomic files, the temporaries a signal deletes), tested directly.
 target_link_libraries(lfsim_control_tests PRIVATE lfsim::io)
+
+# Slurm job arrays on a real single-node cluster (label slurm, docs/scaling.md): the
+# fixture's setup test starts the cluster under the build tree, its cleanup test stops it;
+# where Slurm cannot run (not root, slurm-wlm or munge missing) every case is skipped,
+# saying why.
+set(LFSIM_SLURM_CLUSTER ${CMAKE_BINARY_DIR}/slurm-cluster)
+add_test(NAME slurm.cluster_start COMMAND ${PROJECT_SOURCE_DIR}/tools/slurm/cluster.sh start ${LFSIM_SLURM_CLUSTER})
+set_tests_properties(slurm.cluster_start PROPERTIES FIXTURES_SETUP slurm_cluster LABELS slurm SKIP_RETURN_CODE 3
+                     RESOURCE_LOCK slurm_cluster)
+add_test(NAME slurm.cluster_stop COMMAND ${PROJECT_SOURCE_DIR}/tools/slurm/cluster.sh stop ${LFSIM_SLURM_CLUSTER})
+set_tests_properties(slurm.cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS slurm
+                     RESOURCE_LOCK slurm_cluster)
+foreach(case dataset stress)
+  add_test(NAME slurm.${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_case.sh ${case} $<TARGET_FILE:lfsim>
+           ${LFSIM_SLURM_CLUSTER} ${CMAKE_CURRENT_BINARY_DIR}/slurm-work)
+  # One case at a time: both fill the one node's two cores.
+  set_tests_properties(slurm.${case} PROPERTIES FIXTURES_REQUIRED slurm_cluster LABELS slurm SKIP_RETURN_CODE 77
+                       RESOURCE_LOCK slurm_cluster TIMEOUT 240)
+endforeach()
