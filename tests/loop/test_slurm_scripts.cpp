@@ -115,7 +115,7 @@ TEST_F(SlurmScripts, DryRunWritesScriptsThatMakeTheLocalDataset) {
 
 TEST_F(SlurmScripts, StressShardsMergeToTheLocalRun) {
   const std::string grid =
-      " --quick --samples 2 --negatives 1 --photo-samples 2 --detectors refined --casts 1,2 --illuminations 1 "
+      " --quick --samples 2 --negatives 1 --photo-samples 0 --detectors refined --casts 1,2 --illuminations 1 "
       "--temperatures 5500 --noises 30 --blurs 0 --jpegs 100 --distances 1 --angles 0 --appearances white-primary "
       "--backgrounds enclosure" +
       std::string(kSmall);
@@ -139,7 +139,7 @@ TEST_F(SlurmScripts, StressShardsMergeToTheLocalRun) {
 
   const CliResult merged = lfsim::test::run_cli("stress-merge " + quote(sharded.string()), Stderr::kSeparate);
   ASSERT_EQ(merged.code, 0) << merged.err;
-  for (const char* f : {"results.csv", "transfer.csv", "heatmap-refined.png"}) {
+  for (const char* f : {"results.csv", "transfer.csv", "heatmap-refined.png"}) {  // (the photo rate: slurm.stress)
     SCOPED_TRACE(f);
     EXPECT_EQ(read(local / f), read(sharded / f));
   }
