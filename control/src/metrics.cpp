@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <sstream>
 
 namespace lfsim::control {
@@ -103,6 +105,42 @@ nlohmann::json to_json(const Metrics& m) {
       {"leader_lost", m.leader_lost},
       {"false_detections", m.false_detections},
   };
+}
+
+Metrics metrics_from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw std::invalid_argument("metrics: expected an object");
+  const auto num = [&](const char* key) {
+    const auto it = j.find(key);
+    if (it == j.end()) throw std::invalid_argument(std::string("metrics: ") + key + ": missing");
+    if (it->is_null()) return std::numeric_limits<double>::quiet_NaN();
+    if (!it->is_number()) throw std::invalid_argument(std::string("metrics: ") + key + ": not a number");
+    return it->get<double>();
+  };
+  const auto whole = [&](const char* key) {
+    const auto it = j.find(key);
+    if (it == j.end() || !it->is_number_integer())
+      throw std::invalid_argument(std::string("metrics: ") + key + ": missing or not an integer");
+    return it->get<int>();
+  };
+  Metrics m;
+  m.frames = whole("frames");
+  m.sim_seconds = num("sim_seconds");
+  if (j.contains("wall_seconds")) m.wall_seconds = num("wall_seconds");
+  if (j.contains("realtime_factor")) m.realtime_factor = num("realtime_factor");
+  m.detection_rate = num("detection_rate");
+  m.centre_error_px_median = num("centre_error_px_median");
+  m.position_error_m_rmse = num("position_error_m_rmse");
+  m.range_error_m_rmse = num("range_error_m_rmse");
+  m.bearing_error_deg_rmse = num("bearing_error_deg_rmse");
+  m.follow_range_error_m_rmse = num("follow_range_error_m_rmse");
+  m.max_lost_seconds = num("max_lost_seconds");
+  m.reacquisitions = whole("reacquisitions");
+  m.collisions = whole("collisions");
+  const auto lost = j.find("leader_lost");
+  if (lost == j.end() || !lost->is_boolean()) throw std::invalid_argument("metrics: leader_lost: missing or not a boolean");
+  m.leader_lost = lost->get<bool>();
+  m.false_detections = whole("false_detections");
+  return m;
 }
 
 std::string frames_csv(const std::vector<FrameRecord>& frames) {

@@ -62,6 +62,9 @@ Metrics compute_metrics(const std::vector<FrameRecord>& frames, const MetricsOpt
                         double wall_seconds, int collisions);
 
 nlohmann::json to_json(const Metrics& m);
+// The inverse of to_json (null reads as NaN); throws std::invalid_argument naming the
+// first key that is missing or of the wrong type.
+Metrics metrics_from_json(const nlohmann::json& j);
 
 // frames.csv (docs/running.md): the header row, then one row per frame. Numbers as
 // format_double, NaN as an empty field, flags as 0 or 1.

@@ -8,6 +8,7 @@
 //   }
 #pragma once
 
+#include "lfsim/control/criteria.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/scene.hpp"
 
@@ -40,33 +41,16 @@ inline harness::Simulation simulation(const std::string& name, std::initializer_
   return harness::Simulation(scene(name, sets));
 }
 
-// What "it follows" means for a test; every bound is checked and all failures reported.
-struct FollowCriteria {
-  double max_follow_range_rmse_m = 0.15;  // m, actual range against desired
-  double min_detection_rate = 0.95;       // of the frames with the identifier visible
-  double max_position_rmse_m = 0.05;      // m, vision against truth
-  int max_collisions = 0;
-  bool allow_leader_lost = false;
-};
+// What "it follows" means for a test (lfsim/control/criteria.hpp, shared with `lfsim
+// campaign`); every bound is checked and all failures reported.
+using FollowCriteria = control::FollowCriteria;
 
 inline ::testing::AssertionResult follows(const harness::RunResult& r, const FollowCriteria& c) {
-  const control::Metrics& m = r.metrics;
   std::string why;
-  auto check = [&](bool ok, const std::string& what) {
-    if (!ok) why += (why.empty() ? "" : "; ") + what;
-  };
-  check(m.follow_range_error_m_rmse <= c.max_follow_range_rmse_m,
-        "follow_range_error_m_rmse " + std::to_string(m.follow_range_error_m_rmse) + " > " +
-            std::to_string(c.max_follow_range_rmse_m));
-  check(m.detection_rate >= c.min_detection_rate,
-        "detection_rate " + std::to_string(m.detection_rate) + " < " + std::to_string(c.min_detection_rate));
-  check(m.position_error_m_rmse <= c.max_position_rmse_m,
-        "position_error_m_rmse " + std::to_string(m.position_error_m_rmse) + " > " +
-            std::to_string(c.max_position_rmse_m));
-  check(m.collisions <= c.max_collisions, "collisions " + std::to_string(m.collisions));
-  check(c.allow_leader_lost || !m.leader_lost, "leader lost at the end of the run");
+  for (const control::CriterionResult& v : control::judge(r.metrics, c))
+    if (!v.pass) why += (why.empty() ? "" : "; ") + v.detail;
   if (why.empty()) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << why << "\n  metrics: " << control::to_json(m).dump();
+  return ::testing::AssertionFailure() << why << "\n  metrics: " << control::to_json(r.metrics).dump();
 }
 
 }  // namespace lfsim::testing
