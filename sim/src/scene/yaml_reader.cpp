@@ -73,6 +73,11 @@ void Reader::fail(const std::string& key, const std::string& message) const {
   // A nested key ("exposure.gain", "schedule[2].t") points at its own node where it was
   // given, else at the deepest node above it that was. Nodes are handles and assigning
   // one writes through it, so the walk keeps a chain of copies instead.
+  // A free map's keys may hold dots themselves (a campaign's `grid: {camera.width: ...}`).
+  if (node_ && node_.IsMap() && key.find('.') != std::string::npos) {
+    const YAML::Node& self = node_;
+    if (self[key]) throw std::invalid_argument(where(self[key]) + ": " + key_path(key) + ": " + message);
+  }
   std::vector<YAML::Node> chain{node_};
   std::string part;
   bool found = true;
@@ -238,6 +243,58 @@ std::vector<std::array<double, 2>> Reader::get_pairs(const std::string& key) con
     out.push_back(xy);
   }
   return out;
+}
+
+std::vector<std::string> Reader::keys() const {
+  std::vector<std::string> out;
+  if (!node_ || !node_.IsMap()) return out;
+  for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) throw std::invalid_argument(where(kv.first) + ": " + key_path("?") + ": a key must be a name");
+    out.push_back(kv.first.Scalar());
+    used_->insert(out.back());
+  }
+  return out;
+}
+
+namespace {
+
+// A scalar as written, or a list of scalars in flow form; "" for anything else.
+std::string value_text(const YAML::Node& n) {
+  if (n.IsScalar()) return n.Scalar();
+  if (!n.IsSequence()) return {};
+  std::string out = "[";
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar()) return {};
+    out += (i ? ", " : "") + n[i].Scalar();
+  }
+  return out + "]";
+}
+
+}  // namespace
+
+std::string Reader::get_value_text(const std::string& key) const {
+  YAML::Node n = value(key);
+  const std::string text = n ? value_text(n) : std::string();
+  if (text.empty()) fail(key, "expected a value (a number, a name or a list of them)");
+  return text;
+}
+
+std::vector<std::string> Reader::get_value_texts(const std::string& key, std::size_t max_size) const {
+  YAML::Node n = value(key);
+  if (!n || !n.IsSequence() || n.size() == 0) fail(key, "expected a list of values");
+  if (n.size() > max_size) fail(key, "more than " + std::to_string(max_size) + " values");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string text = value_text(n[i]);
+    if (text.empty()) fail(key, "element " + std::to_string(i) + " is not a value (a number, a name or a list of them)");
+    out.push_back(text);
+  }
+  return out;
+}
+
+std::string Reader::where_is(const std::string& key) const {
+  if (node_ && node_.IsMap() && node_[key]) return where(node_[key]);
+  return where(node_);
 }
 
 Reader Reader::child(const std::string& key) const {

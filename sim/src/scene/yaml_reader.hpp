@@ -58,6 +58,17 @@ class Reader {
                                        std::size_t max_size) const;
   std::vector<std::array<double, 2>> get_pairs(const std::string& key) const;
 
+  // The keys of this map in file order, each marked read: a map whose keys are free
+  // (a campaign's `--set` grid), read one by one with the getters above.
+  std::vector<std::string> keys() const;
+  // A value as the text of a `--set` value: a scalar as written, a list of scalars in flow
+  // form ("[1, 2]"); a map or nested list is refused.
+  std::string get_value_text(const std::string& key) const;
+  // A list of such values (each a scalar or a flow list of scalars), 1 .. max_size of them.
+  std::vector<std::string> get_value_texts(const std::string& key, std::size_t max_size) const;
+  // "FILE:LINE" of `key`'s value, of this map when the key is absent ("--set" for an override).
+  std::string where_is(const std::string& key) const;
+
   // A nested map; a missing key gives an empty reader (all defaults).
   Reader child(const std::string& key) const;
   // A list of maps; a missing key gives an empty list.
