@@ -1,10 +1,11 @@
 // `lfsim run`: the main job, a closed-loop following run (docs/running.md).
 // `lfsim calibrate-sim`: the paper's calibration, performed in the sim.
 #include "command.hpp"
+#include "lfsim/harness/plot.hpp"
 #include "common.hpp"
-#include "plot.hpp"
 
 #include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/calibration_file.hpp"
@@ -21,6 +22,9 @@
 
 namespace lfsim::cli {
 namespace {
+
+using harness::plot_lines;
+using harness::Series;
 
 const cv::Scalar kLeaderColour{40, 40, 220};    // B, G, R
 const cv::Scalar kFollowerColour{200, 110, 30};
@@ -135,17 +139,6 @@ int run(const RunArgs& a) {
                     errors_out = in_dir("errors.png"), metrics_out = in_dir("metrics.json");
   const std::size_t video_out = a.video ? in_dir("video.avi") : 0;
 
-  harness::Simulation simulation(scene);
-  nlohmann::json calibration_summary;
-  if (scene.controller.source == "vision") {
-    const harness::CalibrateSimResult cal = harness::calibrate_in_sim(scene);
-    simulation.set_calibration(cal.calibration.lm);
-    calibration_summary = {{"points", cal.calibration.residuals.size()},
-                           {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
-                           {"rms_world_lm_m", cal.calibration.rms_world_lm_m},
-                           {"true_max_px", cal.true_max_px}};
-  }
-
   harness::RunOptions options;
   options.duration_s = a.duration.value_or(0.0);
   std::unique_ptr<VideoComposer> composer;
@@ -163,11 +156,9 @@ int run(const RunArgs& a) {
     };
   }
 
-  const harness::RunResult result = simulation.run(options);
-  nlohmann::json metrics = control::to_json(result.metrics);
-  metrics["scene"] = scene.name;
-  metrics["source"] = scene.controller.source;
-  if (!calibration_summary.is_null()) metrics["calibration"] = calibration_summary;
+  const harness::FollowingRun following = harness::run_following(scene, options);
+  const harness::RunResult& result = following.result;
+  nlohmann::json metrics = harness::following_metrics_json(scene, following);
   metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};

@@ -1,7 +1,7 @@
 // `lfsim stress`: colour-robustness sweeps of every detector (docs/stress.md).
 #include "command.hpp"
+#include "lfsim/harness/plot.hpp"
 #include "common.hpp"
-#include "plot.hpp"
 
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/harness/stress.hpp"
@@ -15,6 +15,8 @@
 
 namespace lfsim::cli {
 namespace {
+
+using harness::plot_heatmap;
 
 struct StressArgs {
   SceneArgs scene;

@@ -1,4 +1,4 @@
-#include "plot.hpp"
+#include "lfsim/harness/plot.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -11,7 +11,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace lfsim::cli {
+namespace lfsim::harness {
 namespace {
 
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
@@ -172,4 +172,35 @@ cv::Mat plot_heatmap(const std::string& title, const std::vector<std::string>& x
   return img;
 }
 
-}  // namespace lfsim::cli
+cv::Mat plot_bars(const std::string& title, const std::vector<std::string>& labels, const std::vector<double>& values,
+                  const std::string& y_label, double y_max) {
+  const int n = static_cast<int>(std::min(labels.size(), values.size()));
+  const int bar = 84, left = 60, top = 62, bottom = 50, height = 300;
+  cv::Mat img(top + height + bottom, left + std::max(1, n) * bar + 20, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double scale = y_max > 0 ? height / y_max : 0.0;
+  for (int k = 0; k <= 4; ++k) {  // grid lines at quarters of the axis
+    const int y = top + height - static_cast<int>(std::lround(k * height / 4.0));
+    cv::line(img, {left, y}, {img.cols - 20, y}, {225, 225, 225}, 1);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", y_max * k / 4.0);
+    put_text(img, buf, {5, y + 5}, 0.4);
+  }
+  for (int i = 0; i < n; ++i) {
+    const double v = values[i];
+    const int x = left + i * bar;
+    if (std::isfinite(v)) {
+      const int h = static_cast<int>(std::lround(std::clamp(v, 0.0, y_max) * scale));
+      cv::rectangle(img, cv::Rect(x + 10, top + height - h, bar - 20, h), {200, 130, 40}, cv::FILLED);
+      char buf[16];
+      std::snprintf(buf, sizeof buf, "%.2f", v);
+      put_text(img, buf, {x + 14, top + height - h - 6}, 0.4);
+    }
+    put_text(img, labels[i].substr(0, 12), {x + 4, top + height + 18}, 0.35);
+  }
+  cv::rectangle(img, cv::Rect(left, top, img.cols - 20 - left, height), {0, 0, 0}, 1);
+  put_text(img, title, {left, 22}, 0.55);
+  put_text(img, y_label, {5, top - 24}, 0.45);
+  return img;
+}
+
+}  // namespace lfsim::harness

@@ -1,11 +1,11 @@
-#include "progress.hpp"
+#include "lfsim/io/progress.hpp"
 
 #include <cstdio>
 
-namespace lfsim::sim::dataset::detail {
+namespace lfsim::io {
 
-ProgressBar::ProgressBar(bool enabled, std::uint64_t total)
-    : enabled_(enabled), total_(total), start_(std::chrono::steady_clock::now()), last_(start_) {}
+ProgressBar::ProgressBar(bool enabled, std::uint64_t total, const char* unit)
+    : enabled_(enabled), total_(total), start_(std::chrono::steady_clock::now()), last_(start_), unit_(unit) {}
 
 ProgressBar::~ProgressBar() {
   if (enabled_ && !finished_) std::fputc('\n', stderr);
@@ -35,10 +35,10 @@ void ProgressBar::draw(std::uint64_t done, bool final) {
   for (int i = 0; i < kWidth; ++i) bar[i] = i < filled ? '#' : '.';
   bar[kWidth] = 0;
   const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
-  std::fprintf(stderr, "\r[%s] %llu/%llu  %.1f img/s  ETA %02d:%02d%s", bar,
-               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), rate,
+  std::fprintf(stderr, "\r[%s] %llu/%llu  %.2f %s/s  ETA %02d:%02d%s", bar,
+               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), rate, unit_,
                static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, final ? "\n" : "");
   std::fflush(stderr);
 }
 
-}  // namespace lfsim::sim::dataset::detail
+}  // namespace lfsim::io

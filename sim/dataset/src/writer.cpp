@@ -3,11 +3,11 @@
 #include "fs_util.hpp"
 #include "lfsim/core/hash.hpp"
 #include "lfsim/io/atomic_file.hpp"
+#include "lfsim/io/progress.hpp"
 #include "lfsim/io/temporaries.hpp"
 #include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/dataset/label_schema.hpp"
 #include "lfsim/sim/dataset/tar.hpp"
-#include "progress.hpp"
 
 #include <unistd.h>
 
@@ -497,7 +497,7 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
     }
   };
 
-  detail::ProgressBar bar(config.progress, todo.size());
+  io::ProgressBar bar(config.progress, todo.size());
   std::vector<std::thread> threads;
   if (!todo.empty())
     for (unsigned t = 0; t < std::min<std::size_t>(jobs, todo.size()); ++t) threads.emplace_back(worker);

@@ -1,5 +1,5 @@
-// Minimal 2D plots drawn with OpenCV, for the PNG figures the CLI writes
-// (trajectories, errors over time, calibration scatter, heat maps).
+// Minimal 2D plots drawn with OpenCV, for the PNG figures the CLI and the campaign report
+// write (trajectories, errors over time, calibration scatter, heat maps, bars).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace lfsim::cli {
+namespace lfsim::harness {
 
 struct Series {
   std::string label;
@@ -32,4 +32,9 @@ cv::Mat plot_heatmap(const std::string& title, const std::vector<std::string>& x
                      const std::vector<std::string>& y_ticks, const std::string& x_label,
                      const std::string& y_label, const std::vector<std::vector<double>>& values);
 
-}  // namespace lfsim::cli
+// One bar per label, heights `values` (NaN: no bar), on a 0 .. `y_max` axis, each bar
+// annotated with its value.
+cv::Mat plot_bars(const std::string& title, const std::vector<std::string>& labels, const std::vector<double>& values,
+                  const std::string& y_label, double y_max);
+
+}  // namespace lfsim::harness

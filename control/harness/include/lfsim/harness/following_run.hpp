@@ -1,0 +1,29 @@
+// One closed-loop following run as `lfsim run` and `lfsim campaign` make it: calibration in
+// the sim when the source is vision, the chosen detector, the loop; and the run's
+// metrics.json. One definition, so a campaign's runs are the runs `lfsim run` makes.
+#pragma once
+
+#include "lfsim/harness/simulation.hpp"
+#include "lfsim/sim/scene.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace lfsim::harness {
+
+struct FollowingRun {
+  RunResult result;
+  nlohmann::json calibration;  // the calibration's summary; null for the oracle source
+};
+
+// Runs `scene` from its start. `detector`: paper | refined | opencv_baseline (the vision
+// source's; the calibration in the sim keeps its own detector).
+FollowingRun run_following(const sim::Scene& scene, const RunOptions& options = {},
+                           const std::string& detector = "refined");
+
+// metrics.json of a run (docs/running.md): the metrics, the scene's name and source, the
+// calibration summary. `lfsim run` adds its stage timings and render threads.
+nlohmann::json following_metrics_json(const sim::Scene& scene, const FollowingRun& run);
+
+}  // namespace lfsim::harness

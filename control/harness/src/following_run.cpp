@@ -1,0 +1,32 @@
+#include "lfsim/harness/following_run.hpp"
+
+#include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/vision/detector.hpp"
+
+namespace lfsim::harness {
+
+FollowingRun run_following(const sim::Scene& scene, const RunOptions& options, const std::string& detector) {
+  Simulation simulation(scene);
+  FollowingRun out;
+  if (scene.controller.source == "vision") {
+    const CalibrateSimResult cal = calibrate_in_sim(scene);
+    simulation.set_calibration(cal.calibration.lm);
+    simulation.set_detector(vision::make_detector(detector));
+    out.calibration = {{"points", cal.calibration.residuals.size()},
+                       {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
+                       {"rms_world_lm_m", cal.calibration.rms_world_lm_m},
+                       {"true_max_px", cal.true_max_px}};
+  }
+  out.result = simulation.run(options);
+  return out;
+}
+
+nlohmann::json following_metrics_json(const sim::Scene& scene, const FollowingRun& run) {
+  nlohmann::json metrics = control::to_json(run.result.metrics);
+  metrics["scene"] = scene.name;
+  metrics["source"] = scene.controller.source;
+  if (!run.calibration.is_null()) metrics["calibration"] = run.calibration;
+  return metrics;
+}
+
+}  // namespace lfsim::harness
