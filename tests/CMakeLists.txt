@@ -32,3 +32,12 @@ target_link_libraries(lfsim_sim_tests PRIVATE lfsim_sim_internals lfsim_dataset_
 target_link_libraries(lfsim_camera_tests PRIVATE lfsim_sim_internals)
 # The output layer (atomic files, the temporaries a signal deletes), tested directly.
 target_link_libraries(lfsim_control_tests PRIVATE lfsim::io)
+
+# The CI campaign (scenes/campaigns/ci.yaml, docs/campaigns.md): every shipped following
+# scene x every camera preset x 3 seeds at 320x240, from an empty folder (a folder left
+# from an earlier run would only be merged). Minutes rather than seconds: label
+# `campaign`, so that a run can leave it out (ctest -LE campaign).
+add_test(NAME campaign_ci
+         COMMAND sh -c "rm -rf \"$1\" && exec \"$2\" campaign \"$3\" --jobs 2 --quiet --out \"$1\"" campaign_ci
+                 ${CMAKE_CURRENT_BINARY_DIR}/campaign-ci $<TARGET_FILE:lfsim> ${PROJECT_SOURCE_DIR}/scenes/campaigns/ci.yaml)
+set_tests_properties(campaign_ci PROPERTIES LABELS campaign TIMEOUT 900)
