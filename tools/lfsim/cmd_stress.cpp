@@ -1,7 +1,7 @@
 // `lfsim stress`: colour-robustness sweeps of every detector (docs/stress.md).
 #include "command.hpp"
+#include "lfsim/harness/plot.hpp"
 #include "common.hpp"
-#include "plot.hpp"
 #include "slurm.hpp"
 
 #include "lfsim/sim/render/renderer.hpp"
@@ -20,6 +20,8 @@
 
 namespace lfsim::cli {
 namespace {
+
+using harness::plot_heatmap;
 
 struct StressArgs {
   SceneArgs scene;
