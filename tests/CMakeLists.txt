@@ -53,7 +53,7 @@ set_tests_properties(slurm.cluster_start PROPERTIES FIXTURES_SETUP slurm_cluster
 add_test(NAME slurm.cluster_stop COMMAND ${PROJECT_SOURCE_DIR}/tools/slurm/cluster.sh stop ${LFSIM_SLURM_CLUSTER})
 set_tests_properties(slurm.cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS slurm
                      RESOURCE_LOCK slurm_cluster)
-foreach(case dataset stress)
+foreach(case dataset stress campaign)
   add_test(NAME slurm.${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_case.sh ${case} $<TARGET_FILE:lfsim>
            ${LFSIM_SLURM_CLUSTER} ${CMAKE_CURRENT_BINARY_DIR}/slurm-work)
   # One case at a time: both fill the one node's two cores.

@@ -225,6 +225,8 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"stress --quick --out st --shard 3/3", 2, "lfsim stress: --shard '3/3' must be K/N with integers 0 <= K < N",
        {"st"}},
       {"stress --quick --out st --dry-run", 2, "lfsim stress: --dry-run: only with --slurm", {"st"}},
+      {"campaign none.yaml --out cs --slurm --shard 0/2", 2, "lfsim campaign: --slurm with --shard", {"cs"}},
+      {"campaign none.yaml --out cs --array-size 4", 2, "lfsim campaign: --array-size: only with --slurm", {"cs"}},
       {"stress-merge nowhere", 2, "lfsim stress-merge: nowhere: no such directory", {}},
       {"stress-merge d.yaml --shards 0", 2, "--shards: Value 0 not in range 1 to 10000", {}},
       {"dataset-merge d.yaml --shards 2", 2, "lfsim dataset-merge: d.yaml: no dataset.json", {}},

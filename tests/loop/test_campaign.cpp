@@ -214,6 +214,13 @@ TEST_F(CampaignCli, MergeNamesMissingRunsAndTheirShard) {
   for (const auto& run : c.runs)
     if (run.index % 2 == 1)
       expected += "lfsim campaign-merge: " + path("half") + ": missing run " + run.id + " (shard 1/2)\n";
+  std::size_t odd = 0;
+  for (const auto& run : c.runs) odd += run.index % 2;
+  // Then, by shard, its log (none: not run by Slurm) and how to rerun it.
+  expected += "lfsim campaign-merge: shard 1/2: " + std::to_string(odd) + (odd > 1 ? " runs" : " run") +
+              " missing (log: none in " + path("half") + "/slurm/logs/)\n" +
+              "lfsim campaign-merge: 1 of 2 shards missing; rerun the command with --shard K/2 for each of them, "
+              "then this merge again\n";
   EXPECT_EQ(r.err, expected);
   // --shards overrides what the shards recorded.
   EXPECT_NE(lfsim("campaign-merge --shards 4 " + path("half")).err.find("(shard 3/4)"), std::string::npos);

@@ -4,11 +4,11 @@
 # compared with the local run byte for byte; then a shard's output deleted, the merge's
 # report of it (shard, log path) and its one resubmit command run.
 #
-#   slurm_case.sh CASE LFSIM CLUSTER_DIR WORK_DIR     CASE: dataset | stress
+#   slurm_case.sh CASE LFSIM CLUSTER_DIR WORK_DIR     CASE: dataset | stress | campaign
 #
 # Exit 0 pass, 1 fail, 77 skipped (no cluster: the setup test said why).
 set -euo pipefail
-(($# == 4)) || { echo "usage: slurm_case.sh dataset|stress LFSIM CLUSTER_DIR WORK_DIR" >&2; exit 2; }
+(($# == 4)) || { echo "usage: slurm_case.sh dataset|stress|campaign LFSIM CLUSTER_DIR WORK_DIR" >&2; exit 2; }
 case_name=$1 lfsim=$2 cluster=$3 work=$4
 here=$(cd "$(dirname "$0")" && pwd)
 readonly kJobTimeoutS=90  # s: both cases' jobs finish in ~10 s on an idle 2-core machine
@@ -51,8 +51,8 @@ submit() {
   echo "$a,$m"
 }
 
-same_tree() {  # LOCAL MERGED: every file of LOCAL, byte for byte, and no other (DIR/slurm aside)
-  diff -r --exclude=slurm -- "$1" "$2" || fail "$2 differs from the local run $1"
+same_tree() {  # LOCAL MERGED [EXCLUDE]: every file of LOCAL, byte for byte, and no other (DIR/slurm aside)
+  diff -r --exclude=slurm ${3:+--exclude=$3} -- "$1" "$2" || fail "$2 differs from the local run $1"
 }
 
 # Deletes FILE, runs the merge by hand, checks that it names shard K/N with its log, then runs
@@ -60,7 +60,7 @@ same_tree() {  # LOCAL MERGED: every file of LOCAL, byte for byte, and no other 
 break_and_resubmit() {
   local file=$1 k=$2 n=$3 dir=$4
   shift 4
-  rm -f -- "$file"
+  rm -rf -- "$file"
   local err rc=0
   err=$("$@" 2>&1 >/dev/null) || rc=$?
   echo "$err"
@@ -109,6 +109,29 @@ case $case_name in
     break_and_resubmit "$root/slurm run/shards/stress-1-of-3.json" 1 3 "$root/slurm run" \
       "$lfsim" stress-merge "slurm run" --shards 3
     cmp -- local/results.csv "slurm run/results.csv" || fail "results.csv differs after the resubmit"
+    ;;
+  campaign)
+    # 4 runs (2 scenes x 2 seeds, 2 s each at 160x120), one per array task.
+    cat >spec.yaml <<EOF
+scenes: [$here/../../scenes/straight.yaml, default]
+seeds: [1, 2]
+duration: 2
+set: {camera.width: 160, camera.height: 120}
+criteria: {max_follow_range_rmse_m: 1, min_detection_rate: 0.5, max_position_rmse_m: 0.5}
+EOF
+    "$lfsim" campaign spec.yaml --quiet --out local >/dev/null || fail "local campaign: exit $?"
+    wait_jobs "$(submit campaign spec.yaml --quiet --out "slurm run" --slurm --array-size 4)"
+    # (DIR/shards: what each shard recorded of its N, for campaign-merge)
+    same_tree local "slurm run" shards
+    # One run's folder deleted: the merge names its shard and that task's log.
+    run=$(cd "slurm run/runs" && ls | head -1)
+    [[ -n $run ]] || fail "no runs in slurm run/runs"
+    rm -rf -- "slurm run/runs/$run"
+    k=$("$lfsim" campaign-merge "slurm run" --shards 4 2>&1 | sed -n "s|.*missing run $run (shard \([0-9]*\)/4)|\1|p" || true)
+    [[ -n $k ]] || fail "campaign-merge did not name the shard of the deleted run $run"
+    break_and_resubmit "$root/slurm run/runs/$run" "$k" 4 "$root/slurm run" \
+      "$lfsim" campaign-merge "slurm run" --shards 4
+    same_tree local "slurm run" shards
     ;;
   *) fail "unknown case $case_name" ;;
 esac

@@ -3,6 +3,7 @@
 // lfsim::harness's (lfsim/harness/campaign.hpp); this file reads options.
 #include "command.hpp"
 #include "common.hpp"
+#include "slurm.hpp"
 
 #include "lfsim/harness/campaign.hpp"
 #include "lfsim/io/input_file.hpp"
@@ -12,6 +13,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,13 +28,21 @@ struct CampaignArgs {
   std::string shard;  // empty = every run, then the merge
   bool quiet = false;
   bool keys = false;
+  SlurmOptions slurm;
 };
 
 int report(const std::string& dir, const harness::CampaignVerdict& v) {
   for (const harness::MissingRun& m : v.missing)
     std::cerr << "lfsim campaign-merge: " << dir << ": missing run " << m.id << " (shard " << m.shard.index << "/"
               << m.shard.count << ")\n";
-  if (!v.missing.empty()) return kExitFailed;
+  if (!v.missing.empty()) {
+    // By shard, with its task's log and the command that resubmits those shards (--slurm).
+    std::map<std::uint64_t, std::size_t> runs_of;
+    for (const harness::MissingRun& m : v.missing) ++runs_of[m.shard.index];
+    std::vector<std::pair<std::uint64_t, std::string>> shards;
+    for (const auto& [k, n] : runs_of) shards.emplace_back(k, std::to_string(n) + (n > 1 ? " runs" : " run") + " missing");
+    return report_missing_shards("campaign-merge", dir, v.missing.front().shard.count, shards);
+  }
   std::printf("%s: %zu runs, %zu pass, %zu fail; wrote results.csv, summary.json, report.md\n", dir.c_str(), v.runs,
               v.passed, v.runs - v.passed);
   return v.all_pass() ? kExitOk : kExitFailed;
@@ -45,11 +55,18 @@ int run_campaign(const CampaignArgs& a) {
   }
   if (a.spec.empty()) throw UsageError("SPEC: required (the campaign spec, docs/campaigns.md)");
   if (a.out.empty()) throw UsageError("--out: required (the campaign folder)");
+  validate_slurm_options(a.slurm, !a.shard.empty());
   std::optional<harness::CampaignShard> shard;
   if (!a.shard.empty()) shard = harness::parse_campaign_shard(a.shard);
   const std::string text = read_input_file(a.spec, sim::kMaxCampaignSpecBytes, "campaign spec");
   const harness::Campaign campaign = harness::expand_campaign(sim::parse_campaign_spec(text, a.spec), a.spec);
   harness::validate_campaign(campaign);  // every run's scene, before any run starts
+  if (a.slurm.enabled) {
+    SlurmJob job = slurm_job("lfsim-campaign", a.out, a.slurm);
+    job.merge_argv.insert(job.merge_argv.end(),
+                          {"campaign-merge", job.dir.string(), "--shards", std::to_string(job.array_size)});
+    return submit_slurm(job);
+  }
   ensure_directory("--out", a.out);
   sim::choose_render_threads(static_cast<int>(a.jobs));  // one renderer per worker
   harness::CampaignRunOptions options;
@@ -75,6 +92,7 @@ const Register kCampaign(65, [](CLI::App& root) {
                   "K/N: make only the runs with index % N == K, and no aggregates (campaign-merge makes them)");
   app->add_flag("--quiet", args->quiet, "No progress bar or timing line");
   app->add_flag("--keys", args->keys, "Print the spec's keys as a Markdown table and exit");
+  add_slurm_options(app, args->slurm);
   return Command{app, [args] { return run_campaign(*args); }};
 });
 
