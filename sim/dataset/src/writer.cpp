@@ -207,6 +207,13 @@ class FolderWriter final : public DatasetWriter {
 
 // ---- webdataset --------------------------------------------------------------------
 
+// NAME-%06d.tar: tar shard j of a webdataset.
+std::string tar_name(const std::string& shard_name, std::uint64_t j) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "-%06llu.tar", static_cast<unsigned long long>(j));
+  return shard_name + buf;
+}
+
 class WebDatasetWriter final : public DatasetWriter {
  public:
   WebDatasetWriter(const DatasetConfig& c, std::uint64_t samples_per_shard, const RunHooks& hooks)
@@ -269,11 +276,7 @@ class WebDatasetWriter final : public DatasetWriter {
   void finish() override {}
 
  private:
-  fs::path final_path(std::uint64_t j) const {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "-%06llu.tar", static_cast<unsigned long long>(j));
-    return c_.out_dir / (c_.shard_name + buf);
-  }
+  fs::path final_path(std::uint64_t j) const { return c_.out_dir / tar_name(c_.shard_name, j); }
   fs::path part_path(std::uint64_t j) const { return final_path(j).string() + ".part"; }
 
   DatasetConfig c_;
@@ -568,11 +571,8 @@ DatasetMergeReport merge_dataset(const fs::path& dir, std::uint64_t run_shards) 
   const std::string ext = image_extension(c.encoding.codec);
   if (c.format == DatasetFormat::webdataset) {
     report.unit = "tar shard";
-    for (std::uint64_t j = 0; j * per_shard < c.count; ++j) {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "-%06llu.tar", static_cast<unsigned long long>(j));
-      if (!fs::exists(dir / (c.shard_name + buf))) missing[j % run_shards].push_back(j);
-    }
+    for (std::uint64_t j = 0; j * per_shard < c.count; ++j)
+      if (!fs::exists(dir / tar_name(c.shard_name, j))) missing[j % run_shards].push_back(j);
   } else {
     report.unit = "sample";
     const auto complete = [&](const char* sub, const std::string& e) {
