@@ -105,6 +105,12 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "ds-broken/labels/000000003.json") << R"({"index": 3, "seed": 3})";
     std::ofstream(dir_ / "grid-look.yaml") << "quick: true\nappearances: [white-primary, pink-print]\n";
     std::ofstream(dir_ / "grid-photo.yaml") << "photo_samples: 2.5\n";
+    // Campaign specs: a misspelt key, a grid value the scene refuses, a scene not there, a
+    // drawn value out of a scene key's range.
+    std::ofstream(dir_ / "camp-key.yaml") << "scenes: [default]\nsedes: [1, 2]\n";
+    std::ofstream(dir_ / "camp-grid.yaml") << "scenes: [default]\ngrid:\n  camera.width: [320, 5]\n";
+    std::ofstream(dir_ / "camp-scene.yaml") << "scenes: [gone.yaml]\n";
+    std::ofstream(dir_ / "camp-draw.yaml") << "scenes: [default]\ndraws: {count: 1, integer: {camera.width: [1, 2]}}\n";
   }
   bool has_devices_ = false;  // mknod needs root
   lfsim::test::ScratchDir scratch_{"lfsim-bad-input"};
@@ -323,6 +329,22 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"render --set render.backend=vulkan --out a.png", 2,
        "lfsim render: --set: render.backend: unknown value 'vulkan' (allowed: auto, egl, osmesa)", {"a.png"}},
       {"run --duration 0.2 --set render.backend=gl --out rb", 2, "--set: render.backend: unknown value 'gl'", {"rb"}},
+      // Campaigns: the spec's errors at its lines, every run's scene built before any run
+      // starts (no campaign folder is made), bad shards and flags.
+      {"campaign camp-key.yaml --out c", 2, "lfsim campaign: camp-key.yaml:2: sedes: unknown key", {"c"}},
+      {"campaign camp-grid.yaml --out c", 2,
+       "lfsim campaign: camp-grid.yaml:3: grid.camera.width: value 5 out of range (allowed in [16, 8192]) (run default-",
+       {"c"}},
+      {"campaign camp-scene.yaml --out c", 2, "camp-scene.yaml:1: scenes: gone.yaml: no such scene file", {"c"}},
+      {"campaign camp-draw.yaml --out c", 2, "camp-draw.yaml:2: draws.integer.camera.width: value 2 out of range", {"c"}},
+      {"campaign gone.yaml --out c", 2, "lfsim campaign: gone.yaml: cannot open campaign spec: no such file", {"c"}},
+      {"campaign camp-key.yaml --out c --shard 2/2", 2, "--shard 2/2: expected K/N with 0 <= K < N <= 100000", {"c"}},
+      {"campaign camp-key.yaml --out c --shard 1", 2, "--shard 1: expected K/N", {"c"}},
+      {"campaign camp-key.yaml --out c --jobs 0", 2, "--jobs: Value 0 not in range 1 to 256", {"c"}},
+      {"campaign camp-grid.yaml", 2, "lfsim campaign: --out: required", {}},
+      {"campaign-merge gone", 2, "lfsim campaign-merge: gone: not a directory", {}},
+      {"campaign-merge no-photos", 2, "lfsim campaign-merge: no-photos: no spec.yaml (not a campaign folder)", {}},
+      {"campaign-merge no-photos --shards 0", 2, "--shards: Value 0 not in range 1 to 100000", {}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

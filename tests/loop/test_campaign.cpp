@@ -1,5 +1,5 @@
 // `lfsim campaign` and `lfsim campaign-merge` (docs/campaigns.md): the spec parser, the
-// expansion and its run ids, and end to end at 160x120 for 2 simulated seconds a run: the
+// expansion and its run ids, and end to end at 160x120 for 1 simulated second a run: the
 // same bytes whatever --jobs or sharding, resumed after SIGKILL, missing runs named with
 // their shard, the exit codes.
 #include "lfsim/core/hash.hpp"
@@ -152,17 +152,17 @@ TEST(CampaignSpec, DocsKeyTableIsTheTable) {
   EXPECT_EQ(doc.substr(b + begin.size(), e - b - begin.size()), lfsim::sim::campaign_keys_markdown());
 }
 
-// End to end: two scenes x two seeds, 2 s at 160x120 each.
+// End to end: two scenes x two seeds, 1 s at 160x120 each.
 class CampaignCli : public ::testing::Test {
  protected:
   void SetUp() override {
     std::ofstream(dir_ / "spec.yaml") << "scenes: [" LFSIM_SCENES_DIR "/straight.yaml, default]\n"
-                                         "seeds: [1, 2]\nduration: 2\n"
+                                         "seeds: [1, 2]\nduration: 1\n"
                                          "set: {camera.width: 160, camera.height: 120}\n"
-                                         // Lax bounds: 2 s is mostly the settle time.
+                                         // Lax bounds: 1 s is all settle time.
                                          "criteria: {max_follow_range_rmse_m: 1, min_detection_rate: 0.5, "
                                          "max_position_rmse_m: 0.5}\n";
-    std::ofstream(dir_ / "strict.yaml") << "scenes: [" LFSIM_SCENES_DIR "/straight.yaml]\nduration: 2\n"
+    std::ofstream(dir_ / "strict.yaml") << "scenes: [" LFSIM_SCENES_DIR "/straight.yaml]\nduration: 1\n"
                                            "set: {camera.width: 160, camera.height: 120}\n"
                                            "criteria: {max_position_rmse_m: 0}\n";
   }

@@ -26,6 +26,7 @@ struct CampaignArgs {
   std::string shard;  // empty = every run, then the merge
   bool quiet = false;
   bool keys = false;
+  bool list = false;
 };
 
 int report(const std::string& dir, const harness::CampaignVerdict& v) {
@@ -44,12 +45,17 @@ int run_campaign(const CampaignArgs& a) {
     return kExitOk;
   }
   if (a.spec.empty()) throw UsageError("SPEC: required (the campaign spec, docs/campaigns.md)");
-  if (a.out.empty()) throw UsageError("--out: required (the campaign folder)");
+  if (a.out.empty() && !a.list) throw UsageError("--out: required (the campaign folder)");
   std::optional<harness::CampaignShard> shard;
   if (!a.shard.empty()) shard = harness::parse_campaign_shard(a.shard);
   const std::string text = read_input_file(a.spec, sim::kMaxCampaignSpecBytes, "campaign spec");
   const harness::Campaign campaign = harness::expand_campaign(sim::parse_campaign_spec(text, a.spec), a.spec);
   harness::validate_campaign(campaign);  // every run's scene, before any run starts
+  if (a.list) {
+    for (const harness::CampaignRun& r : campaign.runs)
+      if (!shard || r.index % shard->count == shard->index) std::printf("%zu %s\n", r.index, r.id.c_str());
+    return kExitOk;
+  }
   ensure_directory("--out", a.out);
   sim::choose_render_threads(static_cast<int>(a.jobs));  // one renderer per worker
   harness::CampaignRunOptions options;
@@ -75,6 +81,7 @@ const Register kCampaign(65, [](CLI::App& root) {
                   "K/N: make only the runs with index % N == K, and no aggregates (campaign-merge makes them)");
   app->add_flag("--quiet", args->quiet, "No progress bar or timing line");
   app->add_flag("--keys", args->keys, "Print the spec's keys as a Markdown table and exit");
+  app->add_flag("--list", args->list, "Check every run's scene, print each run's index and id (of --shard's runs), and exit");
   return Command{app, [args] { return run_campaign(*args); }};
 });
 
