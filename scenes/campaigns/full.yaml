@@ -1,8 +1,8 @@
 # A campaign for users (docs/campaigns.md, "Shipped campaigns"): every shipped following
 # scene at its own duration and 640x480 (the scenes' own camera), every camera preset, 10
 # seeds, the desired range swept, and four draws of the controller's speed limit and
-# the camera's tilt: 9 x 5 x 3 x 4 x 10 = 5400 runs. Not run in CI: on the 2-core machine
-# of docs/performance.md it is about 10 hours; shard it (--shard K/N, docs/campaigns.md).
+# the camera's tilt: 9 x 5 x 3 x 4 x 10 = 5400 runs. Not run in CI: 5 to 6 hours of CPU
+# (2.9-4.7 s a run); shard it (--shard K/N, then campaign-merge; docs/campaigns.md).
 name: full
 scenes: [../straight.yaml, ../arc.yaml, ../s-curve.yaml, ../figure-eight.yaml, ../stop-and-go.yaml,
          ../corridor.yaml, ../operator.yaml, ../sidestep.yaml, default]
