@@ -28,6 +28,7 @@ struct CampaignArgs {
   std::string shard;  // empty = every run, then the merge
   bool quiet = false;
   bool keys = false;
+  bool list = false;
   SlurmOptions slurm;
 };
 
@@ -54,13 +55,18 @@ int run_campaign(const CampaignArgs& a) {
     return kExitOk;
   }
   if (a.spec.empty()) throw UsageError("SPEC: required (the campaign spec, docs/campaigns.md)");
-  if (a.out.empty()) throw UsageError("--out: required (the campaign folder)");
+  if (a.out.empty() && !a.list) throw UsageError("--out: required (the campaign folder)");
   validate_slurm_options(a.slurm, !a.shard.empty());
   std::optional<harness::CampaignShard> shard;
   if (!a.shard.empty()) shard = harness::parse_campaign_shard(a.shard);
   const std::string text = read_input_file(a.spec, sim::kMaxCampaignSpecBytes, "campaign spec");
   const harness::Campaign campaign = harness::expand_campaign(sim::parse_campaign_spec(text, a.spec), a.spec);
   harness::validate_campaign(campaign);  // every run's scene, before any run starts
+  if (a.list) {
+    for (const harness::CampaignRun& r : campaign.runs)
+      if (!shard || r.index % shard->count == shard->index) std::printf("%zu %s\n", r.index, r.id.c_str());
+    return kExitOk;
+  }
   if (a.slurm.enabled) {
     SlurmJob job = slurm_job("lfsim-campaign", a.out, a.slurm);
     job.merge_argv.insert(job.merge_argv.end(),
@@ -92,6 +98,7 @@ const Register kCampaign(65, [](CLI::App& root) {
                   "K/N: make only the runs with index % N == K, and no aggregates (campaign-merge makes them)");
   app->add_flag("--quiet", args->quiet, "No progress bar or timing line");
   app->add_flag("--keys", args->keys, "Print the spec's keys as a Markdown table and exit");
+  app->add_flag("--list", args->list, "Check every run's scene, print each run's index and id (of --shard's runs), and exit");
   add_slurm_options(app, args->slurm);
   return Command{app, [args] { return run_campaign(*args); }};
 });
