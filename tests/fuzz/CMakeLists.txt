@@ -3,7 +3,7 @@
 # through lfsim_options, and each target here links the fuzzer's main().
 # Each target with the one library it exercises (and what that library brings).
 set(LFSIM_FUZZERS scene:sim calibration_csv:vision calibration_json:vision image:vision
-    dataset_check:dataset operator_csv:sim stress_grid:harness)
+    dataset_check:dataset operator_csv:sim stress_grid:harness stress_shard:harness)
 
 add_custom_target(lfsim_fuzz_all)
 foreach(entry ${LFSIM_FUZZERS})

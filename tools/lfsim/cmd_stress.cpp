@@ -120,7 +120,7 @@ int stress(StressArgs& a) {
     return submit_slurm(job);
   }
   sim::choose_render_threads(1);  // one renderer at a time
-  if (shard.count > 1) {
+  if (!a.shard.empty()) {
     // A run shard writes only its cells; stress-merge makes the run's files from all of them.
     const std::filesystem::path dir = std::filesystem::path(a.out) / "shards";
     ensure_directory("--out", dir.string());

@@ -152,6 +152,18 @@ StressResult merge_stress_shards(const std::vector<StressShardFile>& shards) {
     if (!by_index[k]) throw std::invalid_argument("stress merge: shard " + std::to_string(k) + " missing");
   StressResult r = first.result;
   r.cells.clear();
+  // The sweep of each cell group, from the axes, in run order (run_stress's): a file whose
+  // cells disagree with its axes is refused, not indexed out of range by the envelopes.
+  std::vector<std::string> sweeps(r.casts.size() * r.illuminations.size(), "cast_illumination");
+  for (const auto& [sweep, n] :
+       {std::pair{"temperature", r.temperatures.size()}, {"noise", r.noises.size()}, {"blur", r.blurs.size()},
+        {"jpeg", r.jpegs.size()}, {"distance", r.distances.size()}, {"angle", r.angles.size()},
+        {"appearance", r.appearances.size()}, {"background", r.backgrounds.size()}})
+    sweeps.insert(sweeps.end(), n, sweep);
+  if (sweeps.size() != r.groups)
+    throw std::invalid_argument("stress merge: " + std::to_string(r.groups) + " sweep cells recorded, the axes make " +
+                                std::to_string(sweeps.size()));
+  if (first.options.detectors.empty()) throw std::invalid_argument("stress merge: no detectors recorded");
   // Cell group g is shard g % N's (g / N)-th group: taken in run order, the cells come
   // out as one unsharded run appends them.
   std::vector<std::size_t> next(by_index.size(), 0);
@@ -160,12 +172,18 @@ StressResult merge_stress_shards(const std::vector<StressShardFile>& shards) {
     const auto& cells = by_index[g % by_index.size()]->result.cells;
     std::size_t& at = next[g % by_index.size()];
     for (std::size_t d = 0; d < n_det; ++d, ++at) {
-      if (at >= cells.size() || cells[at].group != g)
+      if (at >= cells.size() || cells[at].group != g || cells[at].sweep != sweeps[g] ||
+          cells[at].detector != first.options.detectors[d])
         throw std::invalid_argument("stress merge: shard " + std::to_string(g % by_index.size()) +
-                                    " lacks the cells of sweep cell " + std::to_string(g));
+                                    " lacks the " + first.options.detectors[d] + " cell of sweep cell " +
+                                    std::to_string(g) + " (" + sweeps[g] + ")");
       r.cells.push_back(cells[at]);
     }
   }
+  for (std::size_t k = 0; k < by_index.size(); ++k)
+    if (next[k] != by_index[k]->result.cells.size())
+      throw std::invalid_argument("stress merge: shard " + std::to_string(k) + " holds cells of no sweep cell");
+  validate(first.options);
   summarise_stress(r, first.options);
   return r;
 }
