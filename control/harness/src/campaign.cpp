@@ -24,7 +24,6 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
-#include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -287,7 +286,6 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
     if (read_input_file(copy.string(), sim::kMaxCampaignSpecBytes, "campaign spec") != spec_text)
       throw std::invalid_argument(copy.string() + ": this folder holds a campaign of another spec (use another --out)");
   } else {
-    fs::create_directories(fs::path(dir) / "runs");
     io::write_file_atomic(copy, spec_text);
   }
   fs::create_directories(fs::path(dir) / "runs");
