@@ -12,11 +12,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -102,6 +104,49 @@ TEST(DetectEval, SubsetReportAgreesWithAnIndependentCount) {
   EXPECT_EQ(r.negatives.at("all").second[refined], static_cast<std::uint64_t>(c.refined_fp));
   EXPECT_EQ(r.paper_found, static_cast<std::uint64_t>(c.paper_found));
   EXPECT_EQ(r.violations.size(), static_cast<std::size_t>(c.violations));
+}
+
+// The CSV's per-detector columns: `_answered` is any reported centre (a false positive on a
+// negative), `_within_found_px` a positive's centre within found_px, which is what the
+// tables count.
+TEST(DetectEval, CsvSeparatesAnsweredFromFoundWithinTheTolerance) {
+  const ds::DetectEvalReport& r = subset_report();
+  std::istringstream in(ds::report_csv(r));
+  std::string line;
+  std::getline(in, line);
+  const auto split = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (!l.empty() && l.back() == ',') f.emplace_back();
+    return f;
+  };
+  const std::vector<std::string> head = split(line);
+  const auto col = [&](const std::string& name) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    EXPECT_NE(it, head.end()) << name;
+    return static_cast<std::size_t>(it - head.begin());
+  };
+  const std::size_t answered = col("refined_answered"), within = col("refined_within_found_px"),
+                    positive = col("positive");
+  EXPECT_EQ(std::find(head.begin(), head.end(), "refined_found"), head.end());
+  const int refined = 1;
+  ASSERT_EQ(r.detectors.at(refined), "refined");
+  std::size_t i = 0;
+  for (; std::getline(in, line); ++i) {
+    ASSERT_LT(i, r.samples.size());
+    const std::vector<std::string> f = split(line);
+    ASSERT_EQ(f.size(), head.size()) << line;
+    const ds::DetectAnswer& a = r.samples[i].answers[refined];
+    EXPECT_EQ(f[answered], a.found ? "1" : "0");
+    if (f[positive] == "1") {
+      const bool ok = a.found && a.error_px <= kFoundPx;
+      EXPECT_EQ(f[within], ok ? "1" : "0") << r.samples[i].id;
+    } else {
+      EXPECT_EQ(f[within], "") << r.samples[i].id;
+    }
+  }
+  EXPECT_EQ(i, r.samples.size());
 }
 
 // Every variant the corpus draws appears in the report: both sources, photo walls and

@@ -313,7 +313,11 @@ nlohmann::ordered_json report_json(const DetectEvalReport& r, const DetectTarget
 std::string report_csv(const DetectEvalReport& r) {
   std::string o = "id,positive,block_px,group";
   for (const char* v : kVariants) o.append(",").append(v);
-  for (const std::string& d : r.detectors) o += "," + d + "_found," + d + "_u," + d + "_v," + d + "_error_px";
+  // `_answered`: the detector reported a centre (on a negative, a false positive);
+  // `_within_found_px`: on a positive, that centre is within found_px of the label (what the
+  // tables count as found); empty on negatives.
+  for (const std::string& d : r.detectors)
+    o += "," + d + "_answered," + d + "_u," + d + "_v," + d + "_error_px," + d + "_within_found_px";
   o += "\n";
   for (const DetectEvalSample& s : r.samples) {
     o += s.id + "," + (s.positive ? "1" : "0") + "," + fmt("%.3f", s.block_px) + "," + s.group;
@@ -326,6 +330,8 @@ std::string report_csv(const DetectEvalReport& r) {
     for (const DetectAnswer& a : s.answers) {
       o += a.found ? std::string(",1,") + fmt("%.3f", a.u) + "," + fmt("%.3f", a.v) + "," : std::string(",0,,,");
       if (a.found && s.positive) o += fmt("%.3f", a.error_px);
+      o += ",";
+      if (s.positive) o += a.found && a.error_px <= r.found_px ? "1" : "0";
     }
     o += "\n";
   }
