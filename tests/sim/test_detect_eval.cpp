@@ -172,6 +172,21 @@ TEST(DetectEval, RefinedHasNoMoreFalsePositivesThanTheTarget) {
     }
 }
 
+// Where blocks are under 8 px (most of the 320 x 240 subset), refined's sub-pixel centre is
+// no worse than paper's mean of fine marks: chroma at those sizes is smoothed before the
+// saddle fit (DetectorConfig::smooth_min_offset_px), without which refined's median there
+// was 0.36 px against paper's 0.20 px.
+TEST(DetectEval, RefinedCentreAtSmallBlocksIsNoWorseThanPapers) {
+  const ds::DetectEvalReport& r = subset_report();
+  const int paper = 0, refined = 1;
+  ASSERT_EQ(r.detectors.at(paper), "paper");
+  ASSERT_EQ(r.detectors.at(refined), "refined");
+  const auto& row = r.rows.at({"group", "< 8 px"});
+  ASSERT_GT(row[paper].found, 3u);
+  ASSERT_GE(row[refined].found, row[paper].found);
+  EXPECT_LE(row[refined].median_px(), row[paper].median_px());
+}
+
 // The targets and the property on the subset. Off while refined misses them here (the
 // table in docs/vision-detection.md, "Scoring a dataset", says where); enable with
 // --gtest_also_run_disabled_tests, and for good once the detector meets them.

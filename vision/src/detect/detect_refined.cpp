@@ -680,8 +680,11 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
                                  2 * r + 1, 2 * r + 1) &
                         cv::Rect(0, 0, bgr8.cols, bgr8.rows);
   if (rect.width < 2 * h0 + 6 || rect.height < 2 * h0 + 6) return out;
-  // Small blocks are not smoothed: there the pull of the blocks' outer edges, brought
-  // closer by the smoothing, outweighs the pixel-locking bias it removes.
+  // The smallest blocks (k = 4) are not smoothed: there the pull of the blocks' outer
+  // edges, brought closer by the smoothing, outweighs the pixel-locking bias it removes. At
+  // k = 6 (blocks of about 5-8 px) the unsmoothed fit on 4:2:0 / denoised chroma is the
+  // worse of the two: on the 320 x 240 photo subset its median error there was 0.36 px
+  // against 0.14 px smoothed (docs/vision-detection.md).
   const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
   for (int h = h0; h <= h0 + cfg.saddle_window_retries && !out.ring.ok; ++h) {
     double edge_ratio = 0;

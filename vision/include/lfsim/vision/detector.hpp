@@ -78,8 +78,9 @@ struct DetectorConfig {
   double merge_radius_px = 6;   // px; coarse marks closer than this to a candidate join it (typ. 6)
   int max_candidates = 24;      // 1; candidates refined and verified per frame, most marks first
   int saddle_max_iter = 12;     // 1; iterations of the saddle refinement (typ. converges in 3-6)
-  int smooth_min_offset_px = 9;  // px; chroma is smoothed (sigma 1 px) before the saddle fit
+  int smooth_min_offset_px = 6;  // px; chroma is smoothed (sigma 1 px) before the saddle fit
                                  // only for candidates whose largest passing offset is >= this
+                                 // (typ. 6: blocks of about 4 px and less stay unsmoothed)
   double saddle_eps_px = 0.005;  // px; stop when the centre moves less than this
   double min_ring_contrast = 0.10;  // 1; min |red-minus-green chroma| averaged per sector on
                                     // the verification ring (chroma in [-1, 1]; typ. 0.1)
