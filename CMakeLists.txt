@@ -76,6 +76,21 @@ find_package(ZLIB REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(Threads REQUIRED)
 
+# The Python module (python/, docs/python.md): built when Python 3's headers and pybind11
+# are found. Off under the sanitizers: an extension cannot bring the ASan runtime into an
+# uninstrumented python3 (it would have to be preloaded), so the module is not offered there.
+find_package(Python3 COMPONENTS Interpreter Development)
+find_package(pybind11 CONFIG QUIET)
+set(lfsim_python_default OFF)
+if(Python3_FOUND AND pybind11_FOUND AND NOT LFSIM_SANITIZE AND NOT LFSIM_FUZZ)
+  set(lfsim_python_default ON)
+endif()
+option(LFSIM_BUILD_PYTHON "Build the Python module lfsim (default: ON when pybind11 and Python 3 dev are found, OFF under LFSIM_SANITIZE)"
+       ${lfsim_python_default})
+if(LFSIM_BUILD_PYTHON AND NOT (Python3_FOUND AND pybind11_FOUND))
+  message(FATAL_ERROR "LFSIM_BUILD_PYTHON is ON but Python 3 dev or pybind11 is missing (Debian: python3-dev pybind11-dev)")
+endif()
+
 # Fails the configure step when `target` reaches any of the given targets through its
 # link interface, directly or not: the layering of docs/architecture.md, enforced.
 function(lfsim_forbid_dependencies target)
@@ -128,6 +143,9 @@ if(LFSIM_BUILD_TESTS OR LFSIM_BUILD_BENCH)
   add_subdirectory(tests/support)  # lfsim_test_support, shared by the tests and lfsim_bench
 endif()
 add_subdirectory(tools)
+if(LFSIM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # What runs on a robot never needs the simulator.
 lfsim_forbid_dependencies(lfsim_control lfsim_sim lfsim_harness lfsim_dataset box2d::box2d yaml-cpp
