@@ -143,9 +143,6 @@ if(LFSIM_BUILD_TESTS OR LFSIM_BUILD_BENCH)
   add_subdirectory(tests/support)  # lfsim_test_support, shared by the tests and lfsim_bench
 endif()
 add_subdirectory(tools)
-if(LFSIM_BUILD_PYTHON)
-  add_subdirectory(python)
-endif()
 
 # What runs on a robot never needs the simulator.
 lfsim_forbid_dependencies(lfsim_control lfsim_sim lfsim_harness lfsim_dataset box2d::box2d yaml-cpp
@@ -166,4 +163,9 @@ if(LFSIM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+# After enable_testing(): python/ registers its pytest suite with ctest.
+if(LFSIM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

@@ -19,7 +19,9 @@ def cli():
     path = _env_path("LFSIM_CLI")
 
     def run(*args):
-        p = subprocess.run([path, *args], capture_output=True, text=True, check=False)
+        # os.environ is the environment pytest started with: not LP_NUM_THREADS as lfsim.run
+        # set it in this process (render.threads of metrics.json would then say "user").
+        p = subprocess.run([path, *args], capture_output=True, text=True, check=False, env=dict(os.environ))
         return p.returncode, p.stdout, p.stderr
 
     return run
