@@ -100,3 +100,15 @@ def test_read_image_errors_name_the_file(tmp_path):
     path.write_bytes(b"not an image")
     with pytest.raises(ValueError, match="broken.png"):
         lfsim.read_image(str(path))
+
+
+def test_threads_detect_side_by_side():
+    # The GIL is released inside detect: threads run the C++ detector at once and each gets
+    # the answer a lone call gives.
+    from concurrent.futures import ThreadPoolExecutor
+
+    images = [checker_image(top_left=(60 + 10 * i, 50 + 7 * i)) for i in range(8)]
+    alone = [lfsim.detect(img) for img in images]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(lfsim.detect, images))
+    assert together == alone
