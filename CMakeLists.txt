@@ -79,6 +79,12 @@ find_package(Threads REQUIRED)
 # The Python module (python/, docs/python.md): built when Python 3's headers and pybind11
 # are found. Off under the sanitizers: an extension cannot bring the ASan runtime into an
 # uninstrumented python3 (it would have to be preloaded), so the module is not offered there.
+# Debian's interpreter by default: it is the one python3-numpy and python3-pytest install
+# for; another python3 earlier on PATH (a pyenv or venv one) would build a module whose
+# tests find no numpy. -DPython3_EXECUTABLE=... picks another.
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python interpreter the module is built for")
+endif()
 find_package(Python3 COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG QUIET)
 set(lfsim_python_default OFF)
