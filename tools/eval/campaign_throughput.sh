@@ -18,7 +18,10 @@ first=
 for j in $jobs; do
   /usr/bin/time -f "%e %U %S" -o "$tmp/time" "$lfsim" campaign "$spec" --quiet --jobs "$j" --out "$tmp/j$j" >/dev/null ||
     [ $? -eq 1 ]  # runs that fail their criteria are still timed
-  read -r wall user sys <"$tmp/time"
+  # the last line: when runs fail, /usr/bin/time writes "Command exited with non-zero status 1" first
+  read -r wall user sys <<EOF
+$(tail -n 1 "$tmp/time")
+EOF
   echo "$j $runs $wall $user $sys" |
     awk '{ printf "--jobs %d: %d runs in %.1f s: %.3f runs/s, %.2f CPU s per run\n", $1, $2, $3, $2 / $3, ($4 + $5) / $2 }'
   if [ -n "$first" ] && ! cmp -s "$tmp/$first/results.csv" "$tmp/j$j/results.csv"; then
