@@ -228,8 +228,14 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        {"st"}},
       {"stress --quick --out 'st\"q' --slurm --dry-run", 2, "holds a double quote, which an sbatch directive cannot carry",
        {"st\"q"}},
-      {"stress --quick --out st --shard 3/3", 2, "lfsim stress: --shard '3/3' must be K/N with integers 0 <= K < N",
+      {"stress --quick --out st --shard 3/3", 2, "lfsim stress: --shard '3/3': K = 3 not below N = 3; expected K/N with integers 0 <= K < N <= 10000",
        {"st"}},
+      // One parser and one limit behind every --shard.
+      {"stress --quick --out st --shard 0/10001", 2,
+       "lfsim stress: --shard '0/10001': N = 10001 out of range (allowed 1..10000)", {"st"}},
+      {"dataset --count 1 --out ds --shard 0/10001", 2,
+       "lfsim dataset: --shard '0/10001': N = 10001 out of range (allowed 1..10000)", {"ds"}},
+      {"dataset --count 1 --out ds --shard 1", 2, "lfsim dataset: --shard '1': expected K/N", {"ds"}},
       {"stress --quick --out st --dry-run", 2, "lfsim stress: --dry-run: only with --slurm", {"st"}},
       {"campaign none.yaml --out cs --slurm --shard 0/2", 2, "lfsim campaign: --slurm with --shard", {"cs"}},
       {"campaign none.yaml --out cs --array-size 4", 2, "lfsim campaign: --array-size: only with --slurm", {"cs"}},
@@ -365,13 +371,13 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
       {"campaign camp-scene.yaml --out c", 2, "camp-scene.yaml:1: scenes: gone.yaml: no such scene file", {"c"}},
       {"campaign camp-draw.yaml --out c", 2, "camp-draw.yaml:2: draws.integer.camera.width: value 2 out of range", {"c"}},
       {"campaign gone.yaml --out c", 2, "lfsim campaign: gone.yaml: cannot open campaign spec: no such file", {"c"}},
-      {"campaign camp-key.yaml --out c --shard 2/2", 2, "--shard 2/2: expected K/N with 0 <= K < N <= 100000", {"c"}},
-      {"campaign camp-key.yaml --out c --shard 1", 2, "--shard 1: expected K/N", {"c"}},
-      {"campaign camp-key.yaml --out c --jobs 0", 2, "--jobs: Value 0 not in range 1 to 256", {"c"}},
+      {"campaign camp-key.yaml --out c --shard 2/2", 2, "lfsim campaign: --shard '2/2': K = 2 not below N = 2; expected K/N with integers 0 <= K < N <= 10000", {"c"}},
+      {"campaign camp-key.yaml --out c --shard 1", 2, "lfsim campaign: --shard '1': expected K/N", {"c"}},
+      {"campaign camp-key.yaml --out c --jobs 0", 2, "lfsim campaign: --jobs: Value 0 not in range 1 to 1024", {"c"}},
       {"campaign camp-grid.yaml", 2, "lfsim campaign: --out: required", {}},
       {"campaign-merge gone", 2, "lfsim campaign-merge: gone: not a directory", {}},
       {"campaign-merge no-photos", 2, "lfsim campaign-merge: no-photos: no spec.yaml (not a campaign folder)", {}},
-      {"campaign-merge no-photos --shards 0", 2, "--shards: Value 0 not in range 1 to 100000", {}},
+      {"campaign-merge no-photos --shards 0", 2, "--shards: Value 0 not in range 1 to 10000", {}},
   };
   // Full devices (root only): failed work, exit 1, and no other output of the command.
   const Case full_cases[] = {

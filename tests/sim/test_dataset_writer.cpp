@@ -372,11 +372,9 @@ TEST(DatasetWriter, RejectsBadConfiguration) {
   c.shard = {};
   c.shard_name = "a/b";
   EXPECT_THROW(ds::write_dataset(c, synthetic_factory(1)), std::invalid_argument);
-  EXPECT_THROW(ds::parse_run_shard("1/0"), std::invalid_argument);
-  EXPECT_THROW(ds::parse_run_shard("x/2"), std::invalid_argument);
-  EXPECT_THROW(ds::parse_run_shard("3"), std::invalid_argument);
-  EXPECT_EQ(ds::parse_run_shard("1/3").index, 1u);
-  EXPECT_EQ(ds::parse_run_shard("1/3").count, 3u);
+  c.shard = {0, 10001};
+  EXPECT_THROW(ds::write_dataset(c, synthetic_factory(1)), std::invalid_argument);
+  c.shard = {};
   EXPECT_THROW(ds::parse_dataset_format("zip"), std::invalid_argument);
 }
 

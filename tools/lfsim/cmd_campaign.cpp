@@ -57,14 +57,14 @@ int run_campaign(const CampaignArgs& a) {
   if (a.spec.empty()) throw UsageError("SPEC: required (the campaign spec, docs/campaigns.md)");
   if (a.out.empty() && !a.list) throw UsageError("--out: required (the campaign folder)");
   validate_slurm_options(a.slurm, !a.shard.empty());
-  std::optional<harness::CampaignShard> shard;
-  if (!a.shard.empty()) shard = harness::parse_campaign_shard(a.shard);
+  std::optional<core::Shard> shard;
+  if (!a.shard.empty()) shard = core::parse_shard(a.shard);
   const std::string text = read_input_file(a.spec, sim::kMaxCampaignSpecBytes, "campaign spec");
   const harness::Campaign campaign = harness::expand_campaign(sim::parse_campaign_spec(text, a.spec), a.spec);
   harness::validate_campaign(campaign);  // every run's scene, before any run starts
   if (a.list) {
     for (const harness::CampaignRun& r : campaign.runs)
-      if (!shard || r.index % shard->count == shard->index) std::printf("%zu %s\n", r.index, r.id.c_str());
+      if (!shard || shard->owns(r.index)) std::printf("%zu %s\n", r.index, r.id.c_str());
     return kExitOk;
   }
   if (a.slurm.enabled) {
@@ -93,7 +93,7 @@ const Register kCampaign(65, [](CLI::App& root) {
   CLI::App* app = root.add_subcommand("campaign", "Many closed-loop runs from one spec, with aggregates (docs/campaigns.md)");
   app->add_option("spec", args->spec, "Campaign spec (YAML, docs/campaigns.md)");
   app->add_option("--out", args->out, "Campaign folder (created; a rerun resumes)");
-  app->add_option("--jobs", args->jobs, "Runs in parallel, 1..256 (default 1)")->check(CLI::Range(1u, 256u));
+  add_jobs_option(app, args->jobs, "Runs in parallel (default 1)");
   app->add_option("--shard", args->shard,
                   "K/N: make only the runs with index % N == K, and no aggregates (campaign-merge makes them)");
   app->add_flag("--quiet", args->quiet, "No progress bar or timing line");
@@ -105,15 +105,14 @@ const Register kCampaign(65, [](CLI::App& root) {
 
 const Register kCampaignMerge(66, [](CLI::App& root) {
   auto dir = std::make_shared<std::string>();
-  auto shards = std::make_shared<unsigned>(0);
+  auto shards = std::make_shared<std::uint64_t>(0);
   CLI::App* app = root.add_subcommand(
       "campaign-merge", "Aggregate a campaign folder (exit 0 all pass, 1 a run fails or is missing)");
   app->add_option("dir", *dir, "Campaign folder")->required();
-  CLI::Option* n = app->add_option("--shards", *shards, "N of the --shard K/N runs, to name a missing run's shard "
-                                                        "(default: as the shards recorded, else 1)")
-                       ->check(CLI::Range(1u, 100000u));
+  CLI::Option* n = add_shards_option(app, *shards, "N of the --shard K/N runs, to name a missing run's shard "
+                                                   "(default: as the shards recorded, else 1)");
   return Command{app, [dir, shards, n] {
-                   return report(*dir, harness::merge_campaign(*dir, n->count() ? std::optional<unsigned>(*shards)
+                   return report(*dir, harness::merge_campaign(*dir, n->count() ? std::optional<std::uint64_t>(*shards)
                                                                                  : std::nullopt));
                  }};
 });

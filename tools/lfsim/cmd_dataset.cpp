@@ -1,6 +1,7 @@
 // `lfsim dataset`: labelled images from a scene, in folder, COCO or webdataset layout;
 // `lfsim dataset-check`: validates such a dataset. Formats and rules: docs/datasets.md.
 #include "command.hpp"
+#include "common.hpp"
 #include "slurm.hpp"
 
 #include "lfsim/sim/render/renderer.hpp"
@@ -51,7 +52,7 @@ int run_dataset(const DatasetArgs& a) {
   config.out_dir = a.out;
   config.format = ds::parse_dataset_format(a.format);
   config.count = a.count;
-  config.shard = ds::parse_run_shard(a.shard);
+  config.shard = core::parse_shard(a.shard);
   config.jobs = a.jobs ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
   config.encoding.codec = ds::parse_image_codec(a.image);
   config.encoding.jpeg_quality = a.jpeg_quality;
@@ -129,7 +130,7 @@ const Register kDataset(60, [](CLI::App& root) {
   app->add_option("--shard", args->shard,
                   "K/N: make only part K of N (sample i, or webdataset tar shard j, with i % N == K)");
   CLI::Option* seed_opt = app->add_option("--seed", *seed, "Dataset seed (default: the scene's seed)");
-  app->add_option("--jobs", args->jobs, "Worker threads, 1..1024 (default: all cores)")->check(CLI::Range(1u, 1024u));
+  add_jobs_option(app, args->jobs, "Worker threads (default: all cores)");
   app->add_option("--image", args->image, "png (lossless, default) | jpg");
   app->add_option("--jpeg-quality", args->jpeg_quality, "JPEG quality 1..100 (default 95)");
   app->add_option("--shard-size", args->shard_size,
@@ -164,9 +165,7 @@ const Register kDatasetMerge(62, [](CLI::App& root) {
       "Put the run shards 0..N-1 of one dataset directory together (dataset --slurm's merge step): exit 1 names "
       "each missing shard and the command that resubmits it; then as dataset-check");
   app->add_option("dir", *dir, "Dataset directory")->required();
-  app->add_option("--shards", *shards, "N: the run shards (--array-size) that wrote it, 1..10000")
-      ->required()
-      ->check(CLI::Range(std::uint64_t{1}, kMaxArraySize));
+  add_shards_option(app, *shards, "N: the run shards (--array-size) that wrote it")->required();
   return Command{app, [dir, shards] { return run_merge(*dir, *shards); }};
 });
 

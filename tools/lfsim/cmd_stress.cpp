@@ -6,7 +6,6 @@
 
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/harness/stress.hpp"
-#include "lfsim/sim/dataset/writer.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -95,18 +94,15 @@ void write_stress_outputs(const std::string& out, const harness::StressResult& r
     std::cout << md;
 }
 
-std::string shard_file_name(const harness::StressShard& s) {
+std::string shard_file_name(const core::Shard& s) {
   return "stress-" + std::to_string(s.index) + "-of-" + std::to_string(s.count) + ".json";
 }
 
 int stress(StressArgs& a) {
   if (a.out.empty()) throw UsageError("--out: required (output directory)");
   validate_slurm_options(a.slurm, !a.shard.empty());
-  harness::StressShard shard;
-  if (!a.shard.empty()) {
-    const auto s = sim::dataset::parse_run_shard(a.shard);
-    shard = {s.index, s.count};
-  }
+  core::Shard shard;
+  if (!a.shard.empty()) shard = core::parse_shard(a.shard);
   harness::StressOptions opts;
   if (!a.grid_file.empty()) harness::load_stress_grid(a.grid_file, opts);
   apply_flags(a.options, opts);
@@ -246,8 +242,7 @@ const Register stress_merge_command(121, [](CLI::App& root) {
                                       "Make a stress run's files from its run shards in DIR/shards (stress --slurm's "
                                       "merge step); exit 1 names each missing shard and how to resubmit it");
   app->add_option("dir", *out, "The --out directory of the shards")->required();
-  app->add_option("--shards", *shards, "N: the run shards expected (default: as the shard files say)")
-      ->check(CLI::Range(std::uint64_t{1}, kMaxArraySize));
+  add_shards_option(app, *shards, "N: the run shards expected (default: as the shard files say)");
   app->add_flag("--json", *json, "Print summary.json to stdout instead of the report");
   return Command{app, [out, shards, json] { return stress_merge(*out, *shards, *json); }};
 });

@@ -14,6 +14,16 @@
 
 namespace lfsim::cli {
 
+CLI::Option* add_jobs_option(CLI::App* app, unsigned& jobs, const std::string& help) {
+  return app->add_option("--jobs", jobs, help + ", 1.." + std::to_string(core::kMaxJobs))
+      ->check(CLI::Range(1u, core::kMaxJobs));
+}
+
+CLI::Option* add_shards_option(CLI::App* app, std::uint64_t& shards, const std::string& help) {
+  return app->add_option("--shards", shards, help + ", 1.." + std::to_string(core::kMaxShards))
+      ->check(CLI::Range(std::uint64_t{1}, core::kMaxShards));
+}
+
 void add_scene_options(CLI::App* app, SceneArgs& args, bool with_camera) {
   app->add_option("scene", args.file, "Scene file (YAML, docs/scenes.md); default: the built-in scene");
   app->add_option("--set", args.sets, "Override a scene key: key.path=value (repeatable)")

@@ -2,12 +2,14 @@
 #pragma once
 
 #include "lfsim/core/format.hpp"  // format_double
+#include "lfsim/core/shard.hpp"
 #include "lfsim/io/atomic_file.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,11 @@ void add_scene_options(CLI::App* app, SceneArgs& args, bool with_camera);
 
 // Loads the scene with its overrides; bad files or values throw std::invalid_argument.
 sim::Scene load_scene(const SceneArgs& args);
+
+// --jobs N (1..core::kMaxJobs) and --shards N (1..core::kMaxShards), with the same limits
+// and messages on every subcommand; `help` is followed by the allowed range.
+CLI::Option* add_jobs_option(CLI::App* app, unsigned& jobs, const std::string& help);
+CLI::Option* add_shards_option(CLI::App* app, std::uint64_t& shards, const std::string& help);
 
 // Encodes `image` as PNG (or JPEG, by the path's extension); UsageError for another
 // extension, WorkFailed when the encoder fails.

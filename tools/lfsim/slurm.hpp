@@ -13,6 +13,8 @@
 //   }
 #pragma once
 
+#include "lfsim/core/shard.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
@@ -33,7 +35,7 @@ struct SlurmOptions {
   bool dry_run = false;                   // --dry-run: write the scripts, print the commands, submit nothing
 };
 inline constexpr std::uint64_t kDefaultArraySize = 4;
-inline constexpr std::uint64_t kMaxArraySize = 10000;  // tasks; Slurm's default MaxArraySize is 1001
+inline constexpr std::uint64_t kMaxArraySize = core::kMaxShards;  // tasks: one shard each
 
 // Adds --slurm, --array-size, --sbatch and --dry-run to `app`.
 void add_slurm_options(CLI::App* app, SlurmOptions& options);

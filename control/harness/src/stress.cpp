@@ -243,7 +243,7 @@ class CellScorer {
  public:
   // `corpus` null: no photo rate.
   CellScorer(const StressOptions& opts, std::uint64_t seed, const sim::dataset::PhotoCorpus* corpus, double focal_px,
-             StressShard shard)
+             core::Shard shard)
       : opts_(opts), seed_(seed), corpus_(corpus), focal_px_(focal_px), shard_(shard) {
     for (const std::string& name : opts.detectors) detectors_.push_back(vision::make_detector(name));
   }
@@ -340,7 +340,7 @@ class CellScorer {
   std::uint64_t seed_;
   const sim::dataset::PhotoCorpus* corpus_;
   double focal_px_;
-  StressShard shard_;
+  core::Shard shard_;
   std::size_t next_group_ = 0;  // sweep cells so far, in run order
   std::vector<std::unique_ptr<vision::IdentifierDetector>> detectors_;
 };
@@ -637,9 +637,11 @@ void summarise_stress(StressResult& result, const StressOptions& opts) {
     result.summary[det] = envelope_of(result, det, opts.envelope_rate, result.ref_kelvin);
 }
 
-StressResult run_stress(const sim::Scene& input, const StressOptions& opts, StressShard shard) {
+StressResult run_stress(const sim::Scene& input, const StressOptions& opts, core::Shard shard) {
   validate(opts);
-  if (shard.count == 0 || shard.index >= shard.count) throw std::invalid_argument("stress: shard K/N needs 0 <= K < N");
+  if (const std::string problem = core::shard_problem(shard.index, shard.count); !problem.empty())
+    throw std::invalid_argument("stress: shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) + ": " +
+                                problem);
   const int n_pos = opts.resolved_samples();
   const sim::Scene scene = stress_scene(input, opts.distractors);
   ShotSampler shots(scene);

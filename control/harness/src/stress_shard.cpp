@@ -60,7 +60,7 @@ StressCell cell_of(const json& j) {
 
 }  // namespace
 
-json stress_shard_json(const StressResult& r, const StressOptions& o, StressShard shard, const std::string& scene_hash,
+json stress_shard_json(const StressResult& r, const StressOptions& o, core::Shard shard, const std::string& scene_hash,
                        double seconds) {
   json run = {{"version", kShardFileVersion},
               {"scene_hash", scene_hash},
@@ -100,9 +100,9 @@ StressShardFile parse_stress_shard(const std::string& text, const std::string& n
       throw std::invalid_argument(name + ": shard file version " + f.run.at("version").dump() + ", this lfsim reads " +
                                   std::to_string(kShardFileVersion));
     f.shard = {j.at("shard").get<std::uint64_t>(), f.run.at("shards").get<std::uint64_t>()};
-    if (f.shard.count == 0 || f.shard.index >= f.shard.count)
-      throw std::invalid_argument(name + ": shard " + std::to_string(f.shard.index) + " of " +
-                                  std::to_string(f.shard.count) + " is not a shard K/N with 0 <= K < N");
+    if (const std::string problem = core::shard_problem(f.shard.index, f.shard.count); !problem.empty())
+      throw std::invalid_argument(name + ": shard " + std::to_string(f.shard.index) + "/" +
+                                  std::to_string(f.shard.count) + ": " + problem);
     f.seconds = j.at("seconds").get<double>();
     const json& run = f.run;
     f.options.quick = run.at("quick").get<bool>();

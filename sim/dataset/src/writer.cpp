@@ -98,7 +98,7 @@ void write_json_atomic(const fs::path& path, const json& j, const std::string& t
   io::write_file_atomic(path, as_bytes(text), {path.string() + "." + tmp_tag + ".tmp", fsync_file});
 }
 
-bool mine(std::uint64_t unit, const RunShard& shard) { return unit % shard.count == shard.index; }
+bool mine(std::uint64_t unit, const core::Shard& shard) { return shard.owns(unit); }
 
 // The dataset's directory, created with its parents. A path that is, or runs through,
 // something other than a directory is bad usage; anything else that fails is failed work.
@@ -303,9 +303,9 @@ void validate_config(const DatasetConfig& c) {
   if (c.out_dir.empty()) throw std::invalid_argument("--out: output directory not given");
   if (c.count == 0 || c.count > kMaxCount)
     throw std::invalid_argument("--count " + std::to_string(c.count) + " out of range (allowed 1..1000000000)");
-  if (c.shard.count == 0 || c.shard.index >= c.shard.count)
-    throw std::invalid_argument("--shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count) +
-                                ": need 0 <= K < N");
+  if (const std::string problem = core::shard_problem(c.shard.index, c.shard.count); !problem.empty())
+    throw std::invalid_argument("--shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count) + ": " +
+                                problem);
   if (c.shard_name.empty() || c.shard_name.size() > 80 ||
       c.shard_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") !=
           std::string::npos)
@@ -316,7 +316,9 @@ void validate_config(const DatasetConfig& c) {
     throw std::invalid_argument("--shard-size " + std::to_string(c.max_shard_bytes) +
                                 " out of range (allowed 1000000..8589934591 bytes: a ustar member holds at most "
                                 "8 GiB - 1)");
-  if (c.jobs > 1024) throw std::invalid_argument("--jobs " + std::to_string(c.jobs) + " out of range (allowed 1..1024, 0 = all cores)");
+  if (c.jobs > core::kMaxJobs)
+    throw std::invalid_argument("--jobs " + std::to_string(c.jobs) + " out of range (allowed 1.." +
+                                std::to_string(core::kMaxJobs) + ", 0 = all cores)");
   if (c.encoding.codec == ImageCodec::jpeg && (c.encoding.jpeg_quality < 1 || c.encoding.jpeg_quality > 100))
     throw std::invalid_argument("--jpeg-quality " + std::to_string(c.encoding.jpeg_quality) + " out of range (allowed 1..100)");
 }
@@ -391,20 +393,6 @@ std::string to_string(DatasetFormat format) {
     case DatasetFormat::webdataset: return "webdataset";
   }
   return "?";
-}
-
-RunShard parse_run_shard(const std::string& text) {
-  const auto slash = text.find('/');
-  auto parse = [&](const std::string& part) -> std::uint64_t {
-    if (part.empty() || part.size() > 12 || part.find_first_not_of("0123456789") != std::string::npos)
-      throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
-    return std::stoull(part);
-  };
-  if (slash == std::string::npos) throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
-  RunShard s{parse(text.substr(0, slash)), parse(text.substr(slash + 1))};
-  if (s.count == 0 || s.index >= s.count)
-    throw std::invalid_argument("--shard '" + text + "' must be K/N with integers 0 <= K < N");
-  return s;
 }
 
 std::unique_ptr<DatasetWriter> make_dataset_writer(const DatasetConfig& config, std::uint64_t samples_per_shard) {
@@ -545,7 +533,9 @@ DatasetRunStats write_dataset(const DatasetConfig& config, const SourceFactory& 
 }
 
 DatasetMergeReport merge_dataset(const fs::path& dir, std::uint64_t run_shards) {
-  if (run_shards == 0) throw std::invalid_argument("--shards 0: at least 1 run shard expected");
+  if (run_shards < 1 || run_shards > core::kMaxShards)
+    throw std::invalid_argument("--shards " + std::to_string(run_shards) + " out of range (allowed 1.." +
+                                std::to_string(core::kMaxShards) + ")");
   const std::optional<json> m = read_manifest(dir);
   if (!m) throw std::invalid_argument(dir.string() + ": no dataset.json (not a dataset, or no run shard has started)");
   const std::string where = (dir / "dataset.json").string();

@@ -7,6 +7,7 @@
 // on several machines, or resumed after a kill gives the same bytes.
 #pragma once
 
+#include "lfsim/core/shard.hpp"
 #include "lfsim/sim/campaign_spec.hpp"
 #include "lfsim/sim/scene.hpp"
 
@@ -51,15 +52,9 @@ sim::Scene campaign_scene(const Campaign& c, const CampaignRun& r);
 // Builds the scene of every run, so that a bad value fails before any run starts.
 void validate_campaign(const Campaign& c);
 
-// "K/N" with 0 <= K < N <= 100000; std::invalid_argument otherwise.
-struct CampaignShard {
-  unsigned index = 0, count = 1;
-};
-CampaignShard parse_campaign_shard(const std::string& text);
-
 struct CampaignRunOptions {
   unsigned jobs = 1;      // runs in parallel, one renderer each
-  std::optional<CampaignShard> shard;  // absent: every run
+  std::optional<core::Shard> shard;  // absent: every run
   bool progress = false;  // a progress bar on stderr
 };
 
@@ -80,7 +75,7 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
 
 struct MissingRun {
   std::string id;
-  CampaignShard shard;  // the shard that makes it
+  core::Shard shard;  // the shard that makes it
 };
 
 struct CampaignVerdict {
@@ -92,6 +87,6 @@ struct CampaignVerdict {
 // Reads DIR/spec.yaml and DIR/runs/*, and writes DIR/results.csv, summary.json, report.md,
 // cdf.png, pass-map.png and scenes.png (together, crash-safe), or nothing when a run is
 // missing. The shard of a missing run is by `shards`, else DIR/shards, else 1.
-CampaignVerdict merge_campaign(const std::string& dir, std::optional<unsigned> shards = std::nullopt);
+CampaignVerdict merge_campaign(const std::string& dir, std::optional<std::uint64_t> shards = std::nullopt);
 
 }  // namespace lfsim::harness

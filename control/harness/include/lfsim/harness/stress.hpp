@@ -5,6 +5,7 @@
 // the report can say where the rendered verdict transfers to photographs.
 #pragma once
 
+#include "lfsim/core/shard.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 #include "lfsim/sim/scene.hpp"
 
@@ -169,18 +170,13 @@ struct StressResult {
   std::size_t groups = 0;      // sweep cells of the whole grid, every shard's
 };
 
-// Run shard K of N (lfsim stress --shard K/N): the sweep cells g (in run order) with
-// g % N == K. Every shard renders the shared images; the cells are scored once in all.
-struct StressShard {
-  std::uint64_t index = 0;  // K, 0 <= K < N
-  std::uint64_t count = 1;  // N >= 1
-};
-
 // Runs the sweeps on `scene`'s camera, lighting and identifier. Deterministic for a
 // given scene (its seed) and options, and each cell the same whatever the shard. Bad
 // options throw std::invalid_argument (validate). With shard.count > 1 the result holds
-// only that shard's cells and no summary (merge_stress_shards makes both).
-StressResult run_stress(const sim::Scene& scene, const StressOptions& options, StressShard shard = {});
+// only that shard's cells and no summary (merge_stress_shards makes both). Shard K of N
+// (lfsim stress --shard K/N) scores the sweep cells g (in run order) with g % N == K;
+// every shard renders the shared images, and the cells are scored once in all.
+StressResult run_stress(const sim::Scene& scene, const StressOptions& options, core::Shard shard = {});
 
 // r.summary from r.cells: each detector's envelopes (r must hold every cell).
 void summarise_stress(StressResult& r, const StressOptions& options);
@@ -188,11 +184,11 @@ void summarise_stress(StressResult& r, const StressOptions& options);
 // One run shard's results as a file (DIR/shards/stress-K-of-N.json): its cells, the
 // options the report needs, the axes and `seconds`; `run` (also recorded) is what must be
 // the same in every shard of one run.
-nlohmann::json stress_shard_json(const StressResult& r, const StressOptions& options, StressShard shard,
+nlohmann::json stress_shard_json(const StressResult& r, const StressOptions& options, core::Shard shard,
                                  const std::string& scene_hash, double seconds);
 
 struct StressShardFile {
-  StressShard shard;
+  core::Shard shard;
   nlohmann::json run;  // equal in all shards of one run
   double seconds = 0.0;
   StressOptions options;  // quick, detectors, correct_px, envelope_rate, photo_samples

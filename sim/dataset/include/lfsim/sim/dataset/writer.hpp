@@ -2,6 +2,7 @@
 // Formats, label schema, determinism and resume rules: docs/datasets.md.
 #pragma once
 
+#include "lfsim/core/shard.hpp"
 #include "lfsim/sim/dataset/encode.hpp"
 #include "lfsim/sim/dataset/sample.hpp"
 
@@ -23,25 +24,19 @@ enum class DatasetFormat { folder, coco, webdataset };
 DatasetFormat parse_dataset_format(const std::string& text);
 std::string to_string(DatasetFormat format);
 
-// A run shard `K/N`: this run makes the samples of the units u with u % N == K, where a
-// unit is one sample (folder, coco) or one tar shard of samples_per_shard consecutive
-// samples (webdataset). The N runs together make every sample exactly once, with the
-// same bytes as one unsharded run, and for webdataset the same tar files too.
-struct RunShard {
-  std::uint64_t index = 0;  // K, 0 <= K < N
-  std::uint64_t count = 1;  // N >= 1
-};
-
-// Parses "K/N"; throws std::invalid_argument naming the text if malformed or K >= N.
-RunShard parse_run_shard(const std::string& text);
+// A run shard `K/N` (lfsim/core/shard.hpp): this run makes the samples of the units u with
+// u % N == K, where a unit is one sample (folder, coco) or one tar shard of
+// samples_per_shard consecutive samples (webdataset). The N runs together make every
+// sample exactly once, with the same bytes as one unsharded run, and for webdataset the
+// same tar files too.
 
 struct DatasetConfig {
   std::filesystem::path out_dir;                 // created if missing
   DatasetFormat format = DatasetFormat::folder;
   std::uint64_t count = 0;                       // samples in the whole dataset, 1 .. 1e9
   std::uint64_t seed = 1;                        // recorded in each sample's labels and dataset.json
-  RunShard shard;                                // which part of the dataset this run makes
-  unsigned jobs = 0;                             // worker threads; 0 = std::thread::hardware_concurrency()
+  core::Shard shard;                             // which part of the dataset this run makes
+  unsigned jobs = 0;                             // worker threads, 0..core::kMaxJobs; 0 = std::thread::hardware_concurrency()
   ImageEncoding encoding;                        // PNG (default, lossless) or JPEG
   std::string shard_name = "shard";              // webdataset: NAME in NAME-%06d.tar
   std::uint64_t max_shard_bytes = 1'000'000'000;  // B, webdataset: upper bound of one tar file; typical 1e9
