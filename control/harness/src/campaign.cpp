@@ -9,6 +9,7 @@
 #include "lfsim/harness/plot.hpp"
 #include "lfsim/io/atomic_file.hpp"
 #include "lfsim/io/input_file.hpp"
+#include "lfsim/io/process_pool.hpp"
 #include "lfsim/io/progress.hpp"
 
 #include <nlohmann/json.hpp>
@@ -264,20 +265,6 @@ void validate_campaign(const Campaign& c) {
   for (const CampaignRun& r : c.runs) (void)campaign_scene(c, r);
 }
 
-CampaignShard parse_campaign_shard(const std::string& text) {
-  const std::size_t slash = text.find('/');
-  const auto whole = [](const std::string& s, unsigned long& v) {
-    if (s.empty() || s.size() > 6 || s.find_first_not_of("0123456789") != std::string::npos) return false;
-    v = std::stoul(s);
-    return true;
-  };
-  unsigned long k = 0, n = 0;
-  if (slash == std::string::npos || !whole(text.substr(0, slash), k) || !whole(text.substr(slash + 1), n) || n == 0 ||
-      n > 100000 || k >= n)
-    throw std::invalid_argument("--shard " + text + ": expected K/N with 0 <= K < N <= 100000");
-  return {static_cast<unsigned>(k), static_cast<unsigned>(n)};
-}
-
 CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, const std::string& dir,
                               const CampaignRunOptions& options) {
   const fs::path copy = spec_copy_path(dir);
@@ -294,13 +281,32 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
   CampaignRunStats stats;
   std::vector<const CampaignRun*> todo;
   for (const CampaignRun& r : c.runs) {
-    if (options.shard && r.index % options.shard->count != options.shard->index) continue;
+    if (options.shard && !options.shard->owns(r.index)) continue;
     ++stats.runs;
     if (complete(dir, r)) ++stats.skipped;
     else todo.push_back(&r);
   }
   const auto start = std::chrono::steady_clock::now();
   io::ProgressBar bar(options.progress, todo.size(), "runs");
+  const unsigned jobs =
+      std::max(1u, static_cast<unsigned>(std::min<std::size_t>(options.jobs, std::max<std::size_t>(1, todo.size()))));
+  if (jobs > 1 && io::single_threaded()) {
+    // Worker processes: Mesa's llvmpipe rasterises the frames of every context of one
+    // process in turn (one rasteriser per screen, one screen per process), so renderers on
+    // threads wait for each other; in processes they do not (docs/performance.md).
+    try {
+      io::for_each_in_processes(
+          todo.size(), jobs, [&](std::size_t i) { make_run(c, *todo[i], dir); },
+          [&](std::size_t d) { bar.update(d); });
+    } catch (const io::ItemFailed& e) {
+      throw std::runtime_error("run " + todo.at(e.item())->id + ": " + e.reason());
+    }
+    bar.finish();
+    stats.done = todo.size();
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return stats;
+  }
+  // Threads (one, or where this process already runs others and so must not fork).
   std::atomic<std::size_t> next{0}, done{0};
   std::atomic<bool> stop{false};
   std::mutex m;
@@ -323,8 +329,6 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
       bar.update(d);
     }
   };
-  const unsigned jobs =
-      std::max(1u, static_cast<unsigned>(std::min<std::size_t>(options.jobs, std::max<std::size_t>(1, todo.size()))));
   std::vector<std::thread> threads;
   for (unsigned j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
@@ -342,18 +346,21 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
   return stats;
 }
 
-CampaignVerdict merge_campaign(const std::string& dir, std::optional<unsigned> shards) {
+CampaignVerdict merge_campaign(const std::string& dir, std::optional<std::uint64_t> shards) {
   const std::string spec_path = spec_copy_path(dir);
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw std::invalid_argument(dir + ": not a directory");
   if (!fs::exists(spec_path, ec)) throw std::invalid_argument(dir + ": no spec.yaml (not a campaign folder)");
   const Campaign c = expand_campaign(sim::load_campaign_spec(spec_path), spec_path);
-  unsigned n = 1;
+  std::uint64_t n = 1;
   if (shards) {
     n = *shards;
+    if (const std::string problem = core::shard_problem(0, n); !problem.empty())
+      throw std::invalid_argument("--shards " + std::to_string(n) + ": " + problem);
   } else if (fs::exists(fs::path(dir) / "shards", ec)) {
-    const std::string text = read_input_file((fs::path(dir) / "shards").string(), 64, "shard count");
-    n = parse_campaign_shard("0/" + text.substr(0, text.find('\n'))).count;
+    const std::string path = (fs::path(dir) / "shards").string();
+    const std::string text = read_input_file(path, 64, "shard count");
+    n = core::parse_shard("0/" + text.substr(0, text.find('\n')), path).count;
   }
 
   CampaignVerdict verdict;
@@ -361,7 +368,7 @@ CampaignVerdict merge_campaign(const std::string& dir, std::optional<unsigned> s
   std::vector<control::Metrics> metrics(c.runs.size());
   for (const CampaignRun& r : c.runs) {
     if (!complete(dir, r)) {
-      verdict.missing.push_back({r.id, {static_cast<unsigned>(r.index % n), n}});
+      verdict.missing.push_back({r.id, {r.index % n, n}});
       continue;
     }
     const std::string path = (run_dir(dir, r) / "metrics.json").string();
