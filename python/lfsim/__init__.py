@@ -1,9 +1,12 @@
-"""lfsim from Python: scenes, the vision library on numpy images, closed-loop runs.
+"""lfsim from Python: scenes, the vision library on numpy arrays, closed-loop runs.
 
 A thin layer over the C++ libraries (docs/python.md); nothing here is a second
 implementation. Bad input raises ValueError with the same one-line message the CLI prints.
 """
 
-from ._lfsim import Scene, detect, read_image, run, __version__
+from ._lfsim import (Homography, Scene, Simulation, __version__, calibrate, detect, measure, read_image,
+                     run)
+from .env import Box, FollowEnv
 
-__all__ = ["Scene", "detect", "read_image", "run", "__version__"]
+__all__ = ["Box", "FollowEnv", "Homography", "Scene", "Simulation", "__version__", "calibrate", "detect",
+           "measure", "read_image", "run"]

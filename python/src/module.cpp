@@ -4,10 +4,14 @@
 //
 // Errors: std::invalid_argument (the libraries' "bad input") reaches Python as ValueError
 // through pybind11's standard translation; anything else the work throws as RuntimeError.
+#include "lfsim/control/metrics.hpp"
 #include "lfsim/harness/following_run.hpp"
+#include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
+#include "lfsim/vision/calibration.hpp"
 #include "lfsim/vision/detector.hpp"
+#include "lfsim/vision/homography.hpp"
 #include "lfsim/vision/image_file.hpp"
 
 #include <pybind11/numpy.h>
@@ -16,6 +20,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -130,12 +136,30 @@ py::dict detect(const py::object& image, const std::string& mode) {
   return detection_dict(d);
 }
 
-// `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
-py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               const std::string& detector) {
+void check_duration(const std::optional<double>& duration) {
   if (duration && !(*duration > 0.0 && *duration <= kMaxDurationS))
     throw std::invalid_argument("duration " + std::string(py::str(py::float_(*duration))) +
                                 ": allowed > 0 .. 1e5 s");
+}
+
+// metrics.json's content as `lfsim run` writes it (cmd_run.cpp adds the same entries).
+nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun& following,
+                            const sim::RenderThreads& threads) {
+  const harness::RunResult& result = following.result;
+  nlohmann::json metrics = harness::following_metrics_json(scene, following);
+  metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
+                              {"camera", result.times.camera},   {"vision", result.times.vision},
+                              {"control", result.times.control}};
+  metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  return metrics;
+}
+
+py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+// `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
+py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
+               const std::string& detector) {
+  check_duration(duration);
   if (seed) scene.seed = *seed;
   vision::make_detector(detector);  // an unknown name is bad input before any work starts
   const sim::RenderThreads threads = sim::choose_render_threads(1);
@@ -144,15 +168,296 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
   nlohmann::json metrics;
   {
     py::gil_scoped_release released;
-    const harness::FollowingRun following = harness::run_following(scene, options, detector);
-    const harness::RunResult& result = following.result;
-    metrics = harness::following_metrics_json(scene, following);
-    metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
-                                {"camera", result.times.camera},   {"vision", result.times.vision},
-                                {"control", result.times.control}};
-    metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+    metrics = metrics_json(scene, harness::run_following(scene, options, detector), threads);
   }
-  return py::module_::import("json").attr("loads")(metrics.dump());
+  return to_python(metrics);
+}
+
+// --- The steppable loop -------------------------------------------------------------------
+
+py::tuple xy(const Eigen::Vector2d& p) { return py::make_tuple(p.x(), p.y()); }
+py::tuple pose(const lfsim::Pose2& p) { return py::make_tuple(p.x, p.y, p.theta); }
+py::tuple twist(const lfsim::Twist2& t) { return py::make_tuple(t.v, t.omega); }
+
+// The camera image as a read-only numpy view of the camera model's buffer, no copy. The
+// capsule holds a cv::Mat header sharing the buffer, so the memory outlives the view even
+// when the camera reallocates; its content is the camera's until the next step.
+py::array image_view(const cv::Mat& image) {
+  auto* held = new cv::Mat(image);
+  py::capsule owner(held, [](void* p) { delete static_cast<cv::Mat*>(p); });
+  py::array view(py::dtype::of<std::uint8_t>(), {image.rows, image.cols, 3},
+                 {static_cast<py::ssize_t>(image.step[0]), py::ssize_t{3}, py::ssize_t{1}}, image.data, owner);
+  // The camera's auto-exposure meters its previous output: a write would change the run.
+  py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return view;
+}
+
+py::dict labels_dict(const sim::FrameLabels& l) {
+  py::dict d;
+  d["visible"] = l.visible;
+  d["occluded_fraction"] = l.occluded_fraction;
+  d["centre_px"] = l.centre_px ? py::object(xy(*l.centre_px)) : py::object(py::none());
+  if (l.grid_px) {
+    py::array_t<double> grid({9, 2});
+    for (int i = 0; i < 9; ++i) {
+      grid.mutable_at(i, 0) = (*l.grid_px)[i].x();
+      grid.mutable_at(i, 1) = (*l.grid_px)[i].y();
+    }
+    d["grid_px"] = grid;
+  } else {
+    d["grid_px"] = py::none();
+  }
+  d["block_px"] = l.block_px;
+  d["relative"] = xy(l.relative);
+  return d;
+}
+
+py::dict truth_dict(const lfsim::GroundTruth& g) {
+  py::dict d;
+  d["leader"] = pose(g.leader);
+  d["follower"] = pose(g.follower);
+  d["leader_twist"] = twist(g.leader_twist);
+  d["follower_twist"] = twist(g.follower_twist);
+  d["p_follower"] = xy(g.p_follower());
+  return d;
+}
+
+py::dict observation_dict(const harness::Observation& o) {
+  py::dict d;
+  d["frame"] = o.frame;
+  d["t"] = o.t;
+  d["image"] = image_view(o.image);
+  d["labels"] = labels_dict(o.labels);
+  d["truth"] = truth_dict(o.truth);
+  d["detected_px"] = o.detected_px ? py::object(xy(*o.detected_px)) : py::object(py::none());
+  if (o.measurement) {
+    py::dict m;
+    m["p_follower"] = xy(o.measurement->p_follower);
+    const Eigen::Matrix2d& c = o.measurement->covariance;
+    m["covariance"] = py::make_tuple(py::make_tuple(c(0, 0), c(0, 1)), py::make_tuple(c(1, 0), c(1, 1)));
+    d["measurement"] = m;
+  } else {
+    d["measurement"] = py::none();
+  }
+  return d;
+}
+
+// lfsim.Simulation: harness::Simulation prepared as `lfsim run` prepares it (calibration in
+// the sim, the chosen detector), stepped one camera frame at a time.
+class PySimulation {
+ public:
+  PySimulation(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
+               std::string detector)
+      : scene_(std::move(scene)), detector_(std::move(detector)) {
+    check_duration(duration);
+    if (seed) scene_.seed = *seed;
+    options_.duration_s = duration.value_or(0.0);
+    vision::make_detector(detector_);  // an unknown name is bad input before any work starts
+    threads_ = sim::choose_render_threads(1);
+    py::gil_scoped_release released;
+    build();
+  }
+
+  py::object reset(const std::optional<std::uint64_t>& seed) {
+    const harness::Observation* obs = nullptr;
+    {
+      py::gil_scoped_release released;
+      if (seed && *seed != scene_.seed) {
+        // A new seed is a new scene: its calibration in the sim is made again.
+        scene_.seed = *seed;
+        build();
+      }
+      obs = sim_->reset(options_);
+    }
+    return wrap(obs);
+  }
+
+  py::object step(const std::optional<double>& v, const std::optional<double>& omega) {
+    if (v.has_value() != omega.has_value())
+      throw std::invalid_argument("step: v and omega go together (both for the caller's command, "
+                                  "neither for the built-in controller)");
+    if (sim_->done() && !started_) throw std::invalid_argument("step: call reset() first");
+    const harness::Observation* obs = nullptr;
+    {
+      py::gil_scoped_release released;
+      obs = v ? sim_->step(lfsim::Twist2{*v, *omega}) : sim_->step();
+    }
+    return wrap(obs);
+  }
+
+  bool done() const { return sim_->done(); }
+  const sim::Scene& scene() const { return scene_; }
+
+  // metrics.json of the run so far, as lfsim.run returns it.
+  py::object result() const {
+    if (!started_) throw std::invalid_argument("result: call reset() first");
+    nlohmann::json metrics;
+    {
+      py::gil_scoped_release released;
+      harness::FollowingRun following{sim_->result(), calibration_};
+      metrics = metrics_json(scene_, following, threads_);
+    }
+    return to_python(metrics);
+  }
+
+  std::string frames_csv() const {
+    if (!started_) throw std::invalid_argument("frames_csv: call reset() first");
+    return control::frames_csv(sim_->result().frames);
+  }
+
+ private:
+  void build() {
+    sim_ = std::make_unique<harness::Simulation>(scene_);
+    calibration_ = harness::configure_following(*sim_, detector_);
+    started_ = false;
+  }
+  py::object wrap(const harness::Observation* obs) {
+    started_ = true;
+    return obs ? py::object(observation_dict(*obs)) : py::object(py::none());
+  }
+
+  sim::Scene scene_;
+  std::string detector_;
+  harness::RunOptions options_;
+  sim::RenderThreads threads_;
+  std::unique_ptr<harness::Simulation> sim_;
+  nlohmann::json calibration_;
+  bool started_ = false;
+};
+
+// --- Calibration and measurement (vision/include/lfsim/vision/calibration.hpp) -------------
+
+std::string shape_text(const py::array& a) {
+  std::string shape = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+  if (a.ndim() == 1) shape += ",";
+  return shape + ")";
+}
+
+// `what` as a C-contiguous float64 array (lists, ints and float32 converted), or ValueError.
+py::array_t<double> float_array(const py::object& value, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+  if (!a) {
+    PyErr_Clear();
+    throw std::invalid_argument(what + ": a numeric array expected, got a " +
+                                std::string(py::str(value.get_type().attr("__name__"))));
+  }
+  return a;
+}
+
+vision::RefineObjective objective_named(const std::string& name) {
+  if (name == "joint") return vision::RefineObjective::kJoint;
+  if (name == "plane") return vision::RefineObjective::kPlaneError;
+  if (name == "image") return vision::RefineObjective::kReprojectionError;
+  throw std::invalid_argument("objective '" + name + "': allowed joint | plane | image");
+}
+
+py::array_t<double> to_array(const std::array<double, 8>& m) {
+  py::array_t<double> a(8);
+  for (int i = 0; i < 8; ++i) a.mutable_at(i) = m[static_cast<std::size_t>(i)];
+  return a;
+}
+
+py::dict calibrate(const py::object& points, const std::string& objective, double sigma_px, double sigma_m,
+                   bool refine) {
+  const py::array_t<double> a = float_array(points, "points");
+  if (a.ndim() != 2 || a.shape(1) != 4)
+    throw std::invalid_argument("points: an N x 4 array of (x m, y m, u px, v px) rows expected, got shape " +
+                                shape_text(a));
+  vision::CalibrationOptions opts;
+  opts.objective = objective_named(objective);
+  opts.sigma = {sigma_px, sigma_m};
+  opts.refine = refine;
+  std::vector<vision::Correspondence> c(static_cast<std::size_t>(a.shape(0)));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto r = static_cast<py::ssize_t>(i);
+    c[i] = {a.at(r, 0), a.at(r, 1), a.at(r, 2), a.at(r, 3)};
+  }
+  vision::CalibrationResult r;
+  {
+    py::gil_scoped_release released;
+    // The library refuses too few, non-finite, duplicate and collinear points and bad sigmas
+    // with std::invalid_argument (ValueError).
+    r = vision::calibrate(c, opts);
+  }
+  py::dict d;
+  d["homography"] = r.lm;
+  d["homography_ls"] = r.ls;
+  d["rms_world_ls_m"] = r.rms_world_ls_m;
+  d["rms_world_lm_m"] = r.rms_world_lm_m;
+  d["rms_px"] = r.rms_px;
+  d["objective_ls"] = r.objective_ls;
+  d["objective_lm"] = r.objective_lm;
+  d["iterations"] = r.iterations;
+  d["stop_reason"] = r.stop_reason;
+  d["condition_number"] = r.condition_number;
+  py::array_t<double> world(static_cast<py::ssize_t>(c.size())), pixel(static_cast<py::ssize_t>(c.size()));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    world.mutable_at(static_cast<py::ssize_t>(i)) = r.residuals[i].world_m;
+    pixel.mutable_at(static_cast<py::ssize_t>(i)) = r.residuals[i].pixel_px;
+  }
+  d["residual_world_m"] = world;
+  d["residual_px"] = pixel;
+  return d;
+}
+
+// Eq. (8) on each pixel: one (u, v) gives scalars, N x 2 gives arrays of N.
+py::dict measure(const vision::PlaneHomography& h, const py::object& pixels, double sigma_px) {
+  const py::array_t<double> a = float_array(pixels, "pixels");
+  const bool one = a.ndim() == 1;
+  if (!(one && a.shape(0) == 2) && !(a.ndim() == 2 && a.shape(1) == 2))
+    throw std::invalid_argument("pixels: a (u, v) pair or an N x 2 array of them expected (px), got shape " +
+                                shape_text(a));
+  if (!(std::isfinite(sigma_px) && sigma_px >= 0.0))
+    throw std::invalid_argument("sigma_px " + std::string(py::str(py::float_(sigma_px))) + ": allowed finite >= 0 px");
+  const py::ssize_t n = one ? 1 : a.shape(0);
+  const double* uv = a.data();
+  for (py::ssize_t i = 0; i < n; ++i)
+    if (!std::isfinite(uv[2 * i]) || !std::isfinite(uv[2 * i + 1]))
+      throw std::invalid_argument("pixels: row " + std::to_string(i) + " is not finite");
+  py::array_t<bool> ok(n);
+  py::array_t<double> p({n, py::ssize_t{2}}), cov({n, py::ssize_t{2}, py::ssize_t{2}});
+  py::list reasons;
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const vision::PlaneMeasurement m = vision::measure(h, uv[2 * i], uv[2 * i + 1], sigma_px);
+    ok.mutable_at(i) = m.ok;
+    p.mutable_at(i, 0) = m.ok ? m.p_follower.x() : std::nan("");
+    p.mutable_at(i, 1) = m.ok ? m.p_follower.y() : std::nan("");
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c) cov.mutable_at(i, r, c) = m.ok ? m.covariance(r, c) : std::nan("");
+    reasons.append(m.reason);
+  }
+  py::dict d;
+  if (one) {
+    d["ok"] = py::bool_(ok.at(0));
+    d["p_follower"] = p.attr("reshape")(2);
+    d["covariance"] = cov.attr("reshape")(2, 2);
+    d["reason"] = reasons[0];
+  } else {
+    d["ok"] = ok;
+    d["p_follower"] = p;
+    d["covariance"] = cov;
+    d["reason"] = reasons;
+  }
+  return d;
+}
+
+vision::PlaneHomography homography_from(const py::object& m, int depth_sign) {
+  const py::array_t<double> a = float_array(m, "m");
+  if (a.ndim() != 1 || a.shape(0) != 8)
+    throw std::invalid_argument("m: the 8 entries m1..m8 expected, got shape " + shape_text(a));
+  if (depth_sign != 1 && depth_sign != -1)
+    throw std::invalid_argument("depth_sign " + std::to_string(depth_sign) + ": allowed +1 | -1");
+  vision::PlaneHomography h;
+  for (int i = 0; i < 8; ++i) {
+    const double v = a.at(i);
+    if (!(std::isfinite(v) && std::abs(v) <= vision::kMaxHomographyEntry))
+      throw std::invalid_argument("m" + std::to_string(i + 1) + " " + std::string(py::str(py::float_(v))) +
+                                  ": allowed finite, |m| <= 1e100");
+    h.m[static_cast<std::size_t>(i)] = v;
+  }
+  h.depth_sign = depth_sign;
+  return h;
 }
 
 }  // namespace
@@ -189,6 +494,24 @@ PYBIND11_MODULE(_lfsim, m) {
       .def_property_readonly("camera_width", [](const sim::Scene& s) { return s.camera.width; })
       .def_property_readonly("camera_height", [](const sim::Scene& s) { return s.camera.height; })
       .def_property_readonly("camera_rate_hz", [](const sim::Scene& s) { return s.camera.rate_hz; })
+      .def_property_readonly(
+          "controller",
+          [](const sim::Scene& s) {
+            const sim::ControllerSetup& c = s.controller;
+            py::dict d;
+            d["type"] = c.type;
+            d["source"] = c.source;
+            d["rate_hz"] = c.rate_hz;
+            d["desired_range_m"] = c.desired_range_m;
+            d["desired_bearing_deg"] = c.desired_bearing_deg;
+            d["max_v"] = c.max_v;
+            d["max_reverse_v"] = c.max_reverse_v;
+            d["max_omega"] = c.max_omega;
+            d["lost_after_s"] = c.lost_after_s;
+            return d;
+          },
+          "The controller section's main keys (docs/scenes.md): type, source, rate_hz, desired_range_m, "
+          "desired_bearing_deg, max_v, max_reverse_v, max_omega, lost_after_s.")
       .def("canonical_text", &sim::canonical_scene_text,
            "The scene as canonical YAML: equal for equal scenes (docs/scenes.md).")
       .def("hash", &sim::scene_hash, "FNV-1a 64 of canonical_text(), 16 hex digits (as lfsim dataset records).")
@@ -201,6 +524,58 @@ PYBIND11_MODULE(_lfsim, m) {
   m.def("read_image", &read_image, py::arg("path"),
         "Reads a PNG, JPEG or PPM file as `lfsim detect` does: a new H x W x 3 uint8 B,G,R array. "
         "ValueError naming the file when it cannot be read or decoded.");
+  py::class_<vision::PlaneHomography>(
+      m, "Homography",
+      "The paper's plane homography, eqs. (1)-(3): u = (m1 x + m2 y + m3) / (m7 x + m8 y + 1), "
+      "v = (m4 x + m5 y + m6) / (m7 x + m8 y + 1); (x, y) m in the follower frame, (u, v) px.")
+      .def(py::init(&homography_from), py::arg("m"), py::arg("depth_sign") = 1)
+      .def_property_readonly("m", [](const vision::PlaneHomography& h) { return to_array(h.m); })
+      .def_readonly("depth_sign", &vision::PlaneHomography::depth_sign)
+      .def("matrix",
+           [](const vision::PlaneHomography& h) {
+             const Eigen::Matrix3d M = h.matrix();
+             py::array_t<double> a({3, 3});
+             for (int r = 0; r < 3; ++r)
+               for (int c = 0; c < 3; ++c) a.mutable_at(r, c) = M(r, c);
+             return a;
+           },
+           "[m1 m2 m3; m4 m5 m6; m7 m8 1]")
+      .def("project",
+           [](const vision::PlaneHomography& h, double x, double y) { return xy(h.project(x, y)); },
+           py::arg("x"), py::arg("y"), "Eq. (3): the pixel (u, v) of plane point (x, y).")
+      .def("__repr__", [](const vision::PlaneHomography& h) {
+        std::string s = "<lfsim.Homography m=[";
+        for (std::size_t i = 0; i < 8; ++i) s += (i ? ", " : "") + std::string(py::str(py::repr(py::float_(h.m[i]))));
+        return s + "] depth_sign=" + std::to_string(h.depth_sign) + ">";
+      });
+
+  m.def("calibrate", &calibrate, py::arg("points"), py::kw_only(), py::arg("objective") = "joint",
+        py::arg("sigma_px") = 0.5, py::arg("sigma_m") = 0.004, py::arg("refine") = true,
+        "Calibrates the plane homography from an N x 4 array of (x m, y m, u px, v px) rows (N >= 4): "
+        "linear least squares, then Levenberg-Marquardt on `objective` (joint | plane | image, as "
+        "`lfsim calibrate --objective`). Returns a dict: homography (refined), homography_ls, rms_world_ls_m, "
+        "rms_world_lm_m, rms_px, objective_ls, objective_lm, iterations, stop_reason, condition_number, "
+        "residual_world_m, residual_px. ValueError on degenerate input.");
+  m.def("measure", &measure, py::arg("homography"), py::arg("pixels"), py::kw_only(), py::arg("sigma_px") = 0.5,
+        "Eq. (8): the plane point (m, follower frame) seen at each pixel, with its covariance for pixel noise "
+        "sigma_px. pixels: (u, v) or N x 2. Returns a dict: ok, p_follower (NaN when not ok), covariance, "
+        "reason (why no position: at or beyond the horizon, behind the camera).");
+
+  py::class_<PySimulation>(m, "Simulation",
+                           "The closed loop one camera frame at a time, prepared as `lfsim run` prepares it.")
+      .def(py::init<sim::Scene, const std::optional<std::uint64_t>&, const std::optional<double>&, std::string>(),
+           py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(), py::arg("duration") = py::none(),
+           py::arg("detector") = "refined")
+      .def("reset", &PySimulation::reset, py::arg("seed") = py::none(),
+           "Starts the run from the scene's start; returns the first frame's observation.")
+      .def("step", &PySimulation::step, py::arg("v") = py::none(), py::arg("omega") = py::none(),
+           "Advances one camera frame: with the built-in controller, or with the command (v m/s, omega rad/s) "
+           "from this frame's control tick on. Returns the next observation, or None when the run is over.")
+      .def_property_readonly("done", &PySimulation::done)
+      .def_property_readonly("scene", &PySimulation::scene)
+      .def("result", &PySimulation::result, "metrics.json's content for the run so far, as lfsim.run returns it.")
+      .def("frames_csv", &PySimulation::frames_csv, "frames.csv of the run so far, as `lfsim run` writes it.");
+
   m.def("run", &run, py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
         py::arg("duration") = py::none(), py::arg("detector") = "refined",
         "One closed-loop run as `lfsim run` makes it (calibration in the sim, then the loop); returns "

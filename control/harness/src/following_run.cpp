@@ -5,18 +5,22 @@
 
 namespace lfsim::harness {
 
+nlohmann::json configure_following(Simulation& simulation, const std::string& detector) {
+  const sim::Scene& scene = simulation.scene();
+  if (scene.controller.source != "vision") return nullptr;
+  const CalibrateSimResult cal = calibrate_in_sim(scene);
+  simulation.set_calibration(cal.calibration.lm);
+  simulation.set_detector(vision::make_detector(detector));
+  return {{"points", cal.calibration.residuals.size()},
+          {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
+          {"rms_world_lm_m", cal.calibration.rms_world_lm_m},
+          {"true_max_px", cal.true_max_px}};
+}
+
 FollowingRun run_following(const sim::Scene& scene, const RunOptions& options, const std::string& detector) {
   Simulation simulation(scene);
   FollowingRun out;
-  if (scene.controller.source == "vision") {
-    const CalibrateSimResult cal = calibrate_in_sim(scene);
-    simulation.set_calibration(cal.calibration.lm);
-    simulation.set_detector(vision::make_detector(detector));
-    out.calibration = {{"points", cal.calibration.residuals.size()},
-                       {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
-                       {"rms_world_lm_m", cal.calibration.rms_world_lm_m},
-                       {"true_max_px", cal.true_max_px}};
-  }
+  out.calibration = configure_following(simulation, detector);
   out.result = simulation.run(options);
   return out;
 }

@@ -17,6 +17,11 @@ struct FollowingRun {
   nlohmann::json calibration;  // the calibration's summary; null for the oracle source
 };
 
+// Prepares `simulation` as run_following runs it: for the vision source, the calibration in
+// the sim and the detector `detector`. Returns the calibration's summary (null for the
+// oracle source).
+nlohmann::json configure_following(Simulation& simulation, const std::string& detector = "refined");
+
 // Runs `scene` from its start. `detector`: paper | refined | opencv_baseline (the vision
 // source's; the calibration in the sim keeps its own detector).
 FollowingRun run_following(const sim::Scene& scene, const RunOptions& options = {},

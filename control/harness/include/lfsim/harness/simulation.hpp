@@ -8,6 +8,7 @@
 #include "lfsim/control/controller.hpp"
 #include "lfsim/control/measurement.hpp"
 #include "lfsim/control/metrics.hpp"
+#include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/vision/detector.hpp"
 #include "lfsim/vision/homography.hpp"
@@ -20,10 +21,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-namespace lfsim::sim {
-struct FrameLabels;
-}
 
 namespace lfsim::harness {
 
@@ -68,6 +65,20 @@ struct RunOptions {
   std::int64_t only_frame = -1;
 };
 
+// One camera frame of a stepped run (Simulation::reset / step): what the loop saw at the
+// frame's time. Valid until the next reset() or step() of its Simulation.
+struct Observation {
+  std::int64_t frame = 0;              // frame index, 0 = the run's first frame
+  double t = 0.0;                      // s, the frame's capture time
+  cv::Mat image;                       // the camera model's 8-bit B,G,R output (its buffer, not a copy)
+  sim::FrameLabels labels;             // ground truth of the frame (docs/datasets.md)
+  lfsim::GroundTruth truth;            // the exact state at t
+  // The measurement source's output for this frame: the detected pixel (none when not
+  // found, or for a source that reports none, the oracle) and the position in F.
+  std::optional<Eigen::Vector2d> detected_px;
+  std::optional<control::RelativeMeasurement> measurement;
+};
+
 // One closed-loop run of a scene. Measurement source and controller default to the
 // shipped ones (vision with the `refined` detector on a calibration made in the sim,
 // and FollowerController); either can be replaced by a user's implementation.
@@ -87,12 +98,30 @@ class Simulation {
 
   // Runs from the scene's start. The default vision source calibrates in the sim first
   // (calibrate_in_sim with default options) unless set_calibration was called.
+  // run() is reset() followed by step() until the run is over, then result(): one loop.
   RunResult run(const RunOptions& options = {});
+
+  // The same loop, one camera frame at a time. reset() starts a run from the scene's start
+  // (preparing the source and controller as run() does) and returns its first frame;
+  // each step() advances to the next frame. step() drives the follower with the
+  // controller; step(command) with the caller's command (v m/s, omega rad/s) instead, in
+  // force from this frame's control tick on, the controller not called (frame records
+  // then say controller_state "external"). Both return nullptr when the run is over (its
+  // duration reached, or options.stop_when said so); options.only_frame must be -1.
+  // The Observation is the Simulation's own, valid until the next reset() or step().
+  const Observation* reset(const RunOptions& options = {});
+  const Observation* step();
+  const Observation* step(const lfsim::Twist2& command);
+  bool done() const;  // true before the first reset() and once step() returned nullptr
+  // The run so far: frame records (the last one's command columns filled by the next
+  // step()), metrics over them, stage times. Throws std::logic_error before reset().
+  RunResult result() const;
 
   const sim::Scene& scene() const;
 
  private:
   struct Impl;
+  struct Episode;
   std::unique_ptr<Impl> impl_;
 };
 
