@@ -24,6 +24,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace py = pybind11;
@@ -156,23 +158,6 @@ nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun
 
 py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
-// `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
-py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               const std::string& detector) {
-  check_duration(duration);
-  if (seed) scene.seed = *seed;
-  vision::make_detector(detector);  // an unknown name is bad input before any work starts
-  const sim::RenderThreads threads = sim::choose_render_threads(1);
-  harness::RunOptions options;
-  options.duration_s = duration.value_or(0.0);
-  nlohmann::json metrics;
-  {
-    py::gil_scoped_release released;
-    metrics = metrics_json(scene, harness::run_following(scene, options, detector), threads);
-  }
-  return to_python(metrics);
-}
-
 // --- The steppable loop -------------------------------------------------------------------
 
 py::tuple xy(const Eigen::Vector2d& p) { return py::make_tuple(p.x(), p.y()); }
@@ -242,17 +227,161 @@ py::dict observation_dict(const harness::Observation& o) {
   return d;
 }
 
+// --- Python callbacks in the loop ----------------------------------------------------------
+// The loop runs with the GIL released; a callback takes it for its call. A Python exception
+// raised in a callback ends the run and reaches the caller as itself. The callable's
+// reference is dropped with the GIL held, wherever the C++ object dies.
+
+std::string type_name(const py::handle& h) { return py::str(h.get_type().attr("__name__")); }
+
+// A pair of finite numbers from a callback's return value, or std::invalid_argument naming
+// the callback and what it returned.
+std::pair<double, double> finite_pair(const py::handle& r, const std::string& what) {
+  const auto refuse = [&] {
+    return std::invalid_argument(what + " returned " + std::string(py::str(py::repr(r))) + ": " +
+                                 (what.find("detector") != std::string::npos ? "None or " : "") +
+                                 "a pair of finite numbers expected");
+  };
+  if (!py::isinstance<py::sequence>(r) || py::isinstance<py::str>(r) || py::len(r) != 2) throw refuse();
+  const py::sequence seq = py::reinterpret_borrow<py::sequence>(r);
+  double a = 0, b = 0;
+  try {
+    a = seq[0].cast<double>();
+    b = seq[1].cast<double>();
+  } catch (const py::cast_error&) {
+    throw refuse();
+  }
+  if (!std::isfinite(a) || !std::isfinite(b)) throw refuse();
+  return {a, b};
+}
+
+class CallbackHolder {
+ public:
+  explicit CallbackHolder(py::object fn) : fn_(std::move(fn)) {}
+  ~CallbackHolder() {
+    py::gil_scoped_acquire gil;
+    fn_ = py::object();
+  }
+  CallbackHolder(const CallbackHolder&) = delete;
+  CallbackHolder& operator=(const CallbackHolder&) = delete;
+
+ protected:
+  py::object fn_;
+};
+
+// detector(image) -> None | (u, v): image is the frame as Simulation's observations give it,
+// a read-only view valid during the call.
+class PythonDetector : public vision::IdentifierDetector, CallbackHolder {
+ public:
+  using CallbackHolder::CallbackHolder;
+  vision::Detection detect(const cv::Mat& bgr8) override {
+    py::gil_scoped_acquire gil;
+    const py::object r = fn_(image_view(bgr8));
+    vision::Detection d;
+    if (r.is_none()) return d;
+    std::tie(d.u, d.v) = finite_pair(r, "the detector callback");
+    d.found = true;
+    return d;
+  }
+  std::string name() const override { return "python"; }
+};
+
+// controller(t, measurement, odometry) -> (v, omega): measurement None or the observation's
+// {"p_follower", "covariance"}, odometry (v, omega) since the last call.
+class PythonController : public control::Controller, CallbackHolder {
+ public:
+  using CallbackHolder::CallbackHolder;
+  lfsim::Twist2 step(double t, const std::optional<control::RelativeMeasurement>& m,
+                     const lfsim::Twist2& odometry) override {
+    py::gil_scoped_acquire gil;
+    py::object measurement = py::none();
+    if (m) {
+      py::dict d;
+      d["p_follower"] = xy(m->p_follower);
+      const Eigen::Matrix2d& c = m->covariance;
+      d["covariance"] = py::make_tuple(py::make_tuple(c(0, 0), c(0, 1)), py::make_tuple(c(1, 0), c(1, 1)));
+      measurement = d;
+    }
+    const py::object r = fn_(t, measurement, twist(odometry));
+    const auto [v, omega] = finite_pair(r, "the controller callback");
+    return {v, omega};
+  }
+  void reset() override {}
+  std::string name() const override { return "python"; }
+  control::ControllerStatus status() const override { return {"python", std::nullopt}; }
+};
+
+// What a run or Simulation plugs in: a detector by name or a callable, a callable controller.
+struct PlugIns {
+  std::string detector_name = "refined";
+  py::object detector_fn, controller_fn;  // none = the built-in one
+
+  PlugIns(const py::object& detector, const py::object& controller) {
+    if (py::isinstance<py::str>(detector)) {
+      detector_name = detector.cast<std::string>();
+      vision::make_detector(detector_name);  // an unknown name is bad input before any work starts
+    } else if (PyCallable_Check(detector.ptr())) {
+      detector_fn = detector;
+    } else {
+      throw std::invalid_argument("detector: a name (paper | refined | opencv_baseline) or a callable expected, "
+                                  "got a " + type_name(detector));
+    }
+    if (!controller.is_none()) {
+      if (!PyCallable_Check(controller.ptr()))
+        throw std::invalid_argument("controller: None or a callable expected, got a " + type_name(controller));
+      controller_fn = controller;
+    }
+  }
+  ~PlugIns() {
+    py::gil_scoped_acquire gil;
+    detector_fn = controller_fn = py::object();
+  }
+  PlugIns(const PlugIns&) = delete;
+  PlugIns& operator=(const PlugIns&) = delete;
+
+  // Prepares `sim` as run_following does, then plugs the callables in. Needs no GIL.
+  nlohmann::json configure(harness::Simulation& sim) const {
+    // A callable detector measures in the loop; the calibration in the sim keeps the
+    // shipped detector, as it does for a named one.
+    nlohmann::json calibration = harness::configure_following(sim, detector_fn ? "refined" : detector_name);
+    py::gil_scoped_acquire gil;
+    if (detector_fn) sim.set_detector(std::make_unique<PythonDetector>(detector_fn));
+    if (controller_fn) sim.set_controller(std::make_unique<PythonController>(controller_fn));
+    return calibration;
+  }
+};
+
+// `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
+py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
+               const py::object& detector, const py::object& controller) {
+  check_duration(duration);
+  if (seed) scene.seed = *seed;
+  const PlugIns plug_ins(detector, controller);
+  const sim::RenderThreads threads = sim::choose_render_threads(1);
+  harness::RunOptions options;
+  options.duration_s = duration.value_or(0.0);
+  nlohmann::json metrics;
+  {
+    py::gil_scoped_release released;
+    harness::Simulation simulation(scene);
+    harness::FollowingRun following;
+    following.calibration = plug_ins.configure(simulation);
+    following.result = simulation.run(options);
+    metrics = metrics_json(scene, following, threads);
+  }
+  return to_python(metrics);
+}
+
 // lfsim.Simulation: harness::Simulation prepared as `lfsim run` prepares it (calibration in
 // the sim, the chosen detector), stepped one camera frame at a time.
 class PySimulation {
  public:
   PySimulation(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               std::string detector)
-      : scene_(std::move(scene)), detector_(std::move(detector)) {
+               const py::object& detector, const py::object& controller)
+      : scene_(std::move(scene)), plug_ins_(std::make_unique<PlugIns>(detector, controller)) {
     check_duration(duration);
     if (seed) scene_.seed = *seed;
     options_.duration_s = duration.value_or(0.0);
-    vision::make_detector(detector_);  // an unknown name is bad input before any work starts
     threads_ = sim::choose_render_threads(1);
     py::gil_scoped_release released;
     build();
@@ -308,7 +437,7 @@ class PySimulation {
  private:
   void build() {
     sim_ = std::make_unique<harness::Simulation>(scene_);
-    calibration_ = harness::configure_following(*sim_, detector_);
+    calibration_ = plug_ins_->configure(*sim_);
     started_ = false;
   }
   py::object wrap(const harness::Observation* obs) {
@@ -317,7 +446,7 @@ class PySimulation {
   }
 
   sim::Scene scene_;
-  std::string detector_;
+  std::unique_ptr<PlugIns> plug_ins_;
   harness::RunOptions options_;
   sim::RenderThreads threads_;
   std::unique_ptr<harness::Simulation> sim_;
@@ -563,9 +692,10 @@ PYBIND11_MODULE(_lfsim, m) {
 
   py::class_<PySimulation>(m, "Simulation",
                            "The closed loop one camera frame at a time, prepared as `lfsim run` prepares it.")
-      .def(py::init<sim::Scene, const std::optional<std::uint64_t>&, const std::optional<double>&, std::string>(),
+      .def(py::init<sim::Scene, const std::optional<std::uint64_t>&, const std::optional<double>&,
+                    const py::object&, const py::object&>(),
            py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(), py::arg("duration") = py::none(),
-           py::arg("detector") = "refined")
+           py::arg("detector") = "refined", py::arg("controller") = py::none())
       .def("reset", &PySimulation::reset, py::arg("seed") = py::none(),
            "Starts the run from the scene's start; returns the first frame's observation.")
       .def("step", &PySimulation::step, py::arg("v") = py::none(), py::arg("omega") = py::none(),
@@ -577,7 +707,9 @@ PYBIND11_MODULE(_lfsim, m) {
       .def("frames_csv", &PySimulation::frames_csv, "frames.csv of the run so far, as `lfsim run` writes it.");
 
   m.def("run", &run, py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
-        py::arg("duration") = py::none(), py::arg("detector") = "refined",
+        py::arg("duration") = py::none(), py::arg("detector") = "refined", py::arg("controller") = py::none(),
         "One closed-loop run as `lfsim run` makes it (calibration in the sim, then the loop); returns "
-        "metrics.json's content as a dict. The GIL is released while it runs.");
+        "metrics.json's content as a dict. detector: a name or a callable image -> None | (u, v); "
+        "controller: None (the built-in one) or a callable (t, measurement, odometry) -> (v, omega). "
+        "The GIL is released while it runs, taken by each callback call.");
 }

@@ -1,0 +1,76 @@
+"""Python callables as the detector or the controller of a run (lfsim.run, lfsim.Simulation)."""
+
+import numpy as np
+import pytest
+
+import lfsim
+
+from test_run import SMALL, without_wall_clock
+
+ORACLE = dict(SMALL, **{"controller.source": "oracle"})
+
+
+def test_a_detector_callback_is_the_loops_detector():
+    scene = lfsim.Scene.default(overrides=SMALL)
+    seen = []
+
+    def refined(image):
+        assert image.shape == (120, 160, 3) and image.dtype == np.uint8 and not image.flags.writeable
+        seen.append(image.shape)
+        d = lfsim.detect(image, mode="refined")
+        return (d["u"], d["v"]) if d["found"] else None
+
+    # The built-in refined detector through a Python callable: the same run, frame for frame.
+    by_name = lfsim.run(scene, seed=2, duration=0.5)
+    by_callable = lfsim.run(scene, seed=2, duration=0.5, detector=refined)
+    assert len(seen) == by_name["frames"]
+    assert without_wall_clock(by_callable) == without_wall_clock(by_name)
+
+    # One that never finds the leader: no detections, so no measurements.
+    blind = lfsim.run(scene, seed=2, duration=0.5, detector=lambda image: None)
+    assert blind["detection_rate"] == 0.0
+    assert by_name["detection_rate"] > 0.5
+
+
+def test_a_controller_callback_drives_the_follower():
+    scene = lfsim.Scene.default(overrides=ORACLE)
+    calls = []
+
+    def turn(t, measurement, odometry):
+        calls.append((t, measurement, odometry))
+        return (0.0, 1.0)
+
+    sim = lfsim.Simulation(scene, seed=1, duration=0.5, controller=turn)
+    start = sim.reset()["truth"]["follower"]
+    obs = start
+    while (o := sim.step()) is not None:
+        obs = o
+    end = obs["truth"]["follower"]
+    assert end[2] - start[2] > 0.1  # turned left on the spot
+    assert len(calls) == sim.result()["frames"]  # control at the camera rate, 30 Hz both
+    assert calls[0][1] is not None and len(calls[0][1]["p_follower"]) == 2
+    assert calls[-1][2][1] > 0.0  # odometry: turning left
+    assert "python" in sim.frames_csv()
+
+
+def test_callback_errors_reach_the_caller():
+    scene = lfsim.Scene.default(overrides=ORACLE)
+
+    class Boom(Exception):
+        pass
+
+    def boom(t, m, o):
+        raise Boom("from the callback")
+
+    with pytest.raises(Boom, match="from the callback"):
+        lfsim.run(scene, duration=0.2, controller=boom)
+    with pytest.raises(ValueError, match="controller callback returned 'fast'"):
+        lfsim.run(scene, duration=0.2, controller=lambda t, m, o: "fast")
+    with pytest.raises(ValueError, match="controller callback returned"):
+        lfsim.run(scene, duration=0.2, controller=lambda t, m, o: (float("nan"), 0.0))
+    with pytest.raises(ValueError, match="detector callback returned 3"):
+        lfsim.run(lfsim.Scene.default(overrides=SMALL), duration=0.2, detector=lambda image: 3)
+    with pytest.raises(ValueError, match="controller: None or a callable"):
+        lfsim.run(scene, duration=0.2, controller=5)
+    with pytest.raises(ValueError, match="detector: a name .* or a callable"):
+        lfsim.Simulation(scene, detector=5)
