@@ -5,11 +5,11 @@
    wall_seconds: world, renderer and loop, without calibration and output files) and (b) by
    lfsim.Simulation stepped from Python with the built-in detector and controller (reset()
    to the last step(), the same span). Target: (b) within 10 % of (a).
-2. Per step: the same short run in this process by lfsim.run (the C++ loop alone, the GIL
-   released) and stepped from Python; the difference per frame is what one step() adds:
-   the call, the GIL round trip and the observation (image view, labels, truth). Target
-   <= 20 us. The oracle source and a small image keep the frames cheap, so the difference
-   is not lost in their noise.
+2. Per step: a short run stepped from Python; each step()'s wall time less the time the
+   C++ stage timers (physics, render, camera, vision, control) counted inside it is what
+   one step() adds: the call, the GIL round trip, the observation (image view, labels,
+   truth) and the loop's own bookkeeping. Target <= 20 us. The oracle source and a small
+   image keep the frames cheap.
 
 Each measurement is repeated, the two sides interleaved, and the minimum kept (the run
 least disturbed by other processes).
@@ -82,21 +82,33 @@ def main():
 
     small = lfsim.Scene.load(a.scene, overrides={"camera.width": 64, "camera.height": 48,
                                                  "controller.source": "oracle"})
-    run_times, step_times = [], []
-    frames = 0
+    per_step, per_frame = [], []
     for _ in range(max(a.repeats, 5)):
+        sim = lfsim.Simulation(small, seed=a.seed, duration=a.step_duration)
+        sim.reset()
+        before = sum(sim.result()["stage_seconds"].values())
+        steps = 0
         t0 = time.perf_counter()
-        m = lfsim.run(small, seed=a.seed, duration=a.step_duration)
-        run_times.append(time.perf_counter() - t0)
-        w, frames, _ = stepped_wall(small, a.seed, a.step_duration)
-        step_times.append(w)
-    if m["frames"] != frames:
-        sys.exit(f"python_overhead: lfsim.run took {m['frames']} frames, the stepped run {frames}")
-    r, s = min(run_times), min(step_times)
-    print(f"per step, 64x48, oracle source, {a.step_duration:g} s, {frames} frames:")
-    print(f"  lfsim.run (C++ loop)  {r:.4f} s = {1e6 * r / frames:.1f} us/frame")
-    print(f"  Python step loop      {s:.4f} s = {1e6 * s / frames:.1f} us/frame")
-    print(f"  step() adds {1e6 * (s - r) / frames:.1f} us  (target <= 20)")
+        while sim.step() is not None:
+            steps += 1
+        wall = time.perf_counter() - t0
+        inside = sum(sim.result()["stage_seconds"].values()) - before
+        per_step.append((wall - inside) / steps)
+        per_frame.append(wall / steps)
+    print(f"per step, 64x48, oracle source, {a.step_duration:g} s, {steps} steps:")
+    print(f"  step() wall        {1e6 * min(per_frame):.1f} us  (min of {len(per_frame)} runs)")
+    print(f"  outside the loop's stages {1e6 * min(per_step):.1f} us/step  (runs: "
+          f"{', '.join(f'{1e6 * t:.1f}' for t in per_step)}; target <= 20)")
+    print("  (the wall time of step() less the C++ stage timers' physics, render, camera, vision and")
+    print("   control time: the call, the GIL round trip, the observation dict and image view, and the")
+    print("   loop's own bookkeeping, which lfsim run has too: an upper bound on what step() adds)")
+
+    # The bare call: step() on a finished run returns None without entering the loop.
+    n = 100000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        sim.step()
+    print(f"  step() on a finished run (the call alone) {1e6 * (time.perf_counter() - t0) / n:.2f} us")
 
 
 if __name__ == "__main__":
