@@ -390,6 +390,7 @@ class PySimulation {
   py::object reset(const std::optional<std::uint64_t>& seed) {
     const harness::Observation* obs = nullptr;
     {
+      const InUse in_use(*this, "reset");
       py::gil_scoped_release released;
       if (seed && *seed != scene_.seed) {
         // A new seed is a new scene: its calibration in the sim is made again.
@@ -408,13 +409,17 @@ class PySimulation {
     if (sim_->done() && !started_) throw std::invalid_argument("step: call reset() first");
     const harness::Observation* obs = nullptr;
     {
+      const InUse in_use(*this, "step");
       py::gil_scoped_release released;
       obs = v ? sim_->step(lfsim::Twist2{*v, *omega}) : sim_->step();
     }
     return wrap(obs);
   }
 
-  bool done() const { return sim_->done(); }
+  bool done() const {
+    const InUse in_use(*this, "done");
+    return sim_->done();
+  }
   const sim::Scene& scene() const { return scene_; }
 
   // metrics.json of the run so far, as lfsim.run returns it.
@@ -422,6 +427,7 @@ class PySimulation {
     if (!started_) throw std::invalid_argument("result: call reset() first");
     nlohmann::json metrics;
     {
+      const InUse in_use(*this, "result");
       py::gil_scoped_release released;
       harness::FollowingRun following{sim_->result(), calibration_};
       metrics = metrics_json(scene_, following, threads_);
@@ -431,10 +437,28 @@ class PySimulation {
 
   std::string frames_csv() const {
     if (!started_) throw std::invalid_argument("frames_csv: call reset() first");
+    const InUse in_use(*this, "frames_csv");
     return control::frames_csv(sim_->result().frames);
   }
 
  private:
+  // The loop runs with the GIL released: a second thread, or a callback of this run, calling
+  // into the same Simulation meanwhile is refused rather than let race. Checked and set with
+  // the GIL held.
+  class InUse {
+   public:
+    InUse(const PySimulation& s, const char* what) : s_(s) {
+      if (s_.busy_) throw std::runtime_error(std::string(what) + ": this Simulation is running a step in another call");
+      s_.busy_ = true;
+    }
+    ~InUse() { s_.busy_ = false; }
+    InUse(const InUse&) = delete;
+    InUse& operator=(const InUse&) = delete;
+
+   private:
+    const PySimulation& s_;
+  };
+
   void build() {
     sim_ = std::make_unique<harness::Simulation>(scene_);
     calibration_ = plug_ins_->configure(*sim_);
@@ -452,6 +476,7 @@ class PySimulation {
   std::unique_ptr<harness::Simulation> sim_;
   nlohmann::json calibration_;
   bool started_ = false;
+  mutable bool busy_ = false;
 };
 
 // --- Calibration and measurement (vision/include/lfsim/vision/calibration.hpp) -------------

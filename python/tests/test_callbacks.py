@@ -74,3 +74,17 @@ def test_callback_errors_reach_the_caller():
         lfsim.run(scene, duration=0.2, controller=5)
     with pytest.raises(ValueError, match="detector: a name .* or a callable"):
         lfsim.Simulation(scene, detector=5)
+
+
+def test_a_callback_cannot_step_its_own_run():
+    scene = lfsim.Scene.default(overrides=ORACLE)
+    holder = {}
+
+    def reenter(t, measurement, odometry):
+        holder["sim"].step()
+        return (0.0, 0.0)
+
+    sim = holder["sim"] = lfsim.Simulation(scene, controller=reenter)
+    sim.reset()  # frame 0 is taken before its control tick: no call yet
+    with pytest.raises(RuntimeError, match="running a step in another call"):
+        sim.step()
