@@ -146,9 +146,10 @@ void check_duration(const std::optional<double>& duration) {
 
 // metrics.json's content as `lfsim run` writes it (cmd_run.cpp adds the same entries).
 nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun& following,
-                            const sim::RenderThreads& threads) {
+                            const sim::RenderThreads& threads, bool python_source = false) {
   const harness::RunResult& result = following.result;
   nlohmann::json metrics = harness::following_metrics_json(scene, following);
+  if (python_source) metrics["source"] = "python";
   metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
@@ -225,6 +226,24 @@ py::dict observation_dict(const harness::Observation& o) {
     d["measurement"] = py::none();
   }
   return d;
+}
+
+std::string shape_text(const py::array& a) {
+  std::string shape = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+  if (a.ndim() == 1) shape += ",";
+  return shape + ")";
+}
+
+// `what` as a C-contiguous float64 array (lists, ints and float32 converted), or ValueError.
+py::array_t<double> float_array(const py::object& value, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+  if (!a) {
+    PyErr_Clear();
+    throw std::invalid_argument(what + ": a numeric array expected, got a " +
+                                std::string(py::str(value.get_type().attr("__name__"))));
+  }
+  return a;
 }
 
 // --- Python callbacks in the loop ----------------------------------------------------------
@@ -311,12 +330,46 @@ class PythonController : public control::Controller, CallbackHolder {
   control::ControllerStatus status() const override { return {"python", std::nullopt}; }
 };
 
+// source(t, image) -> None | (x, y) | (x, y, covariance): the leader's identifier centre in
+// F (m), with its 2 x 2 covariance (m^2, symmetric positive definite) or the loop's default.
+class PythonSource : public control::MeasurementSource, CallbackHolder {
+ public:
+  using CallbackHolder::CallbackHolder;
+  std::optional<control::RelativeMeasurement> measure(const control::CameraFrame& frame) override {
+    py::gil_scoped_acquire gil;
+    const py::object r = fn_(frame.t, image_view(frame.image));
+    if (r.is_none()) return std::nullopt;
+    const auto refuse = [&](const std::string& why) {
+      return std::invalid_argument("the source callback returned " + std::string(py::str(py::repr(r))) +
+                                   ": None, (x, y) or (x, y, covariance) expected" + why);
+    };
+    if (!py::isinstance<py::sequence>(r) || py::isinstance<py::str>(r) || (py::len(r) != 2 && py::len(r) != 3))
+      throw refuse("");
+    const py::sequence seq = py::reinterpret_borrow<py::sequence>(r);
+    control::RelativeMeasurement m;
+    m.t = frame.t;
+    const auto [x, y] = finite_pair(py::make_tuple(seq[0], seq[1]), "the source callback's (x, y)");
+    m.p_follower = {x, y};
+    if (py::len(r) == 3) {
+      const py::array_t<double> c = float_array(seq[2], "the source callback's covariance");
+      if (c.ndim() != 2 || c.shape(0) != 2 || c.shape(1) != 2) throw refuse(" (covariance: 2 x 2)");
+      const double a = c.at(0, 0), b = c.at(0, 1), b2 = c.at(1, 0), d = c.at(1, 1);
+      if (!(std::isfinite(a) && std::isfinite(b) && std::isfinite(d) && b == b2 && a > 0.0 && a * d - b * b > 0.0))
+        throw refuse(" (covariance: finite, symmetric, positive definite)");
+      m.covariance << a, b, b2, d;
+    }
+    return m;
+  }
+  void reset() override {}
+  std::string name() const override { return "python"; }
+};
+
 // What a run or Simulation plugs in: a detector by name or a callable, a callable controller.
 struct PlugIns {
   std::string detector_name = "refined";
-  py::object detector_fn, controller_fn;  // none = the built-in one
+  py::object detector_fn, controller_fn, source_fn;  // none = the built-in one
 
-  PlugIns(const py::object& detector, const py::object& controller) {
+  PlugIns(const py::object& detector, const py::object& controller, const py::object& source) {
     if (py::isinstance<py::str>(detector)) {
       detector_name = detector.cast<std::string>();
       vision::make_detector(detector_name);  // an unknown name is bad input before any work starts
@@ -331,16 +384,29 @@ struct PlugIns {
         throw std::invalid_argument("controller: None or a callable expected, got a " + type_name(controller));
       controller_fn = controller;
     }
+    if (!source.is_none()) {
+      if (!PyCallable_Check(source.ptr()))
+        throw std::invalid_argument("source: None or a callable expected, got a " + type_name(source));
+      if (detector_fn)
+        throw std::invalid_argument("detector and source: a callable source replaces the detector; give one of them");
+      source_fn = source;
+    }
   }
   ~PlugIns() {
     py::gil_scoped_acquire gil;
-    detector_fn = controller_fn = py::object();
+    detector_fn = controller_fn = source_fn = py::object();
   }
   PlugIns(const PlugIns&) = delete;
   PlugIns& operator=(const PlugIns&) = delete;
 
   // Prepares `sim` as run_following does, then plugs the callables in. Needs no GIL.
   nlohmann::json configure(harness::Simulation& sim) const {
+    if (source_fn) {  // replaces the scene's source: nothing to calibrate
+      py::gil_scoped_acquire gil;
+      sim.set_source(std::make_unique<PythonSource>(source_fn));
+      if (controller_fn) sim.set_controller(std::make_unique<PythonController>(controller_fn));
+      return nullptr;
+    }
     // A callable detector measures in the loop; the calibration in the sim keeps the
     // shipped detector, as it does for a named one.
     nlohmann::json calibration = harness::configure_following(sim, detector_fn ? "refined" : detector_name);
@@ -353,10 +419,10 @@ struct PlugIns {
 
 // `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
 py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               const py::object& detector, const py::object& controller) {
+               const py::object& detector, const py::object& controller, const py::object& source) {
   check_duration(duration);
   if (seed) scene.seed = *seed;
-  const PlugIns plug_ins(detector, controller);
+  const PlugIns plug_ins(detector, controller, source);
   const sim::RenderThreads threads = sim::choose_render_threads(1);
   harness::RunOptions options;
   options.duration_s = duration.value_or(0.0);
@@ -367,7 +433,7 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
     harness::FollowingRun following;
     following.calibration = plug_ins.configure(simulation);
     following.result = simulation.run(options);
-    metrics = metrics_json(scene, following, threads);
+    metrics = metrics_json(scene, following, threads, static_cast<bool>(plug_ins.source_fn));
   }
   return to_python(metrics);
 }
@@ -377,8 +443,8 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
 class PySimulation {
  public:
   PySimulation(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               const py::object& detector, const py::object& controller)
-      : scene_(std::move(scene)), plug_ins_(std::make_unique<PlugIns>(detector, controller)) {
+               const py::object& detector, const py::object& controller, const py::object& source)
+      : scene_(std::move(scene)), plug_ins_(std::make_unique<PlugIns>(detector, controller, source)) {
     check_duration(duration);
     if (seed) scene_.seed = *seed;
     options_.duration_s = duration.value_or(0.0);
@@ -430,7 +496,7 @@ class PySimulation {
       const InUse in_use(*this, "result");
       py::gil_scoped_release released;
       harness::FollowingRun following{sim_->result(), calibration_};
-      metrics = metrics_json(scene_, following, threads_);
+      metrics = metrics_json(scene_, following, threads_, static_cast<bool>(plug_ins_->source_fn));
     }
     return to_python(metrics);
   }
@@ -480,24 +546,6 @@ class PySimulation {
 };
 
 // --- Calibration and measurement (vision/include/lfsim/vision/calibration.hpp) -------------
-
-std::string shape_text(const py::array& a) {
-  std::string shape = "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
-  if (a.ndim() == 1) shape += ",";
-  return shape + ")";
-}
-
-// `what` as a C-contiguous float64 array (lists, ints and float32 converted), or ValueError.
-py::array_t<double> float_array(const py::object& value, const std::string& what) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
-  if (!a) {
-    PyErr_Clear();
-    throw std::invalid_argument(what + ": a numeric array expected, got a " +
-                                std::string(py::str(value.get_type().attr("__name__"))));
-  }
-  return a;
-}
 
 vision::RefineObjective objective_named(const std::string& name) {
   if (name == "joint") return vision::RefineObjective::kJoint;
@@ -718,9 +766,9 @@ PYBIND11_MODULE(_lfsim, m) {
   py::class_<PySimulation>(m, "Simulation",
                            "The closed loop one camera frame at a time, prepared as `lfsim run` prepares it.")
       .def(py::init<sim::Scene, const std::optional<std::uint64_t>&, const std::optional<double>&,
-                    const py::object&, const py::object&>(),
+                    const py::object&, const py::object&, const py::object&>(),
            py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(), py::arg("duration") = py::none(),
-           py::arg("detector") = "refined", py::arg("controller") = py::none())
+           py::arg("detector") = "refined", py::arg("controller") = py::none(), py::arg("source") = py::none())
       .def("reset", &PySimulation::reset, py::arg("seed") = py::none(),
            "Starts the run from the scene's start; returns the first frame's observation.")
       .def("step", &PySimulation::step, py::arg("v") = py::none(), py::arg("omega") = py::none(),
@@ -733,8 +781,10 @@ PYBIND11_MODULE(_lfsim, m) {
 
   m.def("run", &run, py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
         py::arg("duration") = py::none(), py::arg("detector") = "refined", py::arg("controller") = py::none(),
+        py::arg("source") = py::none(),
         "One closed-loop run as `lfsim run` makes it (calibration in the sim, then the loop); returns "
         "metrics.json's content as a dict. detector: a name or a callable image -> None | (u, v); "
-        "controller: None (the built-in one) or a callable (t, measurement, odometry) -> (v, omega). "
+        "controller: None (the built-in one) or a callable (t, measurement, odometry) -> (v, omega); "
+        "source: None (the scene's) or a callable (t, image) -> None | (x, y) | (x, y, covariance). "
         "The GIL is released while it runs, taken by each callback call.");
 }

@@ -88,3 +88,50 @@ def test_a_callback_cannot_step_its_own_run():
     sim.reset()  # frame 0 is taken before its control tick: no call yet
     with pytest.raises(RuntimeError, match="running a step in another call"):
         sim.step()
+
+
+def test_a_source_callback_is_the_loops_measurement():
+    scene = lfsim.Scene.default(overrides=SMALL)
+    rho = scene.controller["desired_range_m"]
+    images = []
+
+    def ahead(t, image):
+        images.append(image.shape)
+        return (0.0, rho, [[1e-4, 0.0], [0.0, 1e-4]])
+
+    # Told every frame that the leader is exactly where it should be, the follower stays put.
+    sim = lfsim.Simulation(scene, seed=1, duration=0.5, source=ahead)
+    start = sim.reset()["truth"]["follower"]
+    obs = start
+    while (o := sim.step()) is not None:
+        obs = o
+    assert obs["measurement"]["p_follower"] == (0.0, rho)
+    assert max(abs(a - b) for a, b in zip(obs["truth"]["follower"][:2], start[:2])) < 0.01
+    assert len(images) == sim.result()["frames"] and images[0] == (120, 160, 3)
+    metrics = sim.result()
+    assert metrics["source"] == "python" and "calibration" not in metrics
+    rows = sim.frames_csv().splitlines()
+    header = rows[0].split(",")
+    assert all(float(r.split(",")[header.index("meas_y")]) == rho for r in rows[1:])
+
+    assert lfsim.run(scene, duration=0.2, source=lambda t, image: None)["detection_rate"] == 0.0
+
+
+@pytest.mark.parametrize("returned, match", [
+    ("ahead", "source callback returned 'ahead'"),
+    ((0.0,), "source callback returned"),
+    ((0.0, float("inf")), r"\(x, y\)"),
+    ((0.0, 0.6, [[1.0, 0.5], [0.0, 1.0]]), "symmetric"),
+    ((0.0, 0.6, [[-1.0, 0.0], [0.0, 1.0]]), "positive definite"),
+    ((0.0, 0.6, [1.0, 0.0]), "2 x 2"),
+])
+def test_bad_source_returns_raise_value_error(returned, match):
+    with pytest.raises(ValueError, match=match):
+        lfsim.run(lfsim.Scene.default(overrides=SMALL), duration=0.2, source=lambda t, image: returned)
+
+
+def test_source_and_detector_callables_do_not_go_together():
+    with pytest.raises(ValueError, match="give one of them"):
+        lfsim.run(lfsim.Scene.default(overrides=SMALL), detector=lambda im: None, source=lambda t, im: None)
+    with pytest.raises(ValueError, match="source: None or a callable"):
+        lfsim.Simulation(lfsim.Scene.default(overrides=SMALL), source="oracle")
