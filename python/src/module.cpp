@@ -157,6 +157,50 @@ nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun
   return metrics;
 }
 
+// frames.csv's columns (docs/running.md) as numpy arrays of one entry per frame: float64
+// (NaN where the CSV cell is empty), bool for found and visible, a list of str for
+// controller_state.
+py::dict frames_dict(const std::vector<control::FrameRecord>& frames) {
+  const auto n = static_cast<py::ssize_t>(frames.size());
+  py::dict d;
+  const auto column = [&](const char* name, auto get) {
+    py::array_t<double> a(n);
+    for (py::ssize_t i = 0; i < n; ++i) a.mutable_at(i) = get(frames[static_cast<std::size_t>(i)]);
+    d[name] = a;
+  };
+  const auto flags = [&](const char* name, auto get) {
+    py::array_t<bool> a(n);
+    for (py::ssize_t i = 0; i < n; ++i) a.mutable_at(i) = get(frames[static_cast<std::size_t>(i)]);
+    d[name] = a;
+  };
+  using R = control::FrameRecord;
+  column("t", [](const R& f) { return f.t; });
+  column("true_x", [](const R& f) { return f.true_x; });
+  column("true_y", [](const R& f) { return f.true_y; });
+  column("meas_x", [](const R& f) { return f.meas_x; });
+  column("meas_y", [](const R& f) { return f.meas_y; });
+  column("det_u", [](const R& f) { return f.det_u; });
+  column("det_v", [](const R& f) { return f.det_v; });
+  column("true_u", [](const R& f) { return f.true_u; });
+  column("true_v", [](const R& f) { return f.true_v; });
+  flags("found", [](const R& f) { return f.found; });
+  column("cmd_v", [](const R& f) { return f.cmd_v; });
+  column("cmd_omega", [](const R& f) { return f.cmd_omega; });
+  column("est_x", [](const R& f) { return f.est_x; });
+  column("est_y", [](const R& f) { return f.est_y; });
+  flags("visible", [](const R& f) { return f.visible; });
+  py::list states;
+  for (const R& f : frames) states.append(f.controller_state);
+  d["controller_state"] = states;
+  column("leader_x", [](const R& f) { return f.leader.x; });
+  column("leader_y", [](const R& f) { return f.leader.y; });
+  column("leader_theta", [](const R& f) { return f.leader.theta; });
+  column("follower_x", [](const R& f) { return f.follower.x; });
+  column("follower_y", [](const R& f) { return f.follower.y; });
+  column("follower_theta", [](const R& f) { return f.follower.theta; });
+  return d;
+}
+
 py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // --- The steppable loop -------------------------------------------------------------------
@@ -419,10 +463,11 @@ struct PlugIns {
 
 // `lfsim run`'s metrics.json, from the same functions cmd_run.cpp calls.
 py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const std::optional<double>& duration,
-               const py::object& detector, const py::object& controller, const py::object& source) {
+               const py::object& detector, const py::object& controller, const py::object& source, bool frames) {
   check_duration(duration);
   if (seed) scene.seed = *seed;
   const PlugIns plug_ins(detector, controller, source);
+  std::vector<control::FrameRecord> records;
   const sim::RenderThreads threads = sim::choose_render_threads(1);
   harness::RunOptions options;
   options.duration_s = duration.value_or(0.0);
@@ -434,7 +479,9 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
     following.calibration = plug_ins.configure(simulation);
     following.result = simulation.run(options);
     metrics = metrics_json(scene, following, threads, static_cast<bool>(plug_ins.source_fn));
+    if (frames) records = std::move(following.result.frames);
   }
+  if (frames) return py::make_tuple(to_python(metrics), frames_dict(records));
   return to_python(metrics);
 }
 
@@ -499,6 +546,12 @@ class PySimulation {
       metrics = metrics_json(scene_, following, threads_, static_cast<bool>(plug_ins_->source_fn));
     }
     return to_python(metrics);
+  }
+
+  py::dict frames() const {
+    if (!started_) throw std::invalid_argument("frames: call reset() first");
+    const InUse in_use(*this, "frames");
+    return frames_dict(sim_->result().frames);
   }
 
   std::string frames_csv() const {
@@ -777,14 +830,17 @@ PYBIND11_MODULE(_lfsim, m) {
       .def_property_readonly("done", &PySimulation::done)
       .def_property_readonly("scene", &PySimulation::scene)
       .def("result", &PySimulation::result, "metrics.json's content for the run so far, as lfsim.run returns it.")
+      .def("frames", &PySimulation::frames,
+           "frames.csv's columns for the run so far as numpy arrays (NaN for empty cells).")
       .def("frames_csv", &PySimulation::frames_csv, "frames.csv of the run so far, as `lfsim run` writes it.");
 
   m.def("run", &run, py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
         py::arg("duration") = py::none(), py::arg("detector") = "refined", py::arg("controller") = py::none(),
-        py::arg("source") = py::none(),
+        py::arg("source") = py::none(), py::arg("frames") = false,
         "One closed-loop run as `lfsim run` makes it (calibration in the sim, then the loop); returns "
         "metrics.json's content as a dict. detector: a name or a callable image -> None | (u, v); "
         "controller: None (the built-in one) or a callable (t, measurement, odometry) -> (v, omega); "
         "source: None (the scene's) or a callable (t, image) -> None | (x, y) | (x, y, covariance). "
+        "frames=True returns (metrics, frames): frames.csv's columns as numpy arrays. "
         "The GIL is released while it runs, taken by each callback call.");
 }

@@ -1,7 +1,10 @@
 """A whole closed-loop run from Python: metrics.json's content, as `lfsim run` writes it."""
 
+import csv
 import json
+import math
 
+import numpy as np
 import pytest
 
 import lfsim
@@ -40,3 +43,25 @@ def test_bad_duration_raises_value_error(duration):
 def test_unknown_detector_raises_value_error():
     with pytest.raises(ValueError, match="nonsense"):
         lfsim.run(lfsim.Scene.default(overrides=SMALL), duration=0.1, detector="nonsense")
+
+
+def test_run_gives_the_cli_frame_records(cli, tmp_path):
+    metrics, frames = lfsim.run(lfsim.Scene.default(overrides=SMALL), seed=3, duration=0.5, frames=True)
+    out = tmp_path / "out"
+    code, _, err = cli("run", "--set", "camera.width=160", "--set", "camera.height=120", "--set", "seed=3",
+                       "--duration", "0.5", "--out", str(out))
+    assert code in (0, 1), err
+    with open(out / "frames.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(frames) == list(rows[0])  # the same columns in the same order
+    assert len(rows) == metrics["frames"] == len(frames["t"])
+    for name, column in frames.items():
+        cells = [r[name] for r in rows]
+        if name == "controller_state":
+            assert column == cells
+        elif name in ("found", "visible"):
+            assert column.dtype == np.bool_ and column.tolist() == [c == "1" for c in cells]
+        else:
+            # frames.csv writes shortest round-trip decimals: the same doubles, NaN for empty.
+            expected = [float(c) if c else math.nan for c in cells]
+            np.testing.assert_array_equal(column, np.array(expected), err_msg=name)

@@ -40,6 +40,7 @@ def test_stepping_to_the_end_gives_the_cli_run(cli, tmp_path):
     assert metrics["frames"] == frames
     assert without_wall_clock(metrics) == without_wall_clock(expected)
     assert sim.frames_csv() == (out / "frames.csv").read_text()
+    assert len(sim.frames()["t"]) == frames
 
 
 def test_observation_holds_the_frame():
