@@ -24,6 +24,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -512,6 +513,7 @@ class PySimulation {
       }
       obs = sim_->reset(options_);
     }
+    thread_ = std::this_thread::get_id();
     return wrap(obs);
   }
 
@@ -520,6 +522,11 @@ class PySimulation {
       throw std::invalid_argument("step: v and omega go together (both for the caller's command, "
                                   "neither for the built-in controller)");
     if (sim_->done() && !started_) throw std::invalid_argument("step: call reset() first");
+    // The run's GL context is current in the thread that made it (EGL and OSMesa bind a
+    // context to one thread).
+    if (std::this_thread::get_id() != thread_)
+      throw std::runtime_error("step: this Simulation was reset in another thread, where its renderer's GL "
+                               "context is current; reset() it in this thread first");
     const harness::Observation* obs = nullptr;
     {
       const InUse in_use(*this, "step");
@@ -596,6 +603,7 @@ class PySimulation {
   nlohmann::json calibration_;
   bool started_ = false;
   mutable bool busy_ = false;
+  std::thread::id thread_;  // the thread of the last reset()
 };
 
 // --- Calibration and measurement (vision/include/lfsim/vision/calibration.hpp) -------------

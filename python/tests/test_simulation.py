@@ -3,6 +3,7 @@
 import hashlib
 import json
 import math
+import threading
 
 import numpy as np
 import pytest
@@ -125,3 +126,49 @@ def test_bad_use_raises_value_error():
         lfsim.Simulation(scene, duration=-1.0)
     with pytest.raises(ValueError, match="nonsense"):
         lfsim.Simulation(scene, detector="nonsense")
+
+
+def test_threads():
+    scene = lfsim.Scene.default(overrides=ORACLE)
+
+    def digest(sim, steps=10):
+        h = hashlib.sha256(sim.reset()["image"].tobytes())
+        for _ in range(steps):
+            h.update(sim.step()["image"].tobytes())
+        return h.hexdigest()
+
+    alone = digest(lfsim.Simulation(scene, seed=1))
+    # Two Simulations stepped side by side in two threads (the GIL is released in the loop)
+    # give the bytes of one alone.
+    out = {}
+    workers = [threading.Thread(target=lambda k=k: out.update({k: digest(lfsim.Simulation(scene, seed=1))}))
+               for k in range(2)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert out == {0: alone, 1: alone}
+
+    # A Simulation steps in the thread that reset it: its GL context is current there.
+    sim = lfsim.Simulation(scene, seed=1)
+    sim.reset()
+    errors = []
+
+    def step_elsewhere():
+        try:
+            sim.step()
+        except RuntimeError as e:
+            errors.append(str(e))
+        errors.append(digest(sim))  # reset in this thread, then it steps here
+
+    w = threading.Thread(target=step_elsewhere)
+    w.start()
+    w.join()
+    assert "reset in another thread" in errors[0] and errors[1] == alone
+    # Dropped in a thread other than its renderer's, it goes quietly (the context goes with it).
+    made = []
+    w = threading.Thread(target=lambda: made.append(lfsim.Simulation(scene, seed=1)) or made[0].reset())
+    w.start()
+    w.join()
+    del made[:]
+    assert digest(lfsim.Simulation(scene, seed=1)) == alone

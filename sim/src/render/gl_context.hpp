@@ -92,6 +92,11 @@ class RenderTarget {
   int width() const { return width_; }
   int height() const { return height_; }
 
+  // Forgets the GL objects without deleting them, for when their context cannot be made
+  // current: the destructor would otherwise delete these names in whatever context is.
+  // They go when their context is destroyed.
+  void abandon() { ms_fbo_ = ms_colour_ = ms_depth_ = fbo_ = colour_ = depth_ = id_fbo_ = id_ = id_depth_ = 0; }
+
  private:
   int width_, height_, samples_;
   unsigned int ms_fbo_ = 0, ms_colour_ = 0, ms_depth_ = 0;  // samples > 1

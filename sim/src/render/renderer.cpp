@@ -754,7 +754,16 @@ void Renderer::set_leader_look(const std::array<double, 3>& colour, const Identi
 
 Renderer::~Renderer() {
   if (impl_ && impl_->ctx) {
-    impl_->ctx->make_current();
+    // A context current in another thread cannot be bound here (EGL_BAD_ACCESS, e.g. a
+    // Python Simulation collected in another thread): a destructor must not throw, and
+    // destroying the context frees its objects anyway (EGL defers that until the other
+    // thread lets go of it).
+    try {
+      impl_->ctx->make_current();
+    } catch (const render::BackendUnavailable&) {
+      if (impl_->target) impl_->target->abandon();
+      return;
+    }
     for (GpuMesh& g : impl_->world_mesh) g.release();
     for (const auto& t : impl_->textures) glDeleteTextures(1, &t.second);
     impl_->leader_mesh.release();
