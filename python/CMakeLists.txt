@@ -29,6 +29,14 @@ add_custom_target(lfsim_python_files ALL DEPENDS ${LFSIM_PYTHON_COPIES})
 add_dependencies(lfsim_python lfsim_python_files)
 target_compile_definitions(lfsim_python PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
 
+# `cmake --install build --component python`: the package into the interpreter's
+# dist-packages under the prefix (/usr/local/lib/python3.11/dist-packages by default, on
+# Debian's sys.path), or wherever LFSIM_PYTHON_INSTALL_DIR says (relative: to the prefix).
+set(LFSIM_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+    CACHE STRING "Where `cmake --install --component python` puts the lfsim package")
+install(TARGETS lfsim_python LIBRARY DESTINATION ${LFSIM_PYTHON_INSTALL_DIR}/lfsim COMPONENT python)
+install(FILES ${LFSIM_PYTHON_FILES} DESTINATION ${LFSIM_PYTHON_INSTALL_DIR}/lfsim COMPONENT python)
+
 # The pytest suite (python/tests), one ctest case. Exit 77 (skipped) when pytest or numpy
 # is missing, saying which.
 if(LFSIM_BUILD_TESTS)
@@ -40,4 +48,11 @@ if(LFSIM_BUILD_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(python_tests PROPERTIES LABELS python SKIP_RETURN_CODE 77)
+  # The install step: the package installed under a scratch prefix imports from there
+  # alone (no build tree on the path) and loads the built-in scene.
+  add_test(NAME python_install
+           COMMAND sh -c "rm -rf \"$1\" && \"$2\" --install \"$3\" --component python --prefix \"$1\" >/dev/null && cd / && PYTHONPATH=\"$1/$4\" \"$5\" -c 'import lfsim, os; assert lfsim.__file__.startswith(os.environ[\"PYTHONPATH\"]), lfsim.__file__; print(lfsim.Scene.default().name)'"
+                   python_install ${PROJECT_BINARY_DIR}/python-install ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                   ${LFSIM_PYTHON_INSTALL_DIR} ${Python3_EXECUTABLE})
+  set_tests_properties(python_install PROPERTIES LABELS python PASS_REGULAR_EXPRESSION "^default")
 endif()
