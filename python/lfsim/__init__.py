@@ -5,8 +5,8 @@ implementation. Bad input raises ValueError with the same one-line message the C
 """
 
 from ._lfsim import (Homography, Scene, Simulation, __version__, calibrate, detect, measure, read_image,
-                     run)
+                     run, stress)
 from .env import Box, FollowEnv
 
 __all__ = ["Box", "FollowEnv", "Homography", "Scene", "Simulation", "__version__", "calibrate", "detect",
-           "measure", "read_image", "run"]
+           "measure", "read_image", "run", "stress"]

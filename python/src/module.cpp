@@ -7,6 +7,7 @@
 #include "lfsim/control/metrics.hpp"
 #include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
+#include "lfsim/harness/stress.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/vision/calibration.hpp"
@@ -18,6 +19,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -486,6 +488,37 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
   return to_python(metrics);
 }
 
+// `lfsim stress`'s outputs, from the functions cmd_stress.cpp calls. The options are the
+// grid file's keys (docs/stress.md), read by its parser: the same names, ranges and errors.
+py::dict stress(const sim::Scene& scene, const py::kwargs& options) {
+  harness::StressOptions opts;
+  if (py::len(options) > 0) {
+    const std::string text = py::module_::import("json").attr("dumps")(options).cast<std::string>();
+    harness::parse_stress_grid(text, "stress options", opts);
+  }
+  harness::StressResult r;
+  nlohmann::json summary;
+  std::string results, transfer, report;
+  double seconds = 0.0;
+  {
+    py::gil_scoped_release released;
+    sim::choose_render_threads(1);  // one renderer at a time, as the CLI
+    const auto t0 = std::chrono::steady_clock::now();
+    r = harness::run_stress(scene, opts);
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    summary = harness::stress_summary(r, opts, seconds);
+    results = harness::stress_results_csv(r);
+    transfer = harness::stress_transfer_csv(r);
+    report = harness::stress_report(r, opts, seconds);
+  }
+  py::dict d;
+  d["summary"] = to_python(summary);
+  d["results_csv"] = results;
+  d["transfer_csv"] = transfer;
+  d["report"] = report;
+  return d;
+}
+
 // lfsim.Simulation: harness::Simulation prepared as `lfsim run` prepares it (calibration in
 // the sim, the chosen detector), stepped one camera frame at a time.
 class PySimulation {
@@ -842,6 +875,12 @@ PYBIND11_MODULE(_lfsim, m) {
            "frames.csv's columns for the run so far as numpy arrays (NaN for empty cells).")
       .def("frames_csv", &PySimulation::frames_csv, "frames.csv of the run so far, as `lfsim run` writes it.");
 
+  m.def("stress", &stress, py::arg("scene"),
+        "The stress sweeps of `lfsim stress` on the scene's camera, light and identifier; options are the "
+        "grid file's keys (docs/stress.md) as keyword arguments, e.g. quick=True, samples=4, "
+        "detectors=['refined'], distances=[0.5, 1.0]. Returns a dict: summary (summary.json), results_csv, "
+        "transfer_csv, report (report.md). Bad options raise ValueError naming the key. The GIL is released "
+        "while it runs.");
   m.def("run", &run, py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
         py::arg("duration") = py::none(), py::arg("detector") = "refined", py::arg("controller") = py::none(),
         py::arg("source") = py::none(), py::arg("frames") = false,
