@@ -18,6 +18,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <string>
@@ -174,6 +175,7 @@ class CampaignCli : public ::testing::Test {
     t.erase("shards");
     return t;
   }
+  void resumes_after_sigkill(int jobs);
   lfsim::test::ScratchDir dir_{"lfsim-campaign"};
 };
 
@@ -240,15 +242,30 @@ TEST_F(CampaignCli, ExitCodesFollowTheVerdict) {
   EXPECT_NE(other.err.find("holds a campaign of another spec"), std::string::npos) << other.err;
 }
 
+// The processes whose command line names `text` (lfsim's worker processes are forks: they
+// have its command line).
+std::size_t processes_naming(const std::string& text) {
+  std::size_t n = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    std::ifstream in(e.path() / "cmdline", std::ios::binary);
+    const std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    n += cmdline.find(text) != std::string::npos && cmdline.find("campaign") != std::string::npos;
+  }
+  return n;
+}
+
 // SIGKILL part-way (no handler runs): the rerun keeps the finished runs, makes the partial
-// one again, and ends with the bytes of a campaign never stopped.
-TEST_F(CampaignCli, ResumesAfterSigkill) {
+// ones again, and ends with the bytes of a campaign never stopped. With --jobs 2 the
+// worker processes die with lfsim.
+void CampaignCli::resumes_after_sigkill(int jobs) {
   ASSERT_EQ(lfsim("campaign " + path("spec.yaml") + " --quiet --out " + path("whole")).code, 0);
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
     const std::string line = "exec " + lfsim::test::quote(LFSIM_CLI) + " campaign " + lfsim::test::quote(path("spec.yaml")) +
-                             " --quiet --jobs 1 --out " + lfsim::test::quote(path("killed")) + " >/dev/null 2>&1";
+                             " --quiet --jobs " + std::to_string(jobs) + " --out " + lfsim::test::quote(path("killed")) +
+                             " >/dev/null 2>&1";
     ::execl("/bin/sh", "sh", "-c", line.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -265,6 +282,10 @@ TEST_F(CampaignCli, ResumesAfterSigkill) {
   int status = 0;
   ::waitpid(child, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status)) << "the campaign finished before the kill";
+  // No worker goes on after lfsim (they get SIGKILL when it dies: give them a moment).
+  for (int i = 0; i < 5000 && processes_naming(path("killed")) > 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_EQ(processes_naming(path("killed")), 0u) << "a worker outlived lfsim";
   const std::size_t kept = finished();
   ASSERT_GE(kept, 1u);
   ASSERT_LT(kept, 4u);
@@ -274,5 +295,8 @@ TEST_F(CampaignCli, ResumesAfterSigkill) {
   EXPECT_NE(rerun.err.find(std::to_string(kept) + " already complete"), std::string::npos) << rerun.err;
   EXPECT_EQ(tree("killed"), tree("whole"));
 }
+
+TEST_F(CampaignCli, ResumesAfterSigkill) { resumes_after_sigkill(1); }
+TEST_F(CampaignCli, ResumesAfterSigkillOfWorkerProcesses) { resumes_after_sigkill(2); }
 
 }  // namespace
