@@ -60,3 +60,22 @@ foreach(case dataset stress campaign)
   set_tests_properties(slurm.${case} PROPERTIES FIXTURES_REQUIRED slurm_cluster LABELS slurm SKIP_RETURN_CODE 77
                        RESOURCE_LOCK slurm_cluster TIMEOUT 240)
 endforeach()
+
+# The dataset formats through readers written from their documentation (standard-library
+# Python): YOLO pose labels and the COCO fields pycocotools and torchvision read; the
+# pycocotools case runs COCOeval itself and is skipped where pycocotools is missing
+# (docs/datasets.md, "What the readers need").
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(LFSIM_READER_SCENE ${PROJECT_SOURCE_DIR}/scenes/dataset-randomised.yaml)
+  add_test(NAME dataset.yolo_pose_reader
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/yolo_pose_reader.py $<TARGET_FILE:lfsim>
+                   ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers)
+  foreach(mode fields pycocotools)
+    add_test(NAME dataset.coco_reader_${mode}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/coco_reader.py ${mode}
+                     $<TARGET_FILE:lfsim> ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers)
+  endforeach()
+  set_tests_properties(dataset.yolo_pose_reader dataset.coco_reader_fields dataset.coco_reader_pycocotools
+                       PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

@@ -40,3 +40,8 @@ endif()
 # filter on and off (docs/rendering.md, "Pattern filter").
 add_executable(lfsim_eval_render_edges ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_render_edges.cpp)
 target_link_libraries(lfsim_eval_render_edges PRIVATE lfsim::harness lfsim_options)
+
+# Recommended OKS sigmas of the COCO keypoints: cornerSubPix's offset from each label on
+# a COCO dataset (docs/datasets.md, "OKS sigmas").
+add_executable(lfsim_eval_keypoint_sigmas ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_keypoint_sigmas.cpp)
+target_link_libraries(lfsim_eval_keypoint_sigmas PRIVATE lfsim::dataset lfsim_options)

@@ -1,4 +1,4 @@
-// `lfsim dataset-check DIR` on a dataset with one file mutated. The three datasets of
+// `lfsim dataset-check DIR` on a dataset with one file mutated. The four datasets of
 // tests/fuzz/dataset (`lfsim dataset --count 2`, one per format) are copied into a scratch
 // folder of this process; the input's first byte picks one of their files, the rest of the
 // input replaces that file's contents for one check, after which the original returns.
@@ -50,7 +50,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   fs::remove_all(g_scratch);
   fs::copy(LFSIM_FUZZ_DATASETS_DIR, g_scratch, fs::copy_options::recursive);
   std::atexit(remove_scratch);
-  for (const char* format : {"coco", "folder", "webdataset"}) {
+  for (const char* format : {"coco", "folder", "webdataset", "yolo"}) {
     const fs::path root = g_scratch / format;
     std::vector<fs::path> files;
     for (const auto& e : fs::recursive_directory_iterator(root))

@@ -3,12 +3,14 @@
 #include "render_test_util.hpp"
 #include "lfsim/core/angles.hpp"
 
+#include "lfsim/sim/dataset/coco.hpp"
 #include "lfsim/sim/geometry.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -203,6 +205,42 @@ TEST(Image, OcclusionByAnObstacle) {
     // Without drawing, only the image border counts.
     EXPECT_DOUBLE_EQ(r.labels(test::start_state(s)).occluded_fraction, 0.0);
   }
+}
+
+// Per-point occlusion: a box hides the checker's right-hand column (world y < 0 is the
+// plate's right as the camera sees it), and the labels say so point by point, as does the
+// COCO export (v = 1: labelled, not visible).
+TEST(Image, GridPointsHiddenByAnObstacleAreLabelledOccluded) {
+  Scene s = test::small_scene(160, 120, 1.2);
+  {
+    Renderer r(s);
+    const FrameLabels L = r.render(test::start_state(s)).labels;
+    ASSERT_TRUE(L.grid_occluded);
+    for (std::size_t k = 0; k < 9; ++k) EXPECT_FALSE((*L.grid_occluded)[k]) << "g" << k / 3 << k % 3;
+    EXPECT_FALSE(r.labels(test::start_state(s)).grid_occluded) << "nothing drawn, nothing to tell";
+  }
+  // The box spans y in [-0.21, -0.01] at x = 0.5: its edge's shadow on the plate falls
+  // between the middle column (y = 0) and the right one (y = -0.04, tested at -0.0375).
+  Obstacle column;
+  column.pose = {0.5, -0.11, 0.0};
+  column.size = {0.02, 0.2};
+  column.height = 0.4;
+  s.world.obstacles = {column};
+  Renderer r(s);
+  const FrameLabels L = r.render(test::start_state(s)).labels;
+  ASSERT_TRUE(L.grid_occluded);
+  ASSERT_TRUE(L.visible);  // a third of the checker hidden: still a positive
+  const std::array<bool, 9> expected{false, false, true, false, false, true, false, false, true};
+  for (std::size_t k = 0; k < 9; ++k) EXPECT_EQ((*L.grid_occluded)[k], expected[k]) << "g" << k / 3 << k % 3;
+
+  nlohmann::json labels = L.to_json();
+  labels["index"] = 0;
+  labels["seed"] = 1;
+  const nlohmann::json coco = dataset::build_coco({{"000000000.png", labels}});
+  ASSERT_EQ(coco["annotations"].size(), 1u);
+  const nlohmann::json& kp = coco["annotations"][0]["keypoints"];
+  for (std::size_t k = 0; k < 9; ++k) EXPECT_EQ(kp[3 * k + 2], expected[k] ? 1 : 2) << "g" << k / 3 << k % 3;
+  EXPECT_EQ(coco["annotations"][0]["num_keypoints"], 9);  // occluded points are labelled
 }
 
 TEST(Image, OutOfViewIsNotVisible) {

@@ -84,7 +84,7 @@ TEST(DatasetWriter, JpegOptionWritesJpgFiles) {
   EXPECT_TRUE(ds::check_dataset(dir.path()).problems.empty());
 }
 
-TEST(DatasetWriter, CocoHasKeypointsBboxAndNegatives) {
+TEST(DatasetWriter, CocoHasKeypointsSegmentationBboxAndNegatives) {
   ScratchDir dir;
   auto c = config_for(dir.path(), DatasetFormat::coco, kCount);
   ds::write_dataset(c, synthetic_factory(c.seed));
@@ -93,10 +93,14 @@ TEST(DatasetWriter, CocoHasKeypointsBboxAndNegatives) {
   ASSERT_EQ(coco["categories"].size(), 1u);
   const json& cat = coco["categories"][0];
   EXPECT_EQ(cat["name"], "identifier");
-  EXPECT_EQ(cat["keypoints"], json({"centre", "g00", "g01", "g02", "g10", "g11", "g12", "g20", "g21", "g22"}));
+  // The centre is g11: no keypoint of its own, so that OKS counts it once.
+  EXPECT_EQ(cat["keypoints"], json({"g00", "g01", "g02", "g10", "g11", "g12", "g20", "g21", "g22"}));
   EXPECT_EQ(cat["skeleton"].size(), 12u);  // 3 rows + 3 columns of 2 grid lines each
   for (const auto& edge : cat["skeleton"])
-    for (const auto& k : edge) EXPECT_TRUE(k.get<int>() >= 2 && k.get<int>() <= 10);
+    for (const auto& k : edge) EXPECT_TRUE(k.get<int>() >= 1 && k.get<int>() <= 9);
+  // One sigma per keypoint (COCOeval's params.kpt_oks_sigmas must match the keypoint count).
+  ASSERT_EQ(cat["kpt_oks_sigmas"].size(), 9u);
+  for (const auto& s : cat["kpt_oks_sigmas"]) EXPECT_GT(s.get<double>(), 0.0);
 
   ASSERT_EQ(coco["images"].size(), kCount);
   ds::SyntheticSampleSource reference(small_frames(), c.seed);
@@ -118,15 +122,30 @@ TEST(DatasetWriter, CocoHasKeypointsBboxAndNegatives) {
     const json& a = by_image[i];
     EXPECT_EQ(a["category_id"], 1);
     EXPECT_EQ(a["id"], i + 1);
-    ASSERT_EQ(a["keypoints"].size(), 30u);
+    ASSERT_EQ(a["keypoints"].size(), 27u);
     // COCO measures from the pixel corner: x = u + 0.5 (docs/frames.md, coco.hpp).
-    EXPECT_DOUBLE_EQ(a["keypoints"][0].get<double>(), id["centre_px"][0].get<double>() + 0.5);
-    EXPECT_DOUBLE_EQ(a["keypoints"][1].get<double>(), id["centre_px"][1].get<double>() + 0.5);
-    EXPECT_EQ(a["keypoints"][2], 2);
-    EXPECT_EQ(a["num_keypoints"], 10);  // the synthetic checker lies wholly inside the image
-    const double g00u = id["grid_px"][0][0].get<double>() + 0.5, g22v = id["grid_px"][8][1].get<double>() + 0.5;
-    EXPECT_DOUBLE_EQ(a["bbox"][0].get<double>(), g00u);
-    EXPECT_DOUBLE_EQ(a["bbox"][1].get<double>() + a["bbox"][3].get<double>(), g22v);
+    for (std::size_t k = 0; k < 9; ++k) {
+      EXPECT_DOUBLE_EQ(a["keypoints"][3 * k].get<double>(), id["grid_px"][k][0].get<double>() + 0.5);
+      EXPECT_DOUBLE_EQ(a["keypoints"][3 * k + 1].get<double>(), id["grid_px"][k][1].get<double>() + 0.5);
+      EXPECT_EQ(a["keypoints"][3 * k + 2], 2);
+    }
+    EXPECT_DOUBLE_EQ(a["keypoints"][3 * 4].get<double>(), id["centre_px"][0].get<double>() + 0.5);  // g11
+    EXPECT_EQ(a["num_keypoints"], 9);  // the synthetic checker lies wholly inside the image
+    // The synthetic plate has no frame: its outline is the checker, a square through the
+    // outer grid points, 16 vertices; area and bbox follow from it.
+    // cv::findHomography's refinement stops about 2e-6 px from exact points.
+    constexpr double kTolPx = 1e-4;
+    const double g00u = id["grid_px"][0][0].get<double>() + 0.5, g00v = id["grid_px"][0][1].get<double>() + 0.5;
+    const double side = 2.0 * id["block_px"].get<double>();
+    ASSERT_EQ(a["segmentation"].size(), 1u);
+    ASSERT_EQ(a["segmentation"][0].size(), 32u);
+    EXPECT_NEAR(a["segmentation"][0][0].get<double>(), g00u, kTolPx);
+    EXPECT_NEAR(a["segmentation"][0][1].get<double>(), g00v, kTolPx);
+    EXPECT_NEAR(a["area"].get<double>(), side * side, 4.0 * side * kTolPx);
+    EXPECT_NEAR(a["bbox"][0].get<double>(), g00u, kTolPx);
+    EXPECT_NEAR(a["bbox"][1].get<double>(), g00v, kTolPx);
+    EXPECT_NEAR(a["bbox"][2].get<double>(), side, kTolPx);
+    EXPECT_NEAR(a["bbox"][3].get<double>(), side, kTolPx);
   }
   EXPECT_EQ(coco["annotations"].size(), visible);
   EXPECT_GT(visible, 0u);
@@ -142,12 +161,119 @@ TEST(DatasetWriter, CocoKeypointOutsideImageIsUnlabelledAndOccludedIsOne) {
   labels["identifier"]["grid_occluded"] = {false, false, false, false, true, false, false, false, false};  // g11
   const json coco = ds::build_coco({{"000000000.png", labels}});
   const json& kp = coco["annotations"][0]["keypoints"];
-  EXPECT_EQ(kp[3 * 1 + 2], 0);  // g00
-  EXPECT_EQ(kp[3 * 1 + 0], 0.0);
-  EXPECT_EQ(kp[3 * 5 + 2], 1);  // g11 occluded
-  EXPECT_EQ(kp[3 * 0 + 2], 1);  // the centre is g11
-  EXPECT_EQ(coco["annotations"][0]["num_keypoints"], 9);
+  EXPECT_EQ(kp[3 * 0 + 2], 0);  // g00
+  EXPECT_EQ(kp[3 * 0 + 0], 0.0);
+  EXPECT_EQ(kp[3 * 4 + 2], 1);  // g11 occluded
+  EXPECT_EQ(kp[3 * 1 + 2], 2);
+  EXPECT_EQ(coco["annotations"][0]["num_keypoints"], 8);
   EXPECT_EQ(coco["annotations"][0]["bbox"][0], 0.0);  // clipped to the image
+}
+
+TEST(DatasetWriter, YoloLabelFilesSitBesideTheJsonLabelsWithTheDatasetYaml) {
+  ScratchDir dir;
+  auto c = config_for(dir.path(), DatasetFormat::yolo, kCount);
+  ds::write_dataset(c, synthetic_factory(c.seed));
+  const std::string yaml = read_text(dir / "dataset.yaml");
+  EXPECT_NE(yaml.find("kpt_shape: [9, 3]\n"), std::string::npos);
+  EXPECT_NE(yaml.find("flip_idx: [2, 1, 0, 5, 4, 3, 8, 7, 6]\n"), std::string::npos);
+  EXPECT_NE(yaml.find("train: images\n"), std::string::npos);
+  EXPECT_EQ(yaml.find("path:"), std::string::npos) << "no path: the YAML's folder is the root";
+  for (std::uint64_t i = 0; i < kCount; ++i) {
+    SCOPED_TRACE(i);
+    const std::string key = ds::sample_key(i);
+    const json labels = read_json(dir / ("labels/" + key + ".json"));
+    const std::string text = read_text(dir / ("labels/" + key + ".txt"));
+    if (!labels["identifier"]["visible"].get<bool>()) {
+      EXPECT_EQ(text, "") << "a negative is an image with an empty label file";
+      continue;
+    }
+    // class, box, then x y v per keypoint, normalised by the image's size.
+    std::istringstream in(text);
+    int cls = -1;
+    double cx, cy, w, h;
+    in >> cls >> cx >> cy >> w >> h;
+    EXPECT_EQ(cls, 0);
+    const double W = labels["camera"]["width"].get<double>(), H = labels["camera"]["height"].get<double>();
+    constexpr double kTol = 1e-6;  // six decimals
+    const double side = 2.0 * labels["identifier"]["block_px"].get<double>();
+    EXPECT_NEAR(w, side / W, kTol);
+    EXPECT_NEAR(h, side / H, kTol);
+    for (std::size_t k = 0; k < 9; ++k) {
+      double x, y;
+      int v;
+      in >> x >> y >> v;
+      EXPECT_NEAR(x, (labels["identifier"]["grid_px"][k][0].get<double>() + 0.5) / W, kTol);
+      EXPECT_NEAR(y, (labels["identifier"]["grid_px"][k][1].get<double>() + 0.5) / H, kTol);
+      EXPECT_EQ(v, 2);
+    }
+    EXPECT_TRUE(in.good() || in.eof());
+    std::string rest;
+    in >> rest;
+    EXPECT_EQ(rest, "");
+  }
+  EXPECT_TRUE(ds::check_dataset(dir.path()).problems.empty());
+  // A stale label file is found.
+  write_text(dir / "labels/000000001.txt", "0 0.5 0.5 0.1 0.1\n");
+  const auto problems = ds::check_dataset(dir.path()).problems;
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("000000001.txt: differs from"), std::string::npos) << problems[0];
+}
+
+// A source whose negatives lie behind the camera: null image points, as the renderer
+// labels them.
+class BehindTheCameraSource final : public ds::SampleSource {
+ public:
+  explicit BehindTheCameraSource(std::uint64_t seed) : inner_(small_frames(), seed) {}
+  ds::Sample make(std::uint64_t index) override {
+    ds::Sample s = inner_.make(index);
+    json& id = s.labels["identifier"];
+    if (!id["visible"].get<bool>()) {
+      id["centre_px"] = nullptr;
+      id["grid_px"] = nullptr;
+    }
+    return s;
+  }
+
+ private:
+  ds::SyntheticSampleSource inner_;
+};
+
+TEST(DatasetWriter, MissingPointsAsZerosGiveEveryLabelTheSameShape) {
+  ScratchDir nulls, zeros;
+  auto cn = config_for(nulls.path(), DatasetFormat::folder, kCount);
+  auto cz = config_for(zeros.path(), DatasetFormat::folder, kCount);
+  cz.missing_points_as_zeros = true;
+  const auto factory = [seed = cn.seed] { return std::make_unique<BehindTheCameraSource>(seed); };
+  ds::write_dataset(cn, factory);
+  ds::write_dataset(cz, factory);
+  EXPECT_NE(read_json(nulls / "dataset.json")["identity"], read_json(zeros / "dataset.json")["identity"]);
+  EXPECT_EQ(read_json(zeros / "dataset.json")["missing_points"], "zeros");
+  EXPECT_FALSE(read_json(nulls / "dataset.json").contains("missing_points"));
+  std::size_t behind = 0;
+  for (std::uint64_t i = 0; i < kCount; ++i) {
+    SCOPED_TRACE(i);
+    const std::string key = ds::sample_key(i);
+    const json n = read_json(nulls / ("labels/" + key + ".json"))["identifier"];
+    const json z = read_json(zeros / ("labels/" + key + ".json"))["identifier"];
+    EXPECT_FALSE(n.contains("grid_visibility"));
+    ASSERT_TRUE(z["centre_px"].is_array());
+    ASSERT_EQ(z["grid_px"].size(), 9u);
+    ASSERT_EQ(z["grid_visibility"].size(), 9u);
+    if (n["grid_px"].is_null()) {
+      ++behind;
+      EXPECT_EQ(z["centre_px"], json({0.0, 0.0}));
+      for (std::size_t k = 0; k < 9; ++k) {
+        EXPECT_EQ(z["grid_px"][k], json({0.0, 0.0}));
+        EXPECT_EQ(z["grid_visibility"][k], 0);
+      }
+    } else {
+      EXPECT_EQ(z["grid_px"], n["grid_px"]);
+      for (std::size_t k = 0; k < 9; ++k) EXPECT_EQ(z["grid_visibility"][k], 2);  // inside, nothing hides it
+    }
+  }
+  EXPECT_GT(behind, 0u);
+  EXPECT_TRUE(ds::check_dataset(zeros.path()).problems.empty());
+  EXPECT_TRUE(ds::check_dataset(nulls.path()).problems.empty());
 }
 
 TEST(DatasetWriter, WebDatasetShardsHoldAdjacentMembersInIndexOrder) {
@@ -197,7 +323,7 @@ TEST(DatasetWriter, WebDatasetShardIsReadableBySystemTar) {
 }
 
 TEST(DatasetWriter, SameArgumentsGiveIdenticalBytesWhateverTheJobCount) {
-  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset}) {
+  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset, DatasetFormat::yolo}) {
     SCOPED_TRACE(ds::to_string(format));
     ScratchDir a, b;
     auto ca = config_for(a / "d", format, kCount);
@@ -211,7 +337,7 @@ TEST(DatasetWriter, SameArgumentsGiveIdenticalBytesWhateverTheJobCount) {
 }
 
 TEST(DatasetWriter, RunShardsTogetherEqualTheUnshardedRun) {
-  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset}) {
+  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset, DatasetFormat::yolo}) {
     SCOPED_TRACE(ds::to_string(format));
     ScratchDir whole, split, same;
     auto c = config_for(whole / "d", format, kCount);
@@ -226,16 +352,21 @@ TEST(DatasetWriter, RunShardsTogetherEqualTheUnshardedRun) {
       ck.shard = {k, 2};
       ds::write_dataset(ck, synthetic_factory(ck.seed));
       for (auto& [name, bytes] : tree(split / std::to_string(k))) {
-        if (name == "dataset.json" || name == "index.jsonl" || name == "annotations.json") continue;
+        if (name == "dataset.json" || name == "index.jsonl" || name == "annotations.json" || name == "dataset.yaml")
+          continue;
         EXPECT_TRUE(merged.emplace(name, bytes).second) << name << " made by both run shards";
       }
     }
     for (const auto& [name, bytes] : expected) {
-      if (name == "dataset.json" || name == "index.jsonl" || name == "annotations.json") continue;
+      if (name == "dataset.json" || name == "index.jsonl" || name == "annotations.json" || name == "dataset.yaml")
+        continue;
       ASSERT_TRUE(merged.count(name)) << name;
       EXPECT_TRUE(merged[name] == bytes) << name;
     }
-    EXPECT_EQ(merged.size() + 1 + (format == DatasetFormat::webdataset ? 0 : 1), expected.size());
+    // Besides the per-sample files: dataset.json, and index.jsonl or annotations.json
+    // (folder, coco), index.jsonl and dataset.yaml (yolo).
+    const std::size_t dataset_files = format == DatasetFormat::webdataset ? 1 : format == DatasetFormat::yolo ? 3 : 2;
+    EXPECT_EQ(merged.size() + dataset_files, expected.size());
 
     // Into one directory: the whole dataset, index and annotations included.
     for (std::uint64_t k : {1u, 0u}) {
@@ -256,7 +387,7 @@ bool has_temporaries(const fs::path& dir) {
 }
 
 TEST(DatasetWriter, InterruptedRunResumesToTheUninterruptedBytes) {
-  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset}) {
+  for (auto format : {DatasetFormat::folder, DatasetFormat::coco, DatasetFormat::webdataset, DatasetFormat::yolo}) {
     for (std::uint64_t stop_at : {0u, 5u, 9u}) {
       SCOPED_TRACE(ds::to_string(format) + " stopped in sample " + std::to_string(stop_at));
       ScratchDir whole, resumed;

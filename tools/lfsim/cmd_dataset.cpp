@@ -38,6 +38,7 @@ struct DatasetArgs {
   std::uint64_t shard_size = 1'000'000'000;
   std::uint64_t shard_samples = 0;
   std::string shard_name = "shard";
+  std::string missing_points = "null";
   bool fsync = false;
   bool quiet = false;
   std::vector<std::string> sets;
@@ -58,6 +59,7 @@ int run_dataset(const DatasetArgs& a) {
   config.max_shard_bytes = a.shard_size;
   config.samples_per_shard = a.shard_samples;
   config.shard_name = a.shard_name;
+  config.missing_points_as_zeros = ds::parse_missing_points(a.missing_points);
   config.fsync = a.fsync;
   config.progress = !a.quiet && ::isatty(STDERR_FILENO);
   ds::validate_config(config);
@@ -123,7 +125,7 @@ const Register kDataset(60, [](CLI::App& root) {
   app->add_option("scene", args->scene, "Scene file (YAML); default: the built-in scene");
   app->add_option("--count", args->count, "Samples in the whole dataset (1..1e9)")->required();
   app->add_option("--out", args->out, "Output directory (created; a rerun with the same arguments resumes)")->required();
-  app->add_option("--format", args->format, "folder | coco | webdataset (default folder)");
+  app->add_option("--format", args->format, "folder | coco | webdataset | yolo (default folder)");
   app->add_option("--source", args->source,
                   "render (default) | composite: the leader and identifier over photographs (dataset.backgrounds.photos)");
   app->add_option("--shard", args->shard,
@@ -137,6 +139,9 @@ const Register kDataset(60, [](CLI::App& root) {
   app->add_option("--shard-samples", args->shard_samples,
                   "webdataset: samples per tar file (default: the most that surely fit --shard-size)");
   app->add_option("--shard-name", args->shard_name, "webdataset: NAME in NAME-%06d.tar (default shard)");
+  app->add_option("--missing-points", args->missing_points,
+                  "null (default) | zeros: centre_px/grid_px of an identifier behind the camera as zeros, with "
+                  "identifier.grid_visibility in every label (fixed-shape batches)");
   app->add_flag("--fsync", args->fsync, "fsync every file before its rename (survives power loss)");
   app->add_flag("--quiet", args->quiet, "No progress bar or summary");
   app->add_option("--set", args->sets, "Scene override key.path=value (repeatable)");

@@ -121,6 +121,8 @@ class Checker {
     }
     if (tars)
       report_.format = DatasetFormat::webdataset;
+    else if (fs::exists(dir_ / "dataset.yaml"))
+      report_.format = DatasetFormat::yolo;
     else if (fs::exists(dir_ / "annotations.json"))
       report_.format = DatasetFormat::coco;
     else if (fs::exists(dir_ / "index.jsonl") || fs::is_directory(dir_ / "labels"))
@@ -216,7 +218,7 @@ class Checker {
 
   void check_folder() {
     const fs::path images_dir = dir_ / "images", labels_dir = dir_ / "labels";
-    std::map<std::uint64_t, fs::path> images, labels;
+    std::map<std::uint64_t, fs::path> images, labels, texts;
     if (!fs::is_directory(images_dir)) problem(images_dir, "missing");
     if (!fs::is_directory(labels_dir)) problem(labels_dir, "missing");
     if (fs::is_directory(images_dir))
@@ -239,6 +241,12 @@ class Checker {
         const std::string n = e.path().filename().string();
         if (n.ends_with(".tmp")) continue;
         const auto i = detail::parse_sample_name(n, "json");
+        if (!i && report_.format == DatasetFormat::yolo) {
+          if (const auto t = detail::parse_sample_name(n, "txt")) {
+            texts.emplace(*t, e.path());
+            continue;
+          }
+        }
         if (!i) {
           problem(e.path(), "unexpected file (labels are %09d.json)");
           continue;
@@ -271,16 +279,48 @@ class Checker {
         continue;
       }
       check_sample(i, image_bytes, image.string(), label_bytes, l->second.string(), &parsed);
+      if (report_.format == DatasetFormat::yolo && !parsed.is_null()) check_yolo_label(i, texts, parsed);
       if (!parsed.is_null()) coco_samples.emplace_back(image.filename().string(), std::move(parsed));
     }
+    for (const auto& [i, text] : texts)
+      if (!images.count(i)) problem(text, "has no image images/" + sample_key(i) + ".*");
     for (const auto& [i, label] : labels)
       if (!images.count(i)) problem(label, "has no image images/" + sample_key(i) + ".*");
     check_count(complete, "sample");
 
-    if (report_.format == DatasetFormat::folder)
-      check_index(complete);
-    else
+    if (report_.format == DatasetFormat::coco) {
       check_annotations(complete, coco_samples);
+    } else {
+      check_index(complete);
+      if (report_.format == DatasetFormat::yolo) check_yolo_yaml();
+    }
+  }
+
+  // The YOLO label file must be what the JSON label gives (a stale or foreign file differs).
+  void check_yolo_label(std::uint64_t i, const std::map<std::uint64_t, fs::path>& texts, const json& labels) {
+    const auto t = texts.find(i);
+    if (t == texts.end()) {
+      problem(dir_ / "labels" / (sample_key(i) + ".txt"), "missing (yolo label of sample " + sample_key(i) + ")");
+      return;
+    }
+    try {
+      const auto bytes = detail::read_file(t->second);
+      if (std::string(bytes.begin(), bytes.end()) != yolo_label_text(labels))
+        problem(t->second, "differs from what labels/" + sample_key(i) + ".json gives");
+    } catch (const std::exception& e) {
+      problem(t->second, std::string("cannot read: ") + e.what());
+    }
+  }
+
+  void check_yolo_yaml() {
+    const fs::path p = dir_ / "dataset.yaml";
+    if (!fs::exists(p)) {
+      problem(p, "missing");
+      return;
+    }
+    const auto bytes = detail::read_file(p);
+    if (std::string(bytes.begin(), bytes.end()) != yolo_dataset_yaml())
+      problem(p, "differs from the YOLO dataset YAML lfsim writes (rerun lfsim dataset)");
   }
 
   void check_index(const std::set<std::uint64_t>& complete) {
@@ -364,8 +404,8 @@ class Checker {
     for (const auto& a : coco["annotations"]) {
       if (!a.is_object() || !a.contains("id") || !a["id"].is_number_unsigned() || !a.contains("image_id") ||
           !a["image_id"].is_number_unsigned() || !a.contains("keypoints") || !a["keypoints"].is_array() ||
-          a["keypoints"].size() != 30 || !a.contains("bbox") || !Validator4(a["bbox"])) {
-        problem(p, "annotations: malformed entry (needs id, image_id, bbox [4], keypoints [30]): " + a.dump().substr(0, 80));
+          a["keypoints"].size() != 3 * kKeypoints || !a.contains("bbox") || !Validator4(a["bbox"])) {
+        problem(p, "annotations: malformed entry (needs id, image_id, bbox [4], keypoints [27]): " + a.dump().substr(0, 80));
         continue;
       }
       const auto id = a["id"].get<std::uint64_t>();

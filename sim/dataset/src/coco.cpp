@@ -1,85 +1,274 @@
 #include "lfsim/sim/dataset/coco.hpp"
 
+#include "lfsim/sim/dataset/label_schema.hpp"
+
+#include <opencv2/calib3d.hpp>
+
 #include <algorithm>
-#include <array>
+#include <cmath>
+#include <cstdio>
 
 namespace lfsim::sim::dataset {
+namespace {
 
-nlohmann::json coco_category() {
-  // Keypoint numbers in the skeleton are 1-based (COCO): 1 = centre, 2..10 = g00..g22.
-  nlohmann::json skeleton = nlohmann::json::array();
-  auto g = [](int r, int c) { return 2 + 3 * r + c; };
+using nlohmann::json;
+using Point = std::array<double, 2>;
+
+constexpr int kOutlineVerticesPerSide = 4;
+
+// Sutherland-Hodgman against one half-plane: keeps the points with inside(p).
+template <class Inside, class Cross>
+std::vector<Point> clip(const std::vector<Point>& poly, Inside inside, Cross cross) {
+  std::vector<Point> out;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Point& a = poly[i];
+    const Point& b = poly[(i + 1) % poly.size()];
+    const bool ia = inside(a), ib = inside(b);
+    if (ia) out.push_back(a);
+    if (ia != ib) out.push_back(cross(a, b));
+  }
+  return out;
+}
+
+// The polygon clipped to [0, w] x [0, h] (convex clip region, so the result is one polygon).
+std::vector<Point> clip_to_image(std::vector<Point> poly, double w, double h) {
+  for (int axis = 0; axis < 2; ++axis) {
+    const double hi = axis == 0 ? w : h;
+    for (const double bound : {0.0, hi}) {
+      const bool low = bound == 0.0;
+      poly = clip(
+          poly, [&](const Point& p) { return low ? p[axis] >= bound : p[axis] <= bound; },
+          [&](const Point& a, const Point& b) {
+            const double t = (bound - a[axis]) / (b[axis] - a[axis]);
+            Point p{a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])};
+            p[axis] = bound;
+            return p;
+          });
+      if (poly.empty()) return poly;
+    }
+  }
+  return poly;
+}
+
+// Shoelace formula; positive for either orientation.
+double polygon_area(const std::vector<Point>& poly) {
+  double twice = 0.0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Point& a = poly[i];
+    const Point& b = poly[(i + 1) % poly.size()];
+    twice += a[0] * b[1] - b[0] * a[1];
+  }
+  return std::abs(twice) / 2.0;
+}
+
+// The plate's outline in our pixel convention (distorted). The grid points lie on the
+// plate's plane at checker coordinates (a, b) = (col - 1, row - 1) in units of the block
+// width and height; undistorted to normalised camera coordinates they are related to
+// (a, b) by a homography (a plane seen by a pinhole), fitted to all nine. The plate's
+// edge is at |a| = 1 + border / block width, |b| = 1 + border / block height (no frame:
+// the checker's edge); its vertices are mapped through the homography and distorted
+// again, so that the outline bends as the image does. nullopt when a vertex would lie
+// behind the camera: the caller falls back to the checker's corner points.
+std::optional<std::vector<Point>> plate_outline(const json& labels, const std::array<Point, kKeypoints>& grid) {
+  std::vector<double> k;
+  read_matrix(labels["camera"]["K"], 3, 3, k);
+  const cv::Matx33d K(k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8]);
+  std::vector<double> dist;
+  for (const auto& d : labels["camera"]["dist"]) dist.push_back(d.get<double>());
+
+  double ex = 1.0, ey = 1.0;
+  if (labels.contains("appearance") && labels["appearance"].contains("identifier")) {
+    const json& id = labels["appearance"]["identifier"];
+    const double block_h = id.at("block_size_m").get<double>();
+    const double block_w = block_h * id.at("block_aspect").get<double>();
+    const double border = id.at("frame_colour").get<std::string>() == "none" ? 0.0 : id.at("border_m").get<double>();
+    if (block_h > 0.0 && block_w > 0.0) {
+      ex += border / block_w;
+      ey += border / block_h;
+    }
+  }
+
+  std::vector<cv::Point2d> distorted, plane, normalised;
+  for (std::size_t i = 0; i < kKeypoints; ++i) {
+    distorted.emplace_back(grid[i][0], grid[i][1]);
+    plane.emplace_back(static_cast<double>(i % 3) - 1.0, static_cast<double>(i / 3) - 1.0);
+  }
+  cv::undistortPoints(distorted, normalised, K, dist, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+  const cv::Mat H = cv::findHomography(plane, normalised, 0);
+  if (H.empty()) return std::nullopt;
+
+  // Clockwise on the image (rows grow downwards): top edge left to right, and so on.
+  const std::array<Point, 4> corner{{{-ex, -ey}, {ex, -ey}, {ex, ey}, {-ex, ey}}};
+  std::vector<cv::Point3d> rays;
+  for (int side = 0; side < 4; ++side) {
+    const Point& a = corner[side];
+    const Point& b = corner[(side + 1) % 4];
+    for (int s = 0; s < kOutlineVerticesPerSide; ++s) {
+      const double t = static_cast<double>(s) / kOutlineVerticesPerSide;
+      const double x = a[0] + t * (b[0] - a[0]), y = a[1] + t * (b[1] - a[1]);
+      const cv::Vec3d q = cv::Matx33d(H) * cv::Vec3d(x, y, 1.0);
+      if (!(q[2] > 0.0)) return std::nullopt;
+      rays.emplace_back(q[0] / q[2], q[1] / q[2], 1.0);
+    }
+  }
+  std::vector<cv::Point2d> px;
+  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, dist, px);
+  std::vector<Point> out;
+  for (const auto& p : px) out.push_back({p.x, p.y});
+  return out;
+}
+
+}  // namespace
+
+// Measured by lfsim_eval_keypoint_sigmas on 1000 samples of scenes/dataset-randomised.yaml
+// (722 annotations used), pooled by kind (docs/datasets.md, "OKS sigmas"):
+// g00 g01 g02 / g10 g11 g12 / g20 g21 g22.
+const std::array<double, kKeypoints> kKeypointOksSigmas = {0.0202, 0.0157, 0.0202, 0.0157, 0.0087,
+                                                           0.0157, 0.0202, 0.0157, 0.0202};
+
+const std::array<const char*, kKeypoints>& keypoint_names() {
+  static const std::array<const char*, kKeypoints> names{"g00", "g01", "g02", "g10", "g11",
+                                                         "g12", "g20", "g21", "g22"};
+  return names;
+}
+
+std::optional<IdentifierAnnotation> identifier_annotation(const json& labels) {
+  const int w = labels.at("camera").at("width").get<int>();
+  const int h = labels.at("camera").at("height").get<int>();
+  const json& id = labels.at("identifier");
+  if (!id.at("visible").get<bool>() || !id.at("grid_px").is_array()) return std::nullopt;
+  // --missing-points zeros writes a grid behind the camera as zeros, every point v = 0.
+  if (id.contains("grid_visibility") &&
+      std::all_of(id["grid_visibility"].begin(), id["grid_visibility"].end(), [](const json& v) { return v == 0; }))
+    return std::nullopt;
+  const json* occluded = id.contains("grid_occluded") ? &id["grid_occluded"] : nullptr;
+
+  std::array<Point, kKeypoints> grid;
+  for (std::size_t k = 0; k < kKeypoints; ++k) grid[k] = {id["grid_px"][k][0].get<double>(), id["grid_px"][k][1].get<double>()};
+
+  std::vector<Point> outline;
+  if (auto plate = plate_outline(labels, grid)) {
+    outline = std::move(*plate);
+  } else {
+    for (std::size_t k : {0, 2, 8, 6}) outline.push_back(grid[k]);
+  }
+  for (Point& p : outline) p = {p[0] + 0.5, p[1] + 0.5};
+  outline = clip_to_image(std::move(outline), w, h);
+  IdentifierAnnotation a;
+  a.area = outline.size() >= 3 ? polygon_area(outline) : 0.0;
+  if (!(a.area > 0.0)) return std::nullopt;
+  double x0 = w, y0 = h, x1 = 0, y1 = 0;
+  for (const Point& p : outline) {
+    x0 = std::min(x0, p[0]);
+    y0 = std::min(y0, p[1]);
+    x1 = std::max(x1, p[0]);
+    y1 = std::max(y1, p[1]);
+  }
+  a.bbox = {x0, y0, x1 - x0, y1 - y0};
+  a.outline = std::move(outline);
+
+  for (std::size_t k = 0; k < kKeypoints; ++k) {
+    const double x = grid[k][0] + 0.5, y = grid[k][1] + 0.5;
+    const bool inside = x >= 0.0 && x < w && y >= 0.0 && y < h;
+    if (!inside) {
+      a.keypoints[k] = {0.0, 0.0, 0.0};
+      continue;
+    }
+    a.keypoints[k] = {x, y, occluded && (*occluded)[k].get<bool>() ? 1.0 : 2.0};
+    ++a.labelled;
+  }
+  return a;
+}
+
+json coco_category() {
+  // Keypoint numbers in the skeleton are 1-based (COCO): 1..9 = g00..g22.
+  json skeleton = json::array();
+  auto g = [](int r, int c) { return 1 + 3 * r + c; };
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 2; ++c) skeleton.push_back({g(r, c), g(r, c + 1)});
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 2; ++r) skeleton.push_back({g(r, c), g(r + 1, c)});
+  json names = json::array();
+  for (const char* n : keypoint_names()) names.push_back(n);
   return {{"id", 1},
           {"name", "identifier"},
           {"supercategory", "marker"},
-          {"keypoints", {"centre", "g00", "g01", "g02", "g10", "g11", "g12", "g20", "g21", "g22"}},
-          {"skeleton", skeleton}};
+          {"keypoints", names},
+          {"skeleton", skeleton},
+          {"kpt_oks_sigmas", kKeypointOksSigmas}};
 }
 
-nlohmann::json build_coco(const std::vector<std::pair<std::string, nlohmann::json>>& samples) {
-  nlohmann::json images = nlohmann::json::array(), annotations = nlohmann::json::array();
+json build_coco(const std::vector<std::pair<std::string, json>>& samples) {
+  json images = json::array(), annotations = json::array();
   for (const auto& [file, labels] : samples) {
     const auto index = labels.at("index").get<std::uint64_t>();
     const int w = labels.at("camera").at("width").get<int>();
     const int h = labels.at("camera").at("height").get<int>();
     images.push_back({{"id", index}, {"file_name", file}, {"width", w}, {"height", h}});
-
-    const auto& id = labels.at("identifier");
-    if (!id.at("visible").get<bool>()) continue;
-    const nlohmann::json* occluded = id.contains("grid_occluded") ? &id["grid_occluded"] : nullptr;
-
-    std::array<std::array<double, 2>, 10> pts;
-    std::array<bool, 10> hidden{};
-    pts[0] = {id["centre_px"][0].get<double>(), id["centre_px"][1].get<double>()};
-    for (std::size_t k = 0; k < 9; ++k) {
-      pts[k + 1] = {id["grid_px"][k][0].get<double>(), id["grid_px"][k][1].get<double>()};
-      if (occluded) hidden[k + 1] = (*occluded)[k].get<bool>();
-    }
-    hidden[0] = hidden[5];  // the centre is grid point g11
-
-    double x0 = w, y0 = h, x1 = 0, y1 = 0;
-    for (std::size_t k = 1; k < 10; ++k) {
-      x0 = std::min(x0, pts[k][0] + 0.5);
-      y0 = std::min(y0, pts[k][1] + 0.5);
-      x1 = std::max(x1, pts[k][0] + 0.5);
-      y1 = std::max(y1, pts[k][1] + 0.5);
-    }
-    x0 = std::clamp(x0, 0.0, double(w));
-    x1 = std::clamp(x1, 0.0, double(w));
-    y0 = std::clamp(y0, 0.0, double(h));
-    y1 = std::clamp(y1, 0.0, double(h));
-    if (!(x1 > x0 && y1 > y0)) continue;
-
-    nlohmann::json kp = nlohmann::json::array();
-    int labelled = 0;
-    for (std::size_t k = 0; k < 10; ++k) {
-      const double x = pts[k][0] + 0.5, y = pts[k][1] + 0.5;
-      const bool inside = x >= 0.0 && x < w && y >= 0.0 && y < h;
-      if (!inside) {
-        kp.insert(kp.end(), {0.0, 0.0, 0});
-        continue;
-      }
-      kp.insert(kp.end(), {x, y, hidden[k] ? 1 : 2});
-      ++labelled;
-    }
+    const std::optional<IdentifierAnnotation> a = identifier_annotation(labels);
+    if (!a) continue;
+    json kp = json::array(), polygon = json::array();
+    for (const auto& p : a->keypoints) kp.insert(kp.end(), {p[0], p[1], static_cast<int>(p[2])});
+    for (const Point& p : a->outline) polygon.insert(polygon.end(), {p[0], p[1]});
     annotations.push_back({{"id", index + 1},
                            {"image_id", index},
                            {"category_id", 1},
-                           {"bbox", {x0, y0, x1 - x0, y1 - y0}},
-                           {"area", (x1 - x0) * (y1 - y0)},
+                           {"segmentation", json::array({polygon})},
+                           {"bbox", a->bbox},
+                           {"area", a->area},
                            {"iscrowd", 0},
                            {"keypoints", kp},
-                           {"num_keypoints", labelled}});
+                           {"num_keypoints", a->labelled}});
   }
   return {{"info", {{"description", "lfsim synthetic leader-follower identifier dataset"}}},
-          {"licenses", nlohmann::json::array()},
+          {"licenses", json::array()},
           {"images", images},
           {"annotations", annotations},
           {"categories", {coco_category()}}};
+}
+
+std::string yolo_label_text(const json& labels) {
+  const std::optional<IdentifierAnnotation> a = identifier_annotation(labels);
+  if (!a) return "";
+  const double w = labels["camera"]["width"].get<double>(), h = labels["camera"]["height"].get<double>();
+  // %.6f: 1e-6 of a 10000-pixel image is 0.01 px. The values are already in [0, 1]
+  // (outline and keypoints are inside the image, v = 0 points at 0, 0).
+  std::string line = "0";
+  char buf[64];
+  const auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, " %.6f", std::clamp(v, 0.0, 1.0));
+    line += buf;
+  };
+  put((a->bbox[0] + a->bbox[2] / 2.0) / w);
+  put((a->bbox[1] + a->bbox[3] / 2.0) / h);
+  put(a->bbox[2] / w);
+  put(a->bbox[3] / h);
+  for (const auto& p : a->keypoints) {
+    put(p[0] / w);
+    put(p[1] / h);
+    line += p[2] == 0.0 ? " 0" : p[2] == 1.0 ? " 1" : " 2";
+  }
+  return line + "\n";
+}
+
+std::string yolo_dataset_yaml() {
+  std::string flip;
+  // A horizontal flip swaps the columns: g00 <-> g02, g10 <-> g12, g20 <-> g22.
+  for (std::size_t k = 0; k < kKeypoints; ++k) {
+    if (k) flip += ", ";
+    flip += std::to_string(3 * (k / 3) + 2 - k % 3);
+  }
+  return "# lfsim identifier keypoints, Ultralytics YOLO pose format (docs/datasets.md, \"yolo\").\n"
+         "# No `path`: the folder of this file is the dataset root. train and val are the\n"
+         "# same images; split them (e.g. by index) for a held-out set. Keypoints, in order:\n"
+         "# g00 g01 g02 g10 g11 g12 g20 g21 g22 (the checker's 3x3 grid, row by row).\n"
+         "train: images\n"
+         "val: images\n"
+         "kpt_shape: [9, 3]\n"
+         "flip_idx: [" + flip + "]\n"
+         "names:\n"
+         "  0: identifier\n";
 }
 
 }  // namespace lfsim::sim::dataset

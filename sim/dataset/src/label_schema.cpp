@@ -299,6 +299,13 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels, int versi
         for (const auto& e : g) ok = ok && e.is_boolean();
       if (!ok) v.fail("identifier.grid_occluded", "must be an array of 9 booleans");
     }
+    if (id->contains("grid_visibility")) {
+      const json& g = (*id)["grid_visibility"];
+      bool ok = g.is_array() && g.size() == 9;
+      if (ok)
+        for (const auto& e : g) ok = ok && e.is_number_integer() && e.get<long long>() >= 0 && e.get<long long>() <= 2;
+      if (!ok) v.fail("identifier.grid_visibility", "must be an array of 9 integers 0, 1 or 2");
+    }
   }
   // Labels written before the identifier's look could change have no appearance.
   if (labels.contains("appearance")) {

@@ -58,6 +58,7 @@ json identity_keys(const DatasetConfig& c, std::uint64_t samples_per_shard) {
     m["jpeg_quality"] = c.encoding.jpeg_quality;
   else
     m["png_encoder"] = png_encoder_name(c.encoding.png);
+  if (c.missing_points_as_zeros) m["missing_points"] = "zeros";
   if (c.format == DatasetFormat::webdataset) {
     m["shard_name"] = c.shard_name;
     m["samples_per_shard"] = samples_per_shard;
@@ -136,6 +137,10 @@ class FolderWriter final : public DatasetWriter {
     std::set<std::uint64_t> images, labels;
     scan(c_.out_dir / "images", ext_, images);
     scan(c_.out_dir / "labels", "json", labels);
+    if (c_.format == DatasetFormat::yolo) {
+      std::set<std::uint64_t> texts;  // only for the temporaries: the JSON label marks a complete sample
+      scan(c_.out_dir / "labels", "txt", texts);
+    }
     std::vector<std::uint64_t> todo;
     for (std::uint64_t i = c_.shard.index; i < c_.count; i += c_.shard.count)
       if (!images.count(i) || !labels.count(i)) todo.push_back(i);
@@ -147,6 +152,12 @@ class FolderWriter final : public DatasetWriter {
     const fs::path image = c_.out_dir / "images" / (key + "." + ext_);
     const fs::path label = c_.out_dir / "labels" / (key + ".json");
     io::write_file_atomic(image, as_bytes(s.image), {image.string() + ".tmp", c_.fsync});
+    if (c_.format == DatasetFormat::yolo) {
+      // Ultralytics finds a label by replacing images/ with labels/ and the extension with .txt.
+      const fs::path text = c_.out_dir / "labels" / (key + ".txt");
+      const std::string line = yolo_label_text(json::parse(s.labels));
+      io::write_file_atomic(text, as_bytes(line), {text.string() + ".tmp", c_.fsync});
+    }
     // The label file is written last: a sample is complete when both files exist.
     if (written_++ == hooks_.abandon_after) {
       io::write_file(label.string() + ".tmp", s.labels.data(), s.labels.size() / 2, false);
@@ -168,7 +179,7 @@ class FolderWriter final : public DatasetWriter {
       const std::string key = sample_key(i);
       const auto bytes = detail::read_file(c_.out_dir / "labels" / (key + ".json"));
       json l = json::parse(bytes.begin(), bytes.end());
-      if (c_.format == DatasetFormat::folder) {
+      if (c_.format == DatasetFormat::folder || c_.format == DatasetFormat::yolo) {
         json line = {{"index", i}, {"image", "images/" + key + "." + ext_}, {"labels", "labels/" + key + ".json"}};
         index_text += line.dump() + "\n";
       } else {
@@ -176,9 +187,13 @@ class FolderWriter final : public DatasetWriter {
       }
     }
     const std::string tag = std::to_string(c_.shard.index);
-    if (c_.format == DatasetFormat::folder) {
+    if (c_.format == DatasetFormat::folder || c_.format == DatasetFormat::yolo) {
       const fs::path p = c_.out_dir / "index.jsonl";
       io::write_file_atomic(p, as_bytes(index_text), {p.string() + "." + tag + ".tmp", c_.fsync});
+      if (c_.format == DatasetFormat::yolo) {
+        const fs::path y = c_.out_dir / "dataset.yaml";
+        io::write_file_atomic(y, as_bytes(yolo_dataset_yaml()), {y.string() + "." + tag + ".tmp", c_.fsync});
+      }
     } else {
       write_json_atomic(c_.out_dir / "annotations.json", build_coco(samples), tag, c_.fsync);
     }
@@ -323,6 +338,28 @@ void validate_config(const DatasetConfig& c) {
 
 namespace {
 
+// Default collation (torch's, for one) stacks a field only when every sample has the same
+// shape: a null centre_px or grid_px (identifier behind the camera) breaks it. Written as
+// zeros instead, with identifier.grid_visibility (COCO's v per grid point: 0 outside the
+// image or behind the camera, 1 hidden by geometry, 2 visible) in every label.
+void write_missing_points_as_zeros(json& labels) {
+  json& id = labels["identifier"];
+  const int w = labels["camera"]["width"].get<int>(), h = labels["camera"]["height"].get<int>();
+  json v = json::array();
+  for (std::size_t k = 0; k < 9; ++k) {
+    if (!id["grid_px"].is_array()) {
+      v.push_back(0);
+      continue;
+    }
+    const double x = id["grid_px"][k][0].get<double>() + 0.5, y = id["grid_px"][k][1].get<double>() + 0.5;
+    const bool hidden = id.contains("grid_occluded") && id["grid_occluded"][k].get<bool>();
+    v.push_back(x >= 0.0 && x < w && y >= 0.0 && y < h ? (hidden ? 1 : 2) : 0);
+  }
+  id["grid_visibility"] = v;
+  if (id["centre_px"].is_null()) id["centre_px"] = {0.0, 0.0};
+  if (id["grid_px"].is_null()) id["grid_px"] = json(9, json{0.0, 0.0});
+}
+
 EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c,
                             const std::string& identity) {
   Sample s = source.make(index);
@@ -336,6 +373,7 @@ EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const Dat
   s.labels["dataset_identity"] = identity;
   const auto problems = validate_labels(s.labels);
   if (!problems.empty()) throw std::runtime_error(where + "labels: " + problems.front());
+  if (c.missing_points_as_zeros) write_missing_points_as_zeros(s.labels);
   const auto& cam = s.labels["camera"];
   if (cam["width"].get<int>() != s.image.cols || cam["height"].get<int>() != s.image.rows)
     throw std::runtime_error(where + "labels camera.width/height " + cam["width"].dump() + "x" +
@@ -381,7 +419,14 @@ DatasetFormat parse_dataset_format(const std::string& text) {
   if (text == "folder") return DatasetFormat::folder;
   if (text == "coco") return DatasetFormat::coco;
   if (text == "webdataset") return DatasetFormat::webdataset;
-  throw std::invalid_argument("--format '" + text + "' unknown (allowed folder, coco, webdataset)");
+  if (text == "yolo") return DatasetFormat::yolo;
+  throw std::invalid_argument("--format '" + text + "' unknown (allowed folder, coco, webdataset, yolo)");
+}
+
+bool parse_missing_points(const std::string& text) {
+  if (text == "null") return false;
+  if (text == "zeros") return true;
+  throw std::invalid_argument("--missing-points '" + text + "' unknown (allowed null, zeros)");
 }
 
 std::string to_string(DatasetFormat format) {
@@ -389,6 +434,7 @@ std::string to_string(DatasetFormat format) {
     case DatasetFormat::folder: return "folder";
     case DatasetFormat::coco: return "coco";
     case DatasetFormat::webdataset: return "webdataset";
+    case DatasetFormat::yolo: return "yolo";
   }
   return "?";
 }

@@ -186,6 +186,7 @@ nlohmann::json FrameLabels::to_json() const {
   }
   id["visible"] = visible;
   id["occluded_fraction"] = occluded_fraction;
+  if (grid_occluded) id["grid_occluded"] = *grid_occluded;
   id["block_px"] = block_px;
   j["identifier"] = id;
   j["relative"] = {{"x", relative.x()}, {"y", relative.y()}};

@@ -14,6 +14,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <cmath>
 #include <stdexcept>
 
@@ -625,8 +627,11 @@ struct Renderer::Impl {
   }
 
   // Labels, and the checker's sample points in fine-render pixels for the id test.
+  // `grid_fine`: the grid points inside the image, (index, fine-render pixel) of the point
+  // moved 1/16 of the way to the checker's centre.
   FrameLabels make_labels(const RenderState& st, std::vector<Eigen::Vector2d>* samples_fine,
-                          int* n_samples) const {
+                          int* n_samples,
+                          std::vector<std::pair<std::size_t, Eigen::Vector2d>>* grid_fine = nullptr) const {
     FrameLabels L;
     L.render_backend = ctx->backend();
     L.t = st.t;
@@ -687,6 +692,27 @@ struct Renderer::Impl {
       }
     }
     *n_samples = n * n;
+    if (grid_fine != nullptr) grid_fine->clear();
+    for (std::size_t i = 0; i < 9 && grid_fine != nullptr && facing && L.grid_px; ++i) {
+      const Eigen::Vector2d& px = (*L.grid_px)[i];
+      if (px.x() < -0.5 || px.y() < -0.5 || px.x() >= out.width - 0.5 || px.y() >= out.height - 0.5) continue;
+      // The point is tested inside the checker, so that an outer corner or edge midpoint is
+      // not judged by a pixel whose centre falls just outside the plate: 1/16 of the way to
+      // the centre, and at least kInsetPx fine pixels (at most half way, on a tiny plate).
+      // The id test takes the nearest pixel (up to 0.5 px off per axis), so the pixel is
+      // still at least ~1 px inside each edge it moved away from.
+      constexpr double kInsetPx = 1.5;
+      const auto fine_of = [&](const Eigen::Vector3d& p_world) -> std::optional<Eigen::Vector2d> {
+        const Eigen::Vector3d pc = T_cw * p_world;
+        if (pc.z() <= kNear) return std::nullopt;
+        return fine_px({out.fx * pc.x() / pc.z() + out.cx, out.fy * pc.y() / pc.z() + out.cy});
+      };
+      const auto at_point = fine_of(g.grid[i]), at_centre = fine_of(g.centre);
+      if (!at_point || !at_centre) continue;
+      const double span_px = (*at_centre - *at_point).norm();
+      const double t = i == 4 ? 0.0 : std::clamp(kInsetPx / std::max(span_px, 1e-9), 1.0 / 16.0, 0.5);
+      if (const auto p = fine_of(g.grid[i] + t * (g.centre - g.grid[i]))) grid_fine->emplace_back(i, *p);
+    }
     L.occluded_fraction = 1.0 - static_cast<double>(inside) / (n * n);
     const bool centre_in = L.centre_px && L.centre_px->x() >= -0.5 && L.centre_px->y() >= -0.5 &&
                            L.centre_px->x() <= out.width - 0.5 && L.centre_px->y() <= out.height - 0.5;
@@ -789,8 +815,9 @@ const RenderOutput& Renderer::render(const RenderState& st) {
   Impl& m = *impl_;
   m.ctx->make_current();
   std::vector<Eigen::Vector2d> samples;
+  std::vector<std::pair<std::size_t, Eigen::Vector2d>> grid_samples;
   int n_samples = 0;
-  FrameLabels labels = m.make_labels(st, &samples, &n_samples);
+  FrameLabels labels = m.make_labels(st, &samples, &n_samples, &grid_samples);
 
   const Eigen::Isometry3d T_world_camera = camera_pose_world(st.follower, m.scene.follower);
   const double s = m.ss;
@@ -864,6 +891,12 @@ const RenderOutput& Renderer::render(const RenderState& st) {
       a1 = std::max(a1, p.x());
       b1 = std::max(b1, p.y());
     }
+    for (const auto& [i, p] : grid_samples) {
+      a0 = std::min(a0, p.x());
+      b0 = std::min(b0, p.y());
+      a1 = std::max(a1, p.x());
+      b1 = std::max(b1, p.y());
+    }
     const int fw = m.target->width(), fh = m.target->height();
     const int x0 = std::clamp(static_cast<int>(std::floor(a0)), 0, fw);
     const int y0 = std::clamp(static_cast<int>(std::floor(b0)), 0, fh);
@@ -884,6 +917,15 @@ const RenderOutput& Renderer::render(const RenderState& st) {
         const int px = std::clamp(static_cast<int>(std::lround(p.x())), x0, x1 - 1);
         const int py = std::clamp(static_cast<int>(std::lround(p.y())), y0, y1 - 1);
         seen += m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] > 127;
+      }
+      if (!grid_samples.empty()) {
+        std::array<bool, 9> hidden{};
+        for (const auto& [i, p] : grid_samples) {
+          const int px = std::clamp(static_cast<int>(std::lround(p.x())), x0, x1 - 1);
+          const int py = std::clamp(static_cast<int>(std::lround(p.y())), y0, y1 - 1);
+          hidden[i] = m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] <= 127;
+        }
+        labels.grid_occluded = hidden;
       }
     }
     labels.occluded_fraction = 1.0 - static_cast<double>(seen) / n_samples;

@@ -88,6 +88,12 @@ struct FrameLabels {
   std::optional<std::array<Eigen::Vector2d, 9>> grid_px;  // row by row, top row first
   bool visible = false;
   double occluded_fraction = 1.0;       // 0..1 of the checker area
+  // Per grid point (as grid_px), from the drawn frame's id pass: true where other geometry
+  // covers the checker at that point (tested a little inside the checker, so that an
+  // outer corner is not judged by a pixel straddling its edge: docs/rendering.md,
+  // "Labels"). false for a point outside the image or not tested; nullopt from labels()
+  // (nothing drawn) or with no point in the image.
+  std::optional<std::array<bool, 9>> grid_occluded;
   double block_px = 0.0;                // px, mean distance between adjacent grid points
   Eigen::Vector2d relative = Eigen::Vector2d::Zero();  // m, identifier centre in F (X, Y)
   IdentifierConfig identifier_look;     // the leader's identifier as drawn (frame, inks, aspect, material)

@@ -17,11 +17,14 @@
 
 namespace lfsim::sim::dataset {
 
-enum class DatasetFormat { folder, coco, webdataset };
+enum class DatasetFormat { folder, coco, webdataset, yolo };
 
-// Parses "folder" / "coco" / "webdataset"; throws std::invalid_argument otherwise.
+// Parses "folder" / "coco" / "webdataset" / "yolo"; throws std::invalid_argument otherwise.
 DatasetFormat parse_dataset_format(const std::string& text);
 std::string to_string(DatasetFormat format);
+
+// Parses --missing-points "null" (false) / "zeros" (true); throws std::invalid_argument otherwise.
+bool parse_missing_points(const std::string& text);
 
 // A run shard `K/N`: this run makes the samples of the units u with u % N == K, where a
 // unit is one sample (folder, coco) or one tar shard of samples_per_shard consecutive
@@ -47,6 +50,9 @@ struct DatasetConfig {
   std::uint64_t max_shard_bytes = 1'000'000'000;  // B, webdataset: upper bound of one tar file; typical 1e9
   std::uint64_t samples_per_shard = 0;           // webdataset: samples per tar; 0 = the most that
                                                  // surely fit max_shard_bytes (from sample 0's size)
+  bool missing_points_as_zeros = false;          // an identifier behind the camera: centre_px and
+                                                 // grid_px as zeros and identifier.grid_visibility
+                                                 // in every label, instead of null (batch collation)
   bool fsync = false;                            // fsync every file before its rename (power-loss safe)
   bool progress = false;                         // progress bar on stderr
   nlohmann::json provenance = nlohmann::json::object();  // recorded in dataset.json (scene, overrides)
