@@ -12,7 +12,7 @@ packages=(
   mate-backgrounds ukui-wallpapers
   clang-15 libfuzzer-15-dev
   slurm-wlm munge
-  pybind11-dev python3-dev python3-numpy python3-pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
 
 missing=()

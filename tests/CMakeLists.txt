@@ -64,7 +64,7 @@ endforeach()
 # The dataset formats through readers written from their documentation (standard-library
 # Python): YOLO pose labels and the COCO fields pycocotools and torchvision read; the
 # pycocotools case runs COCOeval itself and is skipped where pycocotools is missing
-# (docs/datasets.md, "What the readers need").
+# (docs/datasets.md, "What the readers need"). Each makes its own small dataset (seconds).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   set(LFSIM_READER_SCENE ${PROJECT_SOURCE_DIR}/scenes/dataset-randomised.yaml)
@@ -76,6 +76,11 @@ if(Python3_Interpreter_FOUND)
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/coco_reader.py ${mode}
                      $<TARGET_FILE:lfsim> ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers)
   endforeach()
+  # PyTorch's default_collate on labels with and without --missing-points zeros; skipped
+  # without python3-torch.
+  add_test(NAME dataset.collate_torch
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/collate_torch.py $<TARGET_FILE:lfsim>
+                   ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers)
   set_tests_properties(dataset.yolo_pose_reader dataset.coco_reader_fields dataset.coco_reader_pycocotools
-                       PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
+                       dataset.collate_torch PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()

@@ -256,6 +256,8 @@ TEST(DatasetWriter, MissingPointsAsZerosGiveEveryLabelTheSameShape) {
     const json n = read_json(nulls / ("labels/" + key + ".json"))["identifier"];
     const json z = read_json(zeros / ("labels/" + key + ".json"))["identifier"];
     EXPECT_FALSE(n.contains("grid_visibility"));
+    EXPECT_FALSE(n.contains("grid_occluded"));  // the synthetic source tests no occlusion
+    EXPECT_EQ(z["grid_occluded"], json(9, false));
     ASSERT_TRUE(z["centre_px"].is_array());
     ASSERT_EQ(z["grid_px"].size(), 9u);
     ASSERT_EQ(z["grid_visibility"].size(), 9u);

@@ -341,7 +341,8 @@ namespace {
 // Default collation (torch's, for one) stacks a field only when every sample has the same
 // shape: a null centre_px or grid_px (identifier behind the camera) breaks it. Written as
 // zeros instead, with identifier.grid_visibility (COCO's v per grid point: 0 outside the
-// image or behind the camera, 1 hidden by geometry, 2 visible) in every label.
+// image or behind the camera, 1 hidden by geometry, 2 visible) and grid_occluded in every
+// label, so that every identifier object has the same keys and shapes.
 void write_missing_points_as_zeros(json& labels) {
   json& id = labels["identifier"];
   const int w = labels["camera"]["width"].get<int>(), h = labels["camera"]["height"].get<int>();
@@ -356,6 +357,8 @@ void write_missing_points_as_zeros(json& labels) {
     v.push_back(x >= 0.0 && x < w && y >= 0.0 && y < h ? (hidden ? 1 : 2) : 0);
   }
   id["grid_visibility"] = v;
+  // The renderer writes grid_occluded only when it tested a point: here every label has it.
+  if (!id.contains("grid_occluded")) id["grid_occluded"] = json(9, false);
   if (id["centre_px"].is_null()) id["centre_px"] = {0.0, 0.0};
   if (id["grid_px"].is_null()) id["grid_px"] = json(9, json{0.0, 0.0});
 }
