@@ -94,7 +94,7 @@ TEST_F(Cli, CalibrateSimWritesALoadableCalibration) {
 }
 
 TEST_F(Cli, DatasetThenCheck) {
-  for (const char* format : {"folder", "coco", "webdataset"}) {
+  for (const char* format : {"folder", "coco", "webdataset", "yolo"}) {
     SCOPED_TRACE(format);
     const std::string out = path(format);
     const CliResult d = lfsim(std::string("dataset --count 12 --jobs 2 --quiet --format ") + format + " --out " + out +
@@ -103,6 +103,17 @@ TEST_F(Cli, DatasetThenCheck) {
     const CliResult c = lfsim("dataset-check " + out);
     EXPECT_EQ(c.code, 0) << c.out;
   }
+}
+
+TEST_F(Cli, DatasetMissingPointsTakesNullOrZeros) {
+  const CliResult bad = lfsim("dataset --count 1 --quiet --missing-points none --out " + path("mp"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("--missing-points 'none' unknown (allowed null, zeros)"), std::string::npos) << bad.out;
+  EXPECT_FALSE(fs::exists(dir_ / "mp")) << "nothing written for bad input";
+  const CliResult ok = lfsim("dataset --count 2 --jobs 1 --quiet --missing-points zeros --out " + path("mp") +
+                             " --set camera.width=160 --set camera.height=120");
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  EXPECT_EQ(lfsim("dataset-check " + path("mp")).code, 0);
 }
 
 TEST_F(Cli, StressQuickWritesItsReport) {
