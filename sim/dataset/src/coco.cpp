@@ -148,7 +148,14 @@ std::optional<IdentifierAnnotation> identifier_annotation(const json& labels) {
   for (std::size_t k = 0; k < kKeypoints; ++k) grid[k] = {id["grid_px"][k][0].get<double>(), id["grid_px"][k][1].get<double>()};
 
   std::vector<Point> outline;
-  if (auto plate = plate_outline(labels, grid)) {
+  std::optional<std::vector<Point>> plate;
+  try {
+    plate = plate_outline(labels, grid);
+  } catch (const cv::Exception&) {
+    // Labels that pass the schema but describe no camera (a zero focal length in a file
+    // dataset-check reads): the checker's corners stand in for the outline.
+  }
+  if (plate) {
     outline = std::move(*plate);
   } else {
     for (std::size_t k : {0, 2, 8, 6}) outline.push_back(grid[k]);
