@@ -46,17 +46,47 @@ class ChromaPatch {
   }
   float at(double u, double v) const { return sample(data_, u, v); }
   float luma_at(double u, double v) const { return sample(luma_, u, v); }
+  // The samples at(us[x], vs[y]) (and luma_at, where `luma` is given) for x < us.size(),
+  // y < vs.size(), row-major: the same values, bit for bit, with each column's and row's
+  // split into pixel and fraction made once instead of per sample.
+  void sample_grid(const std::vector<double>& us, const std::vector<double>& vs, float* chroma, float* luma) const {
+    const std::size_t nx = us.size(), ny = vs.size();
+    split_.resize(nx + ny);
+    for (std::size_t x = 0; x < nx; ++x) split_[x] = split(us[x] - rect_.x);
+    for (std::size_t y = 0; y < ny; ++y) split_[nx + y] = split(vs[y] - rect_.y);
+    for (std::size_t y = 0; y < ny; ++y) {
+      const Split& sy = split_[nx + y];
+      const std::size_t row = static_cast<std::size_t>(sy.i) * static_cast<std::size_t>(rect_.width);
+      for (std::size_t x = 0; x < nx; ++x) {
+        const Split& sx = split_[x];
+        const std::size_t o = row + static_cast<std::size_t>(sx.i);
+        chroma[y * nx + x] = lerp2(&data_[o], sx.f, sy.f);
+        if (luma) luma[y * nx + x] = lerp2(&luma_[o], sx.f, sy.f);
+      }
+    }
+  }
 
  private:
-  float sample(const std::vector<float>& img, double u, double v) const {
-    const double x = u - rect_.x, y = v - rect_.y;
-    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-    const float* p = &img[static_cast<std::size_t>(y0) * static_cast<std::size_t>(rect_.width) +
-                            static_cast<std::size_t>(x0)];
+  // A patch coordinate split into its pixel and the fraction towards the next one.
+  struct Split {
+    int i;
+    float f;
+  };
+  static Split split(double x) {
+    const int i = static_cast<int>(x);
+    return {i, static_cast<float>(x - i)};
+  }
+  // Bilinear interpolation between p[0], p[1] and the next row's two.
+  float lerp2(const float* p, float fx, float fy) const {
     const float top = p[0] + fx * (p[1] - p[0]);
     const float bot = p[rect_.width] + fx * (p[rect_.width + 1] - p[rect_.width]);
     return top + fy * (bot - top);
+  }
+  float sample(const std::vector<float>& img, double u, double v) const {
+    const Split sx = split(u - rect_.x), sy = split(v - rect_.y);
+    return lerp2(&img[static_cast<std::size_t>(sy.i) * static_cast<std::size_t>(rect_.width) +
+                      static_cast<std::size_t>(sx.i)],
+                 sx.f, sy.f);
   }
 
   // Binomial [1 4 6 4 1] / 16 (sigma = 1 px), separable, edges clamped. An anti-aliased
@@ -100,6 +130,7 @@ class ChromaPatch {
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
   std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
+  mutable std::vector<Split> split_;  // sample_grid's columns, then rows
 };
 
 // Normal equations of the gradient-orthogonality model, sum w (g . (p - q))^2, for one
@@ -171,14 +202,14 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
   // Luma is evaluated while it carries weight; once the gate below excludes it (on a clean
   // chroma checker, from the first iteration on) the fit continues on chroma alone.
   bool use_luma = true;
+  std::vector<double> us(static_cast<std::size_t>(n)), vs(us.size());
   for (int it = 0; it < max_iter; ++it) {
     if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y * n + x);
-        s[i] = patch.at(u + x - h - 1, v + y - h - 1);
-        if (use_luma) t[i] = patch.luma_at(u + x - h - 1, v + y - h - 1);
-      }
+    for (int x = 0; x < n; ++x) {
+      us[static_cast<std::size_t>(x)] = u + x - h - 1;
+      vs[static_cast<std::size_t>(x)] = v + x - h - 1;
+    }
+    patch.sample_grid(us, vs, s.data(), use_luma ? t.data() : nullptr);
     SaddleSystem chroma, luma;
     double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
     const std::size_t nn = static_cast<std::size_t>(n);
@@ -545,6 +576,10 @@ struct Candidate {
 // The multi-scale coarse search: every grid point that is red is tried with each probe, and
 // each mark found joins the first candidate near enough, else opens one.
 class CandidateSearch {
+  // Probes whose first point the inner loop keeps packed (the defaults use 15); a scan with
+  // more takes the general loop.
+  static constexpr std::size_t kMaxProbes = 32;
+
  public:
   CandidateSearch(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg)
       : bgr8_(bgr8), cls_(cls), merge_radius_px_(cfg.merge_radius_px) {
@@ -574,6 +609,12 @@ class CandidateSearch {
       y_lo = std::min(y_lo, p.reach_y_lo);
       y_hi = std::max(y_hi, p.reach_y_hi);
     }
+    // The first probe point of each probe in use, packed: on a photograph nearly every red
+    // anchor fails there (its green partner), so that test is the scan's inner loop.
+    std::array<std::ptrdiff_t, kMaxProbes> first{};
+    const std::size_t packed = std::min(used, kMaxProbes);
+    for (std::size_t n = 0; n < packed; ++n) first[n] = probes_[n].off1;
+    const ChromaClassifier& cls = cls_;
     const std::size_t row_bytes = static_cast<std::size_t>(bgr8_.cols) * 3;
     for (int j = 0; j < bgr8_.rows; j += step) {
       const std::uint8_t* row = bgr8_.ptr<std::uint8_t>(j);
@@ -586,15 +627,23 @@ class CandidateSearch {
       const bool rows_inside = j + y_lo >= 0 && j + y_hi < bgr8_.rows;
       for (int i = 0; i < bgr8_.cols; i += step) {
         const std::uint8_t* a = row + 3 * i;
-        if (!cls_.is_red(a)) continue;
+        if (!cls.is_red(a)) continue;
         const bool inside = rows_inside && i + x_lo >= 0 && i + x_hi < bgr8_.cols;
+        if (inside && packed == used) {
+          for (std::size_t n = 0; n < used; ++n) {
+            if (!cls.is_green(a + first[n])) continue;
+            const Probe& p = probes_[n];
+            if (cls.is_red(a + p.off2) && cls.is_green(a + p.off3)) add_mark(i + p.mx, j + p.my, p.k);
+          }
+          continue;
+        }
         for (std::size_t n = 0; n < used; ++n) {
           const Probe& p = probes_[n];
           if (!inside && (i + p.reach_x_lo < 0 || i + p.reach_x_hi >= bgr8_.cols || j + p.reach_y_lo < 0 ||
                           j + p.reach_y_hi >= bgr8_.rows))
             continue;
           // The probe's three other points, from the red anchor, are green, red, green.
-          if (cls_.is_green(a + p.off1) && cls_.is_red(a + p.off2) && cls_.is_green(a + p.off3))
+          if (cls.is_green(a + p.off1) && cls.is_red(a + p.off2) && cls.is_green(a + p.off3))
             add_mark(i + p.mx, j + p.my, p.k);
         }
       }
