@@ -60,3 +60,13 @@ foreach(case dataset stress campaign)
   set_tests_properties(slurm.${case} PROPERTIES FIXTURES_REQUIRED slurm_cluster LABELS slurm SKIP_RETURN_CODE 77
                        RESOURCE_LOCK slurm_cluster TIMEOUT 240)
 endforeach()
+
+# The photo eval without photographs: --photos folders without any exit 2, none installed
+# exits 1 (docs/errors.md). Seconds; the second half needs root (a private mount namespace
+# hides the installed photographs) and is skipped without it.
+if(TARGET lfsim_eval_detect_photos)
+  add_test(NAME eval_detect_photos.missing_photos
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vision/eval_photos_missing.sh $<TARGET_FILE:lfsim_eval_detect_photos>
+                   ${CMAKE_CURRENT_BINARY_DIR}/eval-photos-missing)
+  set_tests_properties(eval_detect_photos.missing_photos PROPERTIES LABELS vision SKIP_RETURN_CODE 77 TIMEOUT 60)
+endif()

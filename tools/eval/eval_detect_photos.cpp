@@ -90,7 +90,9 @@ int main(int argc, char** argv) {
     const std::string f = argv[a];
     if (f == "--help" || f == "-h") {
       std::printf("usage: lfsim_eval_detect_photos [--images N] [--seed S] [--photos DIR]... [--misses DIR] "
-                  "[--per-image CSV]\n");
+                  "[--per-image CSV]\n"
+                  "Photographs: the --photos folders, else the installed ones (mate-backgrounds, ukui-wallpapers).\n"
+                  "Exit 0 done, 1 no photographs installed, 2 bad usage or --photos folders without photographs.\n");
       return 0;
     }
     if (a + 1 >= argc) usage_error(f.substr(0, 40) + ": unknown flag or missing value");
@@ -102,7 +104,10 @@ int main(int argc, char** argv) {
     else if (f == "--per-image") per_image_path = v;
     else usage_error(f.substr(0, 40) + ": unknown flag (allowed: --images, --seed, --photos, --misses, --per-image)");
   }
-  if (dirs.empty()) dirs = lfsim::sim::dataset::default_photo_dirs();
+  // Folders given with --photos are input (none with a photograph is bad input, exit 2);
+  // the installed ones are a resource (none installed is failed work, exit 1: docs/errors.md).
+  const bool installed = dirs.empty();
+  if (installed) dirs = lfsim::sim::dataset::default_photo_dirs();
   if (!misses.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(misses, ec);
@@ -113,7 +118,9 @@ int main(int argc, char** argv) {
   try {
     corpus = std::make_unique<lfsim::sim::dataset::PhotoCorpus>(dirs);
   } catch (const std::exception& e) {
-    usage_error(std::string("--photos: ") + e.what());
+    if (!installed) usage_error(std::string("--photos: ") + e.what());
+    std::fprintf(stderr, "lfsim eval-detect-photos: error: %s\n", e.what());
+    return 1;
   }
 
   const std::vector<std::string> modes{"paper", "refined", "opencv_baseline"};
