@@ -280,5 +280,36 @@ TEST(ColourRefined, FastTestsMatchClassifier) {
       }
 }
 
+// The early exits are thresholds on the stored red (or green) for each stored green (or red),
+// derived from the gain tables: they must decide exactly as the balanced values do, at every
+// pair (r, g), for gains at the clamps, gains of 1 with the retry's colour test, and a negative
+// gain (its table decreases, where the thresholds must stand aside).
+TEST(ColourRefined, FastTestsMatchClassifierOnEveryRedGreenPair) {
+  struct Case {
+    const char* name;
+    std::array<double, 3> gain_bgr;
+    ChromaConfig chroma;
+  };
+  const Case cases[] = {{"grey world", {1.3, 0.8, 1.1}, ChromaConfig{}},
+                        {"clamps", {2.5, 0.4, 2.5}, ChromaConfig{}},
+                        {"clamps swapped", {0.4, 2.5, 0.4}, ChromaConfig{}},
+                        {"retry", {1.0, 1.0, 1.0}, DetectorConfig{}.retry_chroma},
+                        {"negative gain", {1.0, -0.5, 1.2}, ChromaConfig{}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    WhiteBalance wb;
+    wb.gain_bgr = c.gain_bgr;
+    const ChromaClassifier cls(wb, c.chroma);
+    for (int r = 0; r < 256; ++r)
+      for (int g = 0; g < 256; ++g)
+        for (const int b : {0, 37, 128, 255}) {
+          const std::uint8_t p[3] = {static_cast<std::uint8_t>(b), static_cast<std::uint8_t>(g),
+                                     static_cast<std::uint8_t>(r)};
+          ASSERT_EQ(cls.is_red(p), cls(p) == PixelClass::red) << r << ' ' << g << ' ' << b;
+          ASSERT_EQ(cls.is_green(p), cls(p) == PixelClass::green) << r << ' ' << g << ' ' << b;
+        }
+  }
+}
+
 }  // namespace
 }  // namespace lfsim::vision

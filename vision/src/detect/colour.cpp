@@ -56,6 +56,17 @@ ChromaClassifier::ChromaClassifier(const WhiteBalance& wb, const ChromaConfig& c
   red_blue_q8_ = static_cast<int>(std::lround(cfg.red_blue_weight * 256.0));
   floor3_q_ = static_cast<int>(std::lround(3.0 * cfg.floor_levels * 64.0));
   eps_q_ = 24 * 64;  // 24 levels: keeps the chroma of near-black pixels near 0
+  // The early exits' thresholds. With each table non-decreasing (a gain >= 0), the values of
+  // one channel that pass, for a fixed other one, are a run from 0, and the run grows with
+  // the fixed one: count on from the last.
+  const bool ordered = std::is_sorted(lut_[1].begin(), lut_[1].end()) && std::is_sorted(lut_[2].begin(), lut_[2].end());
+  std::uint16_t g = 0, r = 0;
+  for (std::size_t x = 0; x < 256; ++x) {
+    while (g < 256 && (!ordered || 3 * (lut_[2][x] - lut_[1][g]) > floor3_q_)) ++g;
+    while (r < 256 && (!ordered || 3 * (lut_[1][x] - lut_[2][r]) > floor3_q_)) ++r;
+    red_g_below_[x] = g;
+    green_r_below_[x] = r;
+  }
 }
 
 }  // namespace lfsim::vision

@@ -98,10 +98,13 @@ class ChromaClassifier {
     return PixelClass::none;
   }
   // Same as operator()(bgr) == PixelClass::red, with an early exit: red needs
-  // r' - g' > floor, which rejects most neutral pixels after two table look-ups.
+  // r' - g' > floor, which rejects most neutral pixels with one table look-up (the balanced
+  // values grow with the stored ones, so for each stored r the g that pass are those below
+  // a threshold).
   bool is_red(const std::uint8_t* bgr) const {
+    if (bgr[1] >= red_g_below_[bgr[2]]) return false;  // 3 (r' - g') <= floor
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
-    if (3 * (r - g) <= floor3_q_) return false;
+    if (3 * (r - g) <= floor3_q_) return false;  // (where the gains left a table unordered)
     const int b = lut_[0][bgr[0]];
     const int vb = (red_blue_q8_ * b) >> 8;
     const int mgb = g > vb ? g : vb;
@@ -109,6 +112,7 @@ class ChromaClassifier {
   }
   // Same as operator()(bgr) == PixelClass::green, with the same kind of early exit.
   bool is_green(const std::uint8_t* bgr) const {
+    if (bgr[2] >= green_r_below_[bgr[1]]) return false;  // 3 (g' - r') <= floor
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     if (3 * (g - r) <= floor3_q_) return false;
     const int b = lut_[0][bgr[0]];
@@ -128,6 +132,10 @@ class ChromaClassifier {
 
  private:
   std::array<std::array<int, 256>, 3> lut_{};  // balanced channel value * 2^6, per B, G, R
+  // 3 (r' - g') > floor exactly where stored g < red_g_below_[stored r]; likewise
+  // 3 (g' - r') > floor where stored r < green_r_below_[stored g]. 0 .. 256; all 256 (no
+  // early exit) where a gain makes its table decrease somewhere.
+  std::array<std::uint16_t, 256> red_g_below_{}, green_r_below_{};
   int margin_q8_ = 0;
   int blue_q8_ = 256;  // green_blue_weight * 2^8
   int red_blue_q8_ = 256;  // red_blue_weight * 2^8
