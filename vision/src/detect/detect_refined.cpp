@@ -95,7 +95,9 @@ class ChromaPatch {
   // first reduces that bias several-fold at no cost in symmetry.
   void smooth(std::vector<float>& img) const {
     const int w = rect_.width, h = rect_.height;
-    std::vector<float> tmp(img.size());
+    // Every element is written before it is read: a buffer kept per thread, not cleared.
+    thread_local std::vector<float> tmp;
+    tmp.resize(img.size());
     auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
     auto tap = [](float m2, float m1, float c, float p1, float p2) {
       return (m2 + p2 + 4.f * (m1 + p1) + 6.f * c) * (1.f / 16.f);
@@ -103,14 +105,15 @@ class ChromaPatch {
     for (int y = 0; y < h; ++y) {
       const float* r = &img[idx(0, y)];
       float* o = &tmp[idx(0, y)];
-      for (int x = 0; x < w; ++x) {
-        if (x >= 2 && x + 2 < w) {
-          o[x] = tap(r[x - 2], r[x - 1], r[x], r[x + 1], r[x + 2]);
-        } else {
-          auto a = [&](int dx) { return r[std::clamp(x + dx, 0, w - 1)]; };
-          o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
-        }
-      }
+      auto clamped = [&](int x) {
+        auto a = [&](int dx) { return r[std::clamp(x + dx, 0, w - 1)]; };
+        o[x] = tap(a(-2), a(-1), a(0), a(1), a(2));
+      };
+      // Two border columns on each side clamped; the interior without a branch (the same
+      // taps in the same order, so the loop can be vectorised without changing a bit).
+      for (int x = 0; x < std::min(2, w); ++x) clamped(x);
+      for (int x = 2; x + 2 < w; ++x) o[x] = tap(r[x - 2], r[x - 1], r[x], r[x + 1], r[x + 2]);
+      for (int x = std::max(2, w - 2); x < w; ++x) clamped(x);
     }
     const std::size_t ws = static_cast<std::size_t>(w);
     for (int y = 0; y < h; ++y) {
@@ -191,7 +194,11 @@ constexpr double kLumaOppositionMax = -0.5;
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
                      double eps, double& u, double& v, double* edge_ratio = nullptr) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
-  std::vector<float> s(static_cast<std::size_t>(n * n)), t(s.size());
+  // The window's samples (chroma s, luma t), rewritten on every iteration before they are
+  // read: buffers kept per thread, not cleared.
+  thread_local std::vector<float> s, t;
+  s.resize(static_cast<std::size_t>(n * n));
+  t.resize(s.size());
   // Gaussian weight, sigma = h / 1.5 + 0.5: falls off before the window edge.
   const double sigma = h / 1.5 + 0.5;
   std::vector<double> w(static_cast<std::size_t>(2 * h + 1));
