@@ -84,3 +84,13 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(dataset.yolo_pose_reader dataset.coco_reader_fields dataset.coco_reader_pycocotools
                        dataset.collate_torch PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+
+# The photo eval without photographs: --photos folders without any exit 2, none installed
+# exits 1 (docs/errors.md). Seconds; the second half needs root (a private mount namespace
+# hides the installed photographs) and is skipped without it.
+if(TARGET lfsim_eval_detect_photos)
+  add_test(NAME eval_detect_photos.missing_photos
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vision/eval_photos_missing.sh $<TARGET_FILE:lfsim_eval_detect_photos>
+                   ${CMAKE_CURRENT_BINARY_DIR}/eval-photos-missing)
+  set_tests_properties(eval_detect_photos.missing_photos PROPERTIES LABELS vision SKIP_RETURN_CODE 77 TIMEOUT 60)
+endif()
