@@ -46,6 +46,13 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
+# The fiducial tags beside the colour identifier (docs/fiducials.md): OpenCV's contrib
+# module aruco and libapriltag 3, both PRIVATE to lfsim::vision.
+find_package(OpenCV REQUIRED COMPONENTS aruco)
+if(NOT TARGET opencv_aruco)
+  message(FATAL_ERROR "OpenCV's aruco module is missing (Debian: libopencv-contrib-dev)")
+endif()
+find_package(apriltag 3.1 REQUIRED CONFIG)  # Debian: libapriltag-dev, /usr/share/apriltag/cmake
 find_package(box2d REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)

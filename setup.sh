@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libegl-dev libegl-mesa0 libgl-dev libosmesa6-dev libglm-dev libeigen3-dev libopencv-dev libbox2d-dev
+  libopencv-contrib-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libspng-dev libdeflate-dev zlib1g-dev libjpeg-dev

@@ -25,5 +25,7 @@ bool p_mark_unchecked(const cv::Mat& bgr8, const Classifier& cls, int i, int j, 
 Detection detect_paper(const cv::Mat& bgr8, const DetectorConfig& cfg);
 Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg);
 void validate(const cv::Mat& bgr8, const DetectorConfig& cfg);
+// The fiducial detectors (fiducial/tag_detector.cpp). Throws std::invalid_argument for a bad cfg.
+std::unique_ptr<IdentifierDetector> make_tag_detector(TagKind kind, const TagDetectorConfig& cfg);
 
 }  // namespace lfsim::vision::detail

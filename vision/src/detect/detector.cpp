@@ -95,8 +95,15 @@ std::unique_ptr<IdentifierDetector> make_detector(const std::string& name,
     return std::make_unique<ConfiguredDetector>(name, std::move(c));
   }
   if (name == "opencv_baseline") return std::make_unique<BaselineDetector>();
-  throw std::invalid_argument("unknown detector '" + name +
-                              "' (allowed: paper, refined, opencv_baseline)");
+  if (name == "apriltag" || name == "aruco") return detail::make_tag_detector(tag_kind(name), cfg.tag);
+  std::string allowed;
+  for (const std::string& n : detector_names()) allowed += (allowed.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown detector '" + name + "' (allowed: " + allowed + ")");
+}
+
+const std::vector<std::string>& detector_names() {
+  static const std::vector<std::string> names{"paper", "refined", "opencv_baseline", "apriltag", "aruco"};
+  return names;
 }
 
 }  // namespace lfsim::vision

@@ -22,19 +22,36 @@
 //             before it may win. Where none verifies, a retry on the pixels as stored tells
 //             the inks apart by r - g alone and tests the ring about the midpoint of its
 //             two diagonals (a camera's balance at its limit moves both inks one way).
+//
+// Fiducial tags (fiducial.hpp, docs/fiducials.md): make_detector("apriltag" | "aruco")
+// finds the one tag of DetectorConfig::tag's family and id; its centre is the black
+// square's centre (where its diagonals cross, the point the renderer puts at the
+// identifier's centre), and Detection::corners holds its four outer corners in the
+// library's corner order.
 #pragma once
 
 #include "lfsim/vision/colour.hpp"
+#include "lfsim/vision/fiducial.hpp"
 
 #include <opencv2/core.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace lfsim::vision {
 
 enum class DetectMode { paper, refined };
+
+// The fiducial detectors' settings; the libraries' other parameters keep their defaults.
+struct TagDetectorConfig {
+  std::string family;        // the family searched; "" = default_tag_family() of the detector's kind
+  int id = 0;                // 1; the one id reported: other tags of the family are ignored
+  double quad_decimate = 2;  // 1; apriltag: quads are found on the image decimated by this
+                             // (libapriltag's default 2; 1 = full resolution, slower, finds smaller tags)
+  int nthreads = 1;          // 1; apriltag: worker threads (libapriltag's default 1)
+};
 
 struct DetectorConfig {
   DetectMode mode = DetectMode::refined;
@@ -148,6 +165,9 @@ struct DetectorConfig {
   // Half-side of the reported ROI around a verified checker, in units of k (1; typ. 2):
   // the 2x2 checker spans about 2 k each side of its centre.
   int roi_half_per_offset = 2;
+
+  // --- fiducial detectors ("apriltag", "aruco") ---
+  TagDetectorConfig tag{};
 };
 
 struct Detection {
@@ -157,7 +177,11 @@ struct Detection {
   cv::Rect roi;         // px; paper: winning ROI; refined: window around the verified checker
   double block_px = 0;  // px; estimated block side (refined: from the ring test; paper: 0)
   double score = 0;     // refined: mean |chroma| on the verification ring; paper: marks
-  int candidates = 0;   // candidates examined (ROIs in paper mode)
+  int candidates = 0;   // candidates examined (ROIs in paper mode); tags: tags of any id decoded
+  // Fiducial detectors only: the tag's id and its black square's outer corners (px, the
+  // library's corner order, fiducial.hpp). The colour detectors leave them unset.
+  int id = -1;
+  std::optional<TagCorners> corners;
 };
 
 // The interface a user plugs their own detector into.
@@ -175,10 +199,15 @@ Detection detect_identifier(const cv::Mat& bgr8, const DetectorConfig& cfg = {})
 // contours, and the centre of the closest red/green contour pair (midpoint of their centroids).
 Detection detect_opencv_baseline(const cv::Mat& bgr8);
 
-// "paper" | "refined" | "opencv_baseline". Throws std::invalid_argument on an unknown name, listing
-// the allowed ones. For "paper"/"refined", cfg.mode is overridden by the name.
+// "paper" | "refined" | "opencv_baseline" | "apriltag" | "aruco". Throws std::invalid_argument on
+// an unknown name, listing the allowed ones, or a bad cfg.tag (family unknown to the kind, id
+// outside the family, quad_decimate < 1, nthreads < 1). For "paper"/"refined", cfg.mode is
+// overridden by the name.
 std::unique_ptr<IdentifierDetector> make_detector(const std::string& name,
                                                   const DetectorConfig& cfg = {});
+
+// The names make_detector() accepts, in that order.
+const std::vector<std::string>& detector_names();
 
 // --- building blocks, exposed for tests and for users composing their own detector ---
 
