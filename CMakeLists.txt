@@ -52,7 +52,8 @@ find_package(OpenCV REQUIRED COMPONENTS aruco)
 if(NOT TARGET opencv_aruco)
   message(FATAL_ERROR "OpenCV's aruco module is missing (Debian: libopencv-contrib-dev)")
 endif()
-find_package(apriltag 3.1 REQUIRED CONFIG)  # Debian: libapriltag-dev, /usr/share/apriltag/cmake
+# Debian: libapriltag-dev, /usr/share/apriltag/cmake; image_u8_destroy is in apriltag-utils.
+find_package(apriltag 3.1 REQUIRED CONFIG)
 find_package(box2d REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)

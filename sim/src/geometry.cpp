@@ -36,6 +36,20 @@ Eigen::Isometry3d camera_pose_world(const Pose2& follower, const RobotConfig& fo
   return follower_frame_world(follower, follower_cfg) * T_F_C;
 }
 
+namespace {
+// A tag's layout without its bitmap (the family's table is read once, the bitmap is not made).
+TagLayout tag_cells(const IdentifierConfig& id) {
+  TagLayout t;
+  t.kind = vision::tag_kind(id.kind);
+  t.family = vision::tag_family(t.kind, id.family.empty() ? vision::default_tag_family(t.kind) : id.family);
+  t.id = id.tag_id;
+  t.cell_m = id.tag_size_m > 0.0 ? id.tag_size_m / t.family.black_cells : 2.0 * id.block_size_m / t.family.cells;
+  t.half_side_m = 0.5 * t.cell_m * t.family.cells;
+  t.black_half_m = 0.5 * t.cell_m * t.family.black_cells;
+  return t;
+}
+}  // namespace
+
 IdentifierGeometry identifier_geometry(const Pose2& leader, const RobotConfig& leader_cfg) {
   const IdentifierConfig& id = leader_cfg.identifier;
   const double c = std::cos(leader.theta), s = std::sin(leader.theta);
@@ -46,6 +60,7 @@ IdentifierGeometry identifier_geometry(const Pose2& leader, const RobotConfig& l
   g.normal = -fwd;
   g.block_m = id.block_size_m;
   g.block_w_m = id.block_aspect * id.block_size_m;
+  if (id.kind != "checker") g.block_m = g.block_w_m = tag_cells(id).half_side_m;
   const double back = half_length(leader_cfg) + id.back_offset_m;
   g.centre = Eigen::Vector3d(leader.x, leader.y, id.centre_height_m) - back * fwd;
   for (int r = 0; r < 3; ++r) {
@@ -55,6 +70,20 @@ IdentifierGeometry identifier_geometry(const Pose2& leader, const RobotConfig& l
     }
   }
   return g;
+}
+
+std::optional<TagLayout> tag_layout(const IdentifierConfig& id) {
+  if (id.kind == "checker") return std::nullopt;
+  TagLayout t = tag_cells(id);
+  t.bitmap = vision::tag_bitmap(t.kind, t.family.name, id.tag_id);
+  return t;
+}
+
+std::array<Eigen::Vector3d, 4> tag_corners_world(const IdentifierGeometry& g, const TagLayout& t) {
+  const double h = t.black_half_m;
+  auto P = [&](double right, double up) { return Eigen::Vector3d(g.centre + right * h * g.right + up * h * g.up); };
+  if (t.kind == vision::TagKind::apriltag) return {P(-1, -1), P(1, -1), P(1, 1), P(-1, 1)};
+  return {P(-1, 1), P(1, 1), P(1, -1), P(-1, -1)};
 }
 
 Eigen::Vector3d identifier_centre_world(const Pose2& leader, const RobotConfig& leader_cfg) {

@@ -187,6 +187,14 @@ nlohmann::json FrameLabels::to_json() const {
   id["visible"] = visible;
   id["occluded_fraction"] = occluded_fraction;
   id["block_px"] = block_px;
+  if (tag) {
+    json corners = nullptr;
+    if (tag->corners_px) {
+      corners = json::array();
+      for (const Eigen::Vector2d& p : *tag->corners_px) corners.push_back(vec(p));
+    }
+    id["tag"] = {{"kind", tag->kind}, {"family", tag->family}, {"id", tag->id}, {"corners_px", corners}};
+  }
   j["identifier"] = id;
   j["relative"] = {{"x", relative.x()}, {"y", relative.y()}};
   const IdentifierConfig& look = identifier_look;
@@ -200,6 +208,10 @@ nlohmann::json FrameLabels::to_json() const {
                        {"material", look.material},
                        {"specular", look.specular},
                        {"shininess", look.shininess}}}};
+  if (tag) {
+    j["appearance"]["identifier"]["kind"] = look.kind;
+    j["appearance"]["identifier"]["tag_size_m"] = look.tag_size_m;
+  }
   if (!render_backend.empty()) j["render"] = {{"backend", render_backend}};
   return j;
 }

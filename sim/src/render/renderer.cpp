@@ -210,6 +210,10 @@ Mesh build_static(const Scene& s, bool surroundings = true) {
 // 1 and the plate's own coordinates (right, up from the checker centre, m), and the
 // plate program draws the checker and frame from them (render/shaders.cpp). The quads
 // stay those of the unfiltered plate, so the id pass sees the same checker geometry.
+//
+// A fiducial tag (identifier.kind apriltag | aruco) always goes to `plate` the filtered
+// way: one quad for its bitmap (quiet zone included), the id pattern's, and the frame's
+// four around it; the tag program looks its cells up (kPlateFragmentShader, TAG 1).
 void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate, bool filtered) {
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
   const double L = r.footprint[0], W = r.footprint[1];
@@ -227,6 +231,8 @@ void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate, bool filtered) {
                {kWheel, Pattern::plain, 1.0});
   }
   const IdentifierConfig& id = r.identifier;
+  const std::optional<TagLayout> tag = tag_layout(id);
+  if (tag) filtered = true;
   Mesh& pm = filtered || id.material == "glossy" ? plate : m;
   const std::size_t first = pm.vertices().size();
   // b: block height, w: block width (b x block_aspect).
@@ -238,18 +244,24 @@ void build_leader(const RobotConfig& r, Mesh& m, Mesh& plate, bool filtered) {
   const Eigen::Vector3d one = Eigen::Vector3d::Ones();
   const Surface red{filtered ? one : inks.red, Pattern::identifier, 1.0};
   const Surface green{filtered ? one : inks.green, Pattern::identifier, 1.0};
-  pm.quad(P(-w, 0), P(0, 0), P(0, b), P(-w, b), green);  // top left
-  pm.quad(P(0, 0), P(w, 0), P(w, b), P(0, b), red);      // top right
-  pm.quad(P(-w, -b), P(0, -b), P(0, 0), P(-w, 0), red);  // bottom left
-  pm.quad(P(0, -b), P(w, -b), P(w, 0), P(0, 0), green);  // bottom right
+  double hw = w, hh = b;  // half-width and half-height of what the frame surrounds
+  if (tag) {
+    hw = hh = tag->half_side_m;
+    pm.quad(P(-hw, -hh), P(hw, -hh), P(hw, hh), P(-hw, hh), {one, Pattern::identifier, 1.0});
+  } else {
+    pm.quad(P(-w, 0), P(0, 0), P(0, b), P(-w, b), green);  // top left
+    pm.quad(P(0, 0), P(w, 0), P(w, b), P(0, b), red);      // top right
+    pm.quad(P(-w, -b), P(0, -b), P(0, 0), P(-w, 0), red);  // bottom left
+    pm.quad(P(0, -b), P(w, -b), P(w, 0), P(0, 0), green);  // bottom right
+  }
   const std::optional<Eigen::Vector3d> frame = identifier_frame_albedo(id.frame_colour);
   if (frame && id.border_m > 0.0) {
-    const double ox = w + id.border_m, oy = b + id.border_m;
+    const double ox = hw + id.border_m, oy = hh + id.border_m;
     const Surface s{filtered ? one : *frame, Pattern::plain, 1.0};
-    pm.quad(P(-ox, b), P(ox, b), P(ox, oy), P(-ox, oy), s);
-    pm.quad(P(-ox, -oy), P(ox, -oy), P(ox, -b), P(-ox, -b), s);
-    pm.quad(P(-ox, -b), P(-w, -b), P(-w, b), P(-ox, b), s);
-    pm.quad(P(w, -b), P(ox, -b), P(ox, b), P(w, b), s);
+    pm.quad(P(-ox, hh), P(ox, hh), P(ox, oy), P(-ox, oy), s);
+    pm.quad(P(-ox, -oy), P(ox, -oy), P(ox, -hh), P(-ox, -hh), s);
+    pm.quad(P(-ox, -hh), P(-hw, -hh), P(-hw, hh), P(-ox, hh), s);
+    pm.quad(P(hw, -hh), P(ox, -hh), P(ox, hh), P(hw, hh), s);
   }
   if (filtered) pm.map_uv(first, [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(-p.y(), p.z() - h); });
 }
@@ -290,7 +302,7 @@ struct Program {
   GLuint id = 0;
   GLint model = -1, clip = -1, camera_pos = -1, ambient = -1, n_dir = -1, dir = -1, dir_rgb = -1,
         n_point = -1, point_pos = -1, point_rgb = -1, specular = -1, shininess = -1, ink_red = -1,
-        ink_green = -1, frame = -1, block = -1;
+        ink_green = -1, frame = -1, block = -1, tag_cells = -1, tag_cell = -1, tag_dark = -1, tag_light = -1;
 
   void build(const char* vs_src, const char* fs_src) {
     const GLuint vs = compile(GL_VERTEX_SHADER, vs_src);
@@ -321,6 +333,10 @@ struct Program {
     ink_green = u("u_ink_green");
     frame = u("u_frame");
     block = u("u_block");
+    tag_cells = u("u_tag_cells");
+    tag_cell = u("u_tag_cell");
+    tag_dark = u("u_tag_dark");
+    tag_light = u("u_tag_light");
   }
 };
 
@@ -399,6 +415,22 @@ GLuint upload_texture(const PhotoTexture& t) {
   return id;
 }
 
+// A tag's bitmap as a GL texture (R8, one texel per cell, row 0 = the top row), read
+// with texelFetch only: no filtering state matters.
+GLuint upload_tag_texture(const cv::Mat& bitmap) {
+  GLuint id = 0;
+  glGenTextures(1, &id);
+  glBindTexture(GL_TEXTURE_2D, id);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  const cv::Mat img = bitmap.isContinuous() ? bitmap : bitmap.clone();
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, img.cols, img.rows, 0, GL_RED, GL_UNSIGNED_BYTE, img.data);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  return id;
+}
+
 Eigen::Matrix4d leader_model(const Pose2& p) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
   const double c = std::cos(p.theta), s = std::sin(p.theta);
@@ -452,6 +484,9 @@ struct Renderer::Impl {
   Program id;
   Program glossy;
   Program plate;     // a matte plate when the pattern is box-filtered
+  Program tag_plate, tag_glossy;  // a fiducial tag's plate, matte and glossy
+  GLuint tag_texture = 0;         // the tag's bitmap (0: the checker)
+  std::optional<TagLayout> tag;   // the tag drawn (nullopt: the checker)
   Program coverage;  // foreground only: 1 wherever a surface is
   GpuMesh leader_mesh;
   GpuMesh plate_mesh;
@@ -550,6 +585,7 @@ struct Renderer::Impl {
     leader_mesh.upload(leader);
     plate_mesh.upload(plate_part);
     if (!plate_part.empty()) build_plate_program(scene.leader.identifier);
+    set_tag(scene.leader.identifier);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
@@ -557,14 +593,32 @@ struct Renderer::Impl {
   }
 
   // The program that draws `look`'s plate (built when first needed).
-  Program& plate_program(const IdentifierConfig& look) { return look.material == "glossy" ? glossy : plate; }
+  Program& plate_program(const IdentifierConfig& look) {
+    const bool glossy_look = look.material == "glossy";
+    if (look.kind != "checker") return glossy_look ? tag_glossy : tag_plate;
+    return glossy_look ? glossy : plate;
+  }
   void build_plate_program(const IdentifierConfig& look) {
     Program& p = plate_program(look);
     if (p.id != 0) return;
+    const bool is_tag = &p == &tag_plate || &p == &tag_glossy;
     std::string fs = "#version 330 core\n#define PATTERN_FILTER ";
-    fs.append(filtered() ? "1" : "0").append("\n#define GLOSSY ").append(&p == &glossy ? "1\n" : "0\n");
+    fs.append(filtered() || is_tag ? "1" : "0")
+        .append("\n#define GLOSSY ")
+        .append(&p == &glossy || &p == &tag_glossy ? "1\n" : "0\n")
+        .append("#define TAG ")
+        .append(is_tag ? "1\n" : "0\n");
     fs.append(render::kPlateFragmentShader);
     p.build(render::kColourVertexShader, fs.c_str());
+  }
+
+  // The tag's layout and texture for `look` (none for the checker). Throws before any
+  // change for an unknown family or id.
+  void set_tag(const IdentifierConfig& look) {
+    std::optional<TagLayout> t = tag_layout(look);
+    if (tag_texture != 0) glDeleteTextures(1, &tag_texture);
+    tag_texture = t ? upload_tag_texture(t->bitmap) : 0;
+    tag = std::move(t);
   }
 
   // The texture of a photo material (loaded on first use), else 0. Throws
@@ -642,6 +696,22 @@ struct Renderer::Impl {
     L.identifier_centre_world = g.centre;
     L.relative = world_to_follower(st.follower, half_length(scene.follower), g.centre.head<2>());
     L.centre_px = project_camera_point(out, T_cw * g.centre);
+    if (tag) {
+      TagLabels t;
+      t.kind = vision::tag_kind_name(tag->kind);
+      t.family = tag->family.name;
+      t.id = tag->id;
+      std::array<Eigen::Vector2d, 4> c;
+      bool all_corners = true;
+      const std::array<Eigen::Vector3d, 4> cw = tag_corners_world(g, *tag);
+      for (std::size_t i = 0; i < 4 && all_corners; ++i) {
+        const auto p = project_camera_point(out, T_cw * cw[i]);
+        all_corners = p.has_value();
+        if (p) c[i] = *p;
+      }
+      if (all_corners) t.corners_px = c;
+      L.tag = std::move(t);
+    }
     std::array<Eigen::Vector2d, 9> grid;
     bool all = true;
     for (std::size_t i = 0; i < 9; ++i) {
@@ -747,6 +817,7 @@ void Renderer::set_leader_look(const std::array<double, 3>& colour, const Identi
   build_leader(changed, leader, plate, m.filtered());  // throws before any change
   m.ctx->make_current();
   if (!plate.empty()) m.build_plate_program(changed.identifier);
+  m.set_tag(changed.identifier);
   m.leader_mesh.refill(leader);
   m.plate_mesh.refill(plate);
   m.scene.leader = changed;
@@ -765,6 +836,9 @@ Renderer::~Renderer() {
     if (impl_->id.id != 0) glDeleteProgram(impl_->id.id);
     if (impl_->glossy.id != 0) glDeleteProgram(impl_->glossy.id);
     if (impl_->plate.id != 0) glDeleteProgram(impl_->plate.id);
+    if (impl_->tag_plate.id != 0) glDeleteProgram(impl_->tag_plate.id);
+    if (impl_->tag_glossy.id != 0) glDeleteProgram(impl_->tag_glossy.id);
+    if (impl_->tag_texture != 0) glDeleteTextures(1, &impl_->tag_texture);
     if (impl_->coverage.id != 0) glDeleteProgram(impl_->coverage.id);
     impl_->target.reset();
   }
@@ -836,7 +910,18 @@ const RenderOutput& Renderer::render(const RenderState& st) {
     use_colour(prog);
     glUniform1f(prog.specular, static_cast<float>(look.specular));
     glUniform1f(prog.shininess, static_cast<float>(look.shininess));
-    if (m.filtered()) {
+    if (m.tag) {
+      const std::optional<Eigen::Vector3d> frame = identifier_frame_albedo(look.frame_colour);
+      const Eigen::Vector3f f = frame ? Eigen::Vector3f(frame->cast<float>()) : Eigen::Vector3f::Zero();
+      const Eigen::Vector3f dark = kIdBlack.cast<float>(), light = kIdWhite.cast<float>();
+      glUniform3fv(prog.frame, 1, f.data());
+      glUniform3fv(prog.tag_dark, 1, dark.data());
+      glUniform3fv(prog.tag_light, 1, light.data());
+      glUniform1i(prog.tag_cells, m.tag->family.cells);
+      glUniform1f(prog.tag_cell, static_cast<float>(m.tag->cell_m));
+      glActiveTexture(GL_TEXTURE0);
+      glBindTexture(GL_TEXTURE_2D, m.tag_texture);
+    } else if (m.filtered()) {
       const PlateLook p = plate_look(look);
       glUniform3fv(prog.ink_red, 1, p.red.data());
       glUniform3fv(prog.ink_green, 1, p.green.data());

@@ -180,6 +180,16 @@ void main() {
 // coverage; the plate's outline stays a silhouette edge. Without a frame u_block is
 // huge: the checker's outer edges are its outline.
 //
+// TAG 1 (a fiducial tag, always with PATTERN_FILTER 1): the plate shows the tag's bitmap,
+// u_tag_cells square cells of u_tag_cell metres centred on the plate's centre, texel
+// (column, row) of u_tag with row 0 at the top; the frame (u_frame) surrounds it. In
+// cells q = (right / c + n/2, n/2 - up / c), the pixel's footprint is the box
+// [q - w/2, q + w/2], w = fwidth(q), and its albedo the box filter of the bitmap: the sum
+// over the cells it overlaps of (overlap area) x (cell albedo), divided by w.x w.y, with
+// the share outside the bitmap given the frame's albedo. Exact for any footprint (the
+// cells are constant), so a far tag turns grey instead of aliasing; the loop visits only
+// the overlapped cells, at most n x n.
+//
 // GLOSSY 1: Blinn-Phong with the usual energy-normalising factor (s + 8) / (8 pi)
 // (Akenine-Moller, Haines, Hoffman, Real-Time Rendering, 3rd ed., 2008), the 1/pi folded
 // into the lights as for the Lambertian term: radiance += k_s (s + 8) / 8 (n.h)^s E_l,
@@ -209,6 +219,38 @@ vec3 plate_albedo(vec2 p) {
   return green * u_ink_green + red * u_ink_red + (1.0 - green - red) * u_frame;
 }
 #endif
+#if TAG
+uniform sampler2D u_tag;
+uniform int u_tag_cells;   // n, the bitmap's side in cells
+uniform float u_tag_cell;  // m, one cell's side
+uniform vec3 u_tag_dark;
+uniform vec3 u_tag_light;
+#if !PATTERN_FILTER
+uniform vec3 u_frame;
+#endif
+
+vec3 tag_albedo(vec2 p) {
+  float n = float(u_tag_cells);
+  vec2 q = vec2(p.x / u_tag_cell + 0.5 * n, 0.5 * n - p.y / u_tag_cell);
+  vec2 w = max(fwidth(q), vec2(1e-4));
+  vec2 lo = q - 0.5 * w, hi = q + 0.5 * w;
+  int c0 = max(int(floor(lo.x)), 0), c1 = min(int(floor(hi.x)), u_tag_cells - 1);
+  int r0 = max(int(floor(lo.y)), 0), r1 = min(int(floor(hi.y)), u_tag_cells - 1);
+  float light = 0.0, inside = 0.0;
+  for (int r = r0; r <= r1; ++r) {
+    float oy = min(hi.y, float(r + 1)) - max(lo.y, float(r));
+    for (int c = c0; c <= c1; ++c) {
+      float a = (min(hi.x, float(c + 1)) - max(lo.x, float(c))) * oy;
+      inside += a;
+      light += a * texelFetch(u_tag, ivec2(c, r), 0).r;
+    }
+  }
+  float area = w.x * w.y;
+  light /= area;
+  inside /= area;
+  return light * u_tag_light + (inside - light) * u_tag_dark + max(1.0 - inside, 0.0) * u_frame;
+}
+#endif
 #if GLOSSY
 uniform vec3 u_camera_pos;
 uniform int u_n_dir;
@@ -221,7 +263,9 @@ uniform float u_specular;
 uniform float u_shininess;
 #endif
 void main() {
-#if PATTERN_FILTER
+#if TAG
+  vec3 c = tag_albedo(v_uv) * v_colour;
+#elif PATTERN_FILTER
   vec3 c = plate_albedo(v_uv) * v_colour;
 #else
   vec3 c = v_colour;

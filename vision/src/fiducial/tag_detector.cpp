@@ -109,7 +109,9 @@ class ArucoDetector final : public IdentifierDetector {
       : family_(family),
         id_(cfg.id),
         dict_(cv::aruco::getPredefinedDictionary(aruco_dictionary(family.name))),
-        params_(cv::aruco::DetectorParameters::create()) {}
+        params_(cv::aruco::DetectorParameters::create()) {
+    if (cfg.aruco_subpixel) params_->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  }
 
   Detection detect(const cv::Mat& bgr8) override {
     check_image(bgr8);

@@ -4,7 +4,9 @@
 
 #include "lfsim/control/controller_config.hpp"
 #include "lfsim/core/frames.hpp"
+#include "lfsim/vision/fiducial.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -63,7 +65,8 @@ struct WorldConfig {
 };
 
 // The identifier plate on the leader's back: a 2x2 checker, seen from behind as
-// top row green | red, bottom row red | green (docs/paper.md).
+// top row green | red, bottom row red | green (docs/paper.md), or a fiducial tag
+// (kind apriltag | aruco, docs/fiducials.md) centred where the checker's centre would be.
 // Its look (frame, inks, block shape, surface) is drawn by the renderer; the albedos
 // of each name are identifier_frame_albedo() and identifier_ink_albedos()
 // (lfsim/sim/render/renderer.hpp, docs/rendering.md "The identifier's look").
@@ -78,6 +81,14 @@ struct IdentifierConfig {
   std::string material = "matte";      // matte (Lambertian) | glossy (plus a Blinn-Phong lobe)
   double specular = 0.3;        // glossy: strength of the specular lobe, 0..1; typical 0.3
   double shininess = 80.0;      // glossy: Blinn-Phong exponent; typical 20 (satin) .. 300 (laminate)
+  // Fiducial tags (docs/fiducials.md). The tag's bitmap, quiet zone included, is a square
+  // centred on the plate's centre; the frame (border_m, frame_colour) surrounds it.
+  std::string kind = "checker";  // checker | apriltag | aruco
+  std::string family;            // tag family; "" = tag36h11 (apriltag), DICT_4X4_50 (aruco)
+  int tag_id = 0;                // 1; the tag's id within its family
+  double tag_size_m = 0.0;       // m, side of the tag's black border square; 0 = the bitmap
+                                 // fills the checker's 2 block_size_m square (the plate keeps
+                                 // the checker plate's outer size): tag36h11 0.064, DICT_4X4_50 0.06
 
   bool operator==(const IdentifierConfig&) const = default;
 };
@@ -218,11 +229,36 @@ inline const auto& world() {
              "only for the wheels' normal force m g / 2 (the world is top-down)"));
   return t;
 }
+// "" and every family of either kind: the names a scene may write for identifier.family.
+inline std::vector<std::string> tag_family_choices() {
+  std::vector<std::string> v{""};
+  for (const std::string& n : vision::tag_family_names()) v.push_back(n);
+  return v;
+}
+// A tag's family must belong to its kind and its id to the family (the libraries' tables,
+// lfsim/vision/fiducial.hpp).
+inline void check_identifier(const IdentifierConfig& c) {
+  if (c.kind == "checker") {
+    if (!c.family.empty()) throw core::ConfigError("family", "'" + c.family + "' given for kind checker (tags only)");
+    return;
+  }
+  const vision::TagKind kind = vision::tag_kind(c.kind);
+  const std::string family = c.family.empty() ? vision::default_tag_family(kind) : c.family;
+  const std::vector<std::string> allowed = vision::tag_family_names(kind);
+  if (std::find(allowed.begin(), allowed.end(), family) == allowed.end())
+    throw core::ConfigError("family", "unknown value '" + family + "' for kind " + c.kind + " (allowed: " +
+                                          core::join(allowed) + ")");
+  const vision::TagFamily& f = vision::tag_family(kind, family);
+  if (c.tag_id >= f.ids)
+    throw core::ConfigError("tag_id", "value " + std::to_string(c.tag_id) + " out of range for " + family +
+                                          " (allowed 0.." + std::to_string(f.ids - 1) + ")");
+}
 inline const auto& identifier() {
   using C = IdentifierConfig;
   using core::number;
   using core::Range;
   static const auto t = core::table<C>(
+      &check_identifier,
       number("block_size_m", &C::block_size_m, "m", Range::closed(0.001, 1.0), "side of one of the four blocks"),
       number("centre_height_m", &C::centre_height_m, "m", Range::closed(0.0, 5.0),
              "checker centre above the floor (the calibration plane height)"),
@@ -237,7 +273,14 @@ inline const auto& identifier() {
                          "width / height of each block (block_size_m is the height)")),
       core::added(core::name("material", &C::material, {"matte", "glossy"}, "the plate's surface; glossy adds a specular lobe")),
       core::added(number("specular", &C::specular, "", Range::closed(0.0, 1.0), "glossy: strength of the specular lobe")),
-      core::added(number("shininess", &C::shininess, "", Range::closed(1.0, 10000.0), "glossy: Blinn-Phong exponent")));
+      core::added(number("shininess", &C::shininess, "", Range::closed(1.0, 10000.0), "glossy: Blinn-Phong exponent")),
+      core::added(core::name("kind", &C::kind, {"checker", "apriltag", "aruco"},
+                             "what the plate shows: the red/green checker or a fiducial tag (docs/fiducials.md)")),
+      core::added(core::name("family", &C::family, tag_family_choices(),
+                             "tag family of the kind; \"\" = tag36h11 (apriltag), DICT_4X4_50 (aruco)")),
+      core::added(number("tag_id", &C::tag_id, "", Range::closed(0, 999999), "the tag's id, below its family's size")),
+      core::added(number("tag_size_m", &C::tag_size_m, "m", Range::closed(0.0, 2.0),
+                         "side of the tag's black border square; 0 = the bitmap fills the checker's 2 block_size_m")));
   return t;
 }
 inline const auto& camera_mount() {

@@ -51,6 +51,9 @@ struct TagDetectorConfig {
   double quad_decimate = 2;  // 1; apriltag: quads are found on the image decimated by this
                              // (libapriltag's default 2; 1 = full resolution, slower, finds smaller tags)
   int nthreads = 1;          // 1; apriltag: worker threads (libapriltag's default 1)
+  bool aruco_subpixel = true;  // aruco: cornerRefinementMethod CORNER_REFINE_SUBPIX (OpenCV's
+                               // default, none, leaves the corners on whole pixels: 0.8 px off
+                               // on a 65 px marker, docs/fiducials.md)
 };
 
 struct DetectorConfig {

@@ -76,6 +76,17 @@ struct RenderState {
   Pose2 follower;
 };
 
+// A fiducial tag's ground truth (identifier.kind apriltag | aruco; docs/fiducials.md).
+// Its centre is FrameLabels::centre_px, its visibility FrameLabels::visible.
+struct TagLabels {
+  std::string kind;    // apriltag | aruco
+  std::string family;  // tag36h11, DICT_4X4_50, ...
+  int id = 0;
+  // The black border square's outer corners, distorted px, in the library's corner order
+  // (lfsim/vision/fiducial.hpp); nullopt when one is behind the camera.
+  std::optional<std::array<Eigen::Vector2d, 4>> corners_px;
+};
+
 // Ground truth of one frame (docs/rendering.md, "Labels").
 struct FrameLabels {
   double t = 0.0;                       // s
@@ -91,6 +102,7 @@ struct FrameLabels {
   double block_px = 0.0;                // px, mean distance between adjacent grid points
   Eigen::Vector2d relative = Eigen::Vector2d::Zero();  // m, identifier centre in F (X, Y)
   IdentifierConfig identifier_look;     // the leader's identifier as drawn (frame, inks, aspect, material)
+  std::optional<TagLabels> tag;         // the identifier is a fiducial tag (nullopt: the checker)
   std::array<double, 3> leader_colour{0.0, 0.0, 0.0};  // linear RGB, the leader body's albedo
   nlohmann::json camera_effects = nlohmann::json::object();  // CmosCamera::last_parameters()
   std::string render_backend;           // "egl" | "osmesa": the GL back-end that drew it
