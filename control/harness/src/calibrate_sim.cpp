@@ -2,6 +2,7 @@
 
 #include "lfsim/core/angles.hpp"
 #include "lfsim/core/splitmix.hpp"
+#include "lfsim/harness/scene_detector.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
 #include "lfsim/sim/render/pinhole.hpp"
@@ -50,7 +51,7 @@ CalibrateSimResult calibrate_in_sim(const sim::Scene& scene, const CalibrateSimO
   sim::Renderer renderer(shots);
   const sim::Intrinsics& in = renderer.intrinsics();
   sim::CmosCamera camera(scene.cmos, scene.seed);
-  auto detector = vision::make_detector(options.detector);
+  auto detector = make_scene_detector(scene, options.detector);
   const lfsim::Pose2 follower = scene.follower.start;
 
   CalibrateSimResult out;

@@ -1,6 +1,7 @@
 #include "lfsim/harness/following_run.hpp"
 
 #include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/scene_detector.hpp"
 #include "lfsim/vision/detector.hpp"
 
 namespace lfsim::harness {
@@ -11,7 +12,7 @@ FollowingRun run_following(const sim::Scene& scene, const RunOptions& options, c
   if (scene.controller.source == "vision") {
     const CalibrateSimResult cal = calibrate_in_sim(scene);
     simulation.set_calibration(cal.calibration.lm);
-    simulation.set_detector(vision::make_detector(detector));
+    simulation.set_detector(make_scene_detector(scene, detector));
     out.calibration = {{"points", cal.calibration.residuals.size()},
                        {"rms_world_ls_m", cal.calibration.rms_world_ls_m},
                        {"rms_world_lm_m", cal.calibration.rms_world_lm_m},

@@ -2,6 +2,7 @@
 
 #include "lfsim/control/vision_source.hpp"
 #include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/scene_detector.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
@@ -83,7 +84,7 @@ RunResult Simulation::run(const RunOptions& options) {
       s.source = std::make_unique<OracleSource>(oc);
     } else {
       if (!s.calibration) s.calibration = calibrate_in_sim(scene).calibration.lm;
-      auto detector = s.detector ? std::move(s.detector) : vision::make_detector("refined");
+      auto detector = s.detector ? std::move(s.detector) : make_scene_detector(scene);
       s.source = std::make_unique<VisionSource>(std::move(detector), *s.calibration);
     }
   }

@@ -19,7 +19,8 @@ struct CalibrateSimOptions {
   double min_range_m = 0.45;  // m, nearest identifier distance ahead of the follower front
   double max_range_m = 1.6;   // m, farthest
   double fov_margin = 0.8;    // fraction of the half field of view the positions span
-  std::string detector = "refined";  // detector used for the calibration shots
+  std::string detector;  // detector used for the calibration shots; "" = the scene's own
+                         // (scene_detector.hpp: refined, or the tag's kind)
   int msaa_samples = 4;       // at least this many samples per pixel for the shots (1, 2, 4)
   // The error of a hand-measured leader position: Gaussian noise of this standard
   // deviation is added to each recorded x and y before the fit (seeded by the scene's

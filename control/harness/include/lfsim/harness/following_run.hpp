@@ -17,10 +17,11 @@ struct FollowingRun {
   nlohmann::json calibration;  // the calibration's summary; null for the oracle source
 };
 
-// Runs `scene` from its start. `detector`: paper | refined | opencv_baseline (the vision
-// source's; the calibration in the sim keeps its own detector).
+// Runs `scene` from its start. `detector`: paper | refined | opencv_baseline | apriltag |
+// aruco (the vision source's; the calibration in the sim keeps its own detector); "" = the
+// scene's own (scene_detector_name: refined, or the tag's kind).
 FollowingRun run_following(const sim::Scene& scene, const RunOptions& options = {},
-                           const std::string& detector = "refined");
+                           const std::string& detector = "");
 
 // metrics.json of a run (docs/running.md): the metrics, the scene's name and source, the
 // calibration summary. `lfsim run` adds its stage timings and render threads.
