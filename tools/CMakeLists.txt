@@ -40,3 +40,9 @@ endif()
 # filter on and off (docs/rendering.md, "Pattern filter").
 add_executable(lfsim_eval_render_edges ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_render_edges.cpp)
 target_link_libraries(lfsim_eval_render_edges PRIVATE lfsim::harness lfsim_options)
+
+# How far each identifier (checker, AprilTag, ArUco) is found straight ahead
+# (docs/fiducials.md, "Range").
+add_executable(lfsim_eval_tag_range ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_tag_range.cpp)
+target_link_libraries(lfsim_eval_tag_range PRIVATE lfsim::harness lfsim_options)
+target_compile_definitions(lfsim_eval_tag_range PRIVATE LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")

@@ -8,12 +8,17 @@
 // cycles through 32 identifier-free photo composites (lfsim/sim/dataset/photo_corpus.hpp, seed 1,
 // the first 32 indices without the identifier): the common case on a real camera, a
 // cluttered photograph with red and green in it and no identifier.
+// BM_Detect/apriltag|aruco/640x480: the same floors, clutter and noise with a fiducial tag
+// (tag36h11 id 0, DICT_4X4_50 id 0, lfsim/vision/fiducial.hpp) in place of the checker,
+// 12 to 120 px across its quiet zone, turned and under mild perspective; each detector with
+// its library's defaults (apriltag: quad_decimate 2, one thread).
 #include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/detector.hpp"
 
 #include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
 
 #include <functional>
 #include <string>
@@ -42,6 +47,56 @@ std::vector<cv::Mat> make_frames(int width, int height, bool with_identifier = t
     frames.push_back(lfsim::test::add_noise(img, 2.0, 200 + static_cast<std::uint64_t>(n)));
   }
   return frames;
+}
+
+// `bitmap` (a tag, quiet zone included) drawn `side_px` across, centred at `centre`, turned
+// by angle_deg, its right side 8 % shorter (mild perspective); edges area-weighted.
+void draw_tag(cv::Mat& img, const cv::Mat& bitmap, cv::Point2d centre, double side_px, double angle_deg) {
+  constexpr int kUp = 8;  // nearest-neighbour upsampling keeps the cells' edges sharp under warping
+  cv::Mat big;
+  cv::resize(bitmap, big, {}, kUp, kUp, cv::INTER_NEAREST);
+  const float n = static_cast<float>(big.cols);
+  const std::vector<cv::Point2f> src{{-0.5f, -0.5f}, {n - 0.5f, -0.5f}, {n - 0.5f, n - 0.5f}, {-0.5f, n - 0.5f}};
+  const double a = angle_deg * CV_PI / 180.0, h = 0.5 * side_px;
+  const double corners[4][2] = {{-h, -h}, {h, -0.92 * h}, {h, 0.92 * h}, {-h, h}};
+  std::vector<cv::Point2f> dst;
+  for (const auto& c : corners)
+    dst.emplace_back(static_cast<float>(centre.x + std::cos(a) * c[0] - std::sin(a) * c[1]),
+                     static_cast<float>(centre.y + std::sin(a) * c[0] + std::cos(a) * c[1]));
+  const cv::Mat H = cv::getPerspectiveTransform(src, dst);
+  cv::Mat grey, cover;
+  cv::warpPerspective(big, grey, H, img.size(), cv::INTER_AREA, cv::BORDER_CONSTANT, 0);
+  cv::warpPerspective(cv::Mat(big.size(), CV_8UC1, cv::Scalar(255)), cover, H, img.size(), cv::INTER_AREA,
+                      cv::BORDER_CONSTANT, 0);
+  for (int v = 0; v < img.rows; ++v) {
+    for (int u = 0; u < img.cols; ++u) {
+      const double m = cover.at<unsigned char>(v, u) / 255.0;
+      if (m <= 0.0) continue;
+      cv::Vec3b& p = img.at<cv::Vec3b>(v, u);
+      for (int k = 0; k < 3; ++k)
+        p[k] = cv::saturate_cast<unsigned char>((1.0 - m) * p[k] + m * grey.at<unsigned char>(v, u));
+    }
+  }
+}
+
+// The checker frames' floors and clutter with a tag of `kind` instead (640 x 480).
+std::vector<cv::Mat> make_tag_frames(lfsim::vision::TagKind kind) {
+  const cv::Mat bitmap = lfsim::vision::tag_bitmap(kind, lfsim::vision::default_tag_family(kind), 0);
+  const double sides[] = {120, 96, 72, 48, 36, 24, 18, 12};
+  std::vector<cv::Mat> out;
+  const std::vector<cv::Mat> floors = make_frames(640, 480, false);
+  for (int n = 0; n < 8; ++n) {
+    cv::Mat img = floors[static_cast<std::size_t>(n)].clone();
+    draw_tag(img, bitmap, {200 + 35.0 * n + 0.3, 150 + 20.0 * n + 0.6}, sides[n], -14.0 + 4.0 * n);
+    out.push_back(lfsim::test::add_noise(img, 2.0, 300 + static_cast<std::uint64_t>(n)));
+  }
+  return out;
+}
+
+const std::vector<cv::Mat>& tag_frames(lfsim::vision::TagKind kind) {
+  static const std::vector<cv::Mat> april = make_tag_frames(lfsim::vision::TagKind::apriltag);
+  static const std::vector<cv::Mat> aruco = make_tag_frames(lfsim::vision::TagKind::aruco);
+  return kind == lfsim::vision::TagKind::apriltag ? april : aruco;
 }
 
 const std::vector<cv::Mat>& frames(int width) {
@@ -112,6 +167,23 @@ const int registered = [] {
     const std::string bm = "BM_Detect/" + name + "/photo_negative";
     benchmark::RegisterBenchmark(bm.c_str(), [fn = fn](benchmark::State& st) { run(st, fn, -1, 480); })
         ->Unit(benchmark::kMicrosecond);
+  }
+  for (const std::string kind : {"apriltag", "aruco"}) {
+    const std::string bm = "BM_Detect/" + kind + "/640x480";
+    benchmark::RegisterBenchmark(bm.c_str(), [kind](benchmark::State& st) {
+      const auto det = lfsim::vision::make_detector(kind);
+      const std::vector<cv::Mat>& set = tag_frames(lfsim::vision::tag_kind(kind));
+      std::size_t n = 0;
+      long found = 0, iters = 0;
+      for (auto _ : st) {
+        const lfsim::vision::Detection d = det->detect(set[n]);
+        benchmark::DoNotOptimize(d);
+        found += d.found;
+        ++iters;
+        n = (n + 1) % set.size();
+      }
+      st.counters["found"] = iters ? static_cast<double>(found) / static_cast<double>(iters) : 0.0;
+    })->Unit(benchmark::kMicrosecond);
   }
   return 0;
 }();
