@@ -25,6 +25,8 @@ namespace fs = std::filesystem;
 
 struct DetectOptions {
   std::string mode = "refined";
+  std::string family;  // apriltag | aruco: the tag family ("" = tag36h11 | DICT_4X4_50)
+  int tag_id = 0;      // apriltag | aruco: the one id reported
   bool json = false;
   std::string draw_dir;
   std::vector<std::string> images;
@@ -70,7 +72,10 @@ fs::path draw_path(const fs::path& dir, const std::string& image, std::set<std::
 }
 
 int run_detect(const DetectOptions& opt) {
-  const auto detector = vision::make_detector(opt.mode);
+  vision::DetectorConfig cfg;
+  cfg.tag.family = opt.family;
+  cfg.tag.id = opt.tag_id;
+  const auto detector = vision::make_detector(opt.mode, cfg);
   // Every annotated copy is checked before the first image is read and made visible
   // together at the end (a failed write leaves none of them).
   OutputSet outputs;
@@ -118,6 +123,12 @@ int run_detect(const DetectOptions& opt) {
       if (d.found) {
         line["u"] = round3(d.u);
         line["v"] = round3(d.v);
+        if (d.corners) {
+          line["id"] = d.id;
+          nlohmann::ordered_json c = nlohmann::ordered_json::array();
+          for (const cv::Point2d& p : *d.corners) c.push_back({round3(p.x), round3(p.y)});
+          line["corners"] = c;
+        }
       }
       line["marks"] = d.marks;
       std::cout << line.dump() << '\n';
@@ -139,8 +150,11 @@ const Register reg(10, [](CLI::App& root) {
       "detect", "Find the red/green identifier's centre in images (PNG, JPEG, PPM)");
   app->add_option("--mode", opt->mode, "Detector: paper (Algorithm 1 exactly), refined "
                                        "(default; sub-pixel, multi-scale, cast-tolerant), "
-                                       "opencv_baseline (HSV/contour baseline)")
-      ->check(CLI::IsMember({"paper", "refined", "opencv_baseline"}));
+                                       "opencv_baseline (HSV/contour baseline), apriltag, aruco "
+                                       "(fiducial tags, docs/fiducials.md)")
+      ->check(CLI::IsMember({"paper", "refined", "opencv_baseline", "apriltag", "aruco"}));
+  app->add_option("--family", opt->family, "apriltag | aruco: tag family (default tag36h11 | DICT_4X4_50)");
+  app->add_option("--tag-id", opt->tag_id, "apriltag | aruco: the tag id to report (default 0)");
   app->add_flag("--json", opt->json, "One JSON object per image and line");
   app->add_option("--draw", opt->draw_dir, "Write annotated copies into this directory");
   app->add_option("images", opt->images, "Image files")->required();
