@@ -225,7 +225,7 @@ TEST(DetectorApi, RejectsBadImagesAndConfig) {
 }
 
 TEST(DetectorApi, MakeDetectorByName) {
-  for (const std::string name : {"paper", "refined", "opencv_baseline"}) {
+  for (const std::string name : {"paper", "refined", "opencv_baseline", "apriltag", "aruco"}) {
     const auto d = make_detector(name);
     EXPECT_EQ(d->name(), name);
     EXPECT_FALSE(d->detect(test::grey_image(64, 48)).found);
@@ -234,7 +234,7 @@ TEST(DetectorApi, MakeDetectorByName) {
     make_detector("sift");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("paper, refined, opencv_baseline"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("paper, refined, opencv_baseline, apriltag, aruco"), std::string::npos);
   }
 }
 
