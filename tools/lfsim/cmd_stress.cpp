@@ -209,7 +209,7 @@ const Register stress_command(120, [](CLI::App& root) {
   app->add_option("--photo-samples", o.photo_samples,
                   "Photo composites per cell for the photo rate, 0 .. 10000; 0 = none (default 8 quick, 24 full)")
       ->check(CLI::Range(0, 10000));
-  app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv_baseline (default all)")->delimiter(',');
+  app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv_baseline (default all); apriltag, aruco for a tag scene (docs/fiducials.md)")->delimiter(',');
   app->add_option("--correct-px", o.correct_px, "A detection within this many px of the true centre is correct (default 1)");
   app->add_option("--envelope-rate", o.envelope_rate, "Correct rate that puts a cell inside an envelope, (0, 1] (default 0.99)");
   const std::pair<const char*, std::vector<double>*> axes[] = {

@@ -3,6 +3,7 @@
 #include "lfsim/core/splitmix.hpp"
 
 #include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/scene_detector.hpp"
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/sim/render/photo_texture.hpp"
@@ -242,10 +243,11 @@ class ShotSampler {
 class CellScorer {
  public:
   // `corpus` null: no photo rate.
-  CellScorer(const StressOptions& opts, std::uint64_t seed, const sim::dataset::PhotoCorpus* corpus, double focal_px,
-             StressShard shard)
-      : opts_(opts), seed_(seed), corpus_(corpus), focal_px_(focal_px), shard_(shard) {
-    for (const std::string& name : opts.detectors) detectors_.push_back(vision::make_detector(name));
+  // A tag detector searches the scene's tag family and id (scene_detector.hpp).
+  CellScorer(const StressOptions& opts, const sim::Scene& scene, const sim::dataset::PhotoCorpus* corpus,
+             double focal_px, StressShard shard)
+      : opts_(opts), seed_(scene.seed), corpus_(corpus), focal_px_(focal_px), shard_(shard) {
+    for (const std::string& name : opts.detectors) detectors_.push_back(make_scene_detector(scene, name));
   }
 
   // Whether the next sweep cell is this run shard's; a sweep whose cells render images of
@@ -637,8 +639,11 @@ void summarise_stress(StressResult& result, const StressOptions& opts) {
     result.summary[det] = envelope_of(result, det, opts.envelope_rate, result.ref_kelvin);
 }
 
-StressResult run_stress(const sim::Scene& input, const StressOptions& opts, StressShard shard) {
-  validate(opts);
+StressResult run_stress(const sim::Scene& input, const StressOptions& options, StressShard shard) {
+  validate(options);
+  // The photo composites paste the checker: a tag scene has no photo rate.
+  StressOptions opts = options;
+  if (input.leader.identifier.kind != "checker") opts.photo_samples = 0;
   if (shard.count == 0 || shard.index >= shard.count) throw std::invalid_argument("stress: shard K/N needs 0 <= K < N");
   const int n_pos = opts.resolved_samples();
   const sim::Scene scene = stress_scene(input, opts.distractors);
@@ -666,7 +671,7 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& opts, Stre
     }
   }
   const PhotoCell nominal = nominal_photo_cell(scene.leader.identifier, ref);
-  CellScorer scorer(opts, scene.seed, corpus.get(), shots.intrinsics().fx, shard);
+  CellScorer scorer(opts, scene, corpus.get(), shots.intrinsics().fx, shard);
   run_camera_sweeps(result, scorer, ref, ref_kelvin, base, negatives, nominal);
   // The geometry sweeps draw their poses from one generator in turn: every shard renders
   // them all, and scores only its own cells.

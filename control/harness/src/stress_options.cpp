@@ -2,9 +2,11 @@
 #include "lfsim/harness/stress.hpp"
 #include "lfsim/core/format.hpp"
 #include "lfsim/io/input_file.hpp"
+#include "lfsim/vision/detector.hpp"
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -165,10 +167,12 @@ StressLook parse_stress_look(const std::string& name) {
 }
 
 void validate(const StressOptions& o) {
-  if (o.detectors.empty()) throw std::invalid_argument("stress option detectors: none given; allowed paper, refined, opencv_baseline");
+  const std::vector<std::string>& names = vision::detector_names();
+  const std::string allowed = core::join(names);
+  if (o.detectors.empty()) throw std::invalid_argument("stress option detectors: none given; allowed " + allowed);
   for (const std::string& d : o.detectors)
-    if (d != "paper" && d != "refined" && d != "opencv_baseline")
-      throw std::invalid_argument("stress option detectors: '" + d + "' is not one of paper, refined, opencv_baseline");
+    if (std::find(names.begin(), names.end(), d) == names.end())
+      throw std::invalid_argument("stress option detectors: '" + d + "' is not one of " + allowed);
   check(kSamples, o.samples);
   check(kNegatives, o.negatives);
   if (o.photo_samples != -1) check(kPhotoSamples, o.photo_samples);
