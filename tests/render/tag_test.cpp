@@ -71,6 +71,19 @@ TEST(TagRender, OtherIdsDecodeAsThemselves) {
   expect_decoded("aruco", 33);
 }
 
+// Same scene, same bytes: two renderers draw the tag identically, and another id differs.
+TEST(TagRender, Deterministic) {
+  for (const std::string kind : {"apriltag", "aruco"}) {
+    SCOPED_TRACE(kind);
+    Scene s = tag_scene(kind);
+    s.camera.supersample = 1;
+    const std::uint64_t a = test::fnv1a(render_bgr(s)), b = test::fnv1a(render_bgr(s));
+    EXPECT_EQ(a, b);
+    s.leader.identifier.tag_id = 3;
+    EXPECT_NE(test::fnv1a(render_bgr(s)), a);
+  }
+}
+
 // Only the configured id is reported, and nothing where there is no tag: the checker
 // plate, and a tag of the other kind.
 TEST(TagDetect, NoFalsePositives) {
