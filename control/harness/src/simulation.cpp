@@ -2,6 +2,7 @@
 
 #include "lfsim/control/vision_source.hpp"
 #include "lfsim/harness/calibrate_sim.hpp"
+#include "lfsim/harness/scene_detector.hpp"
 
 #include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/geometry.hpp"
@@ -116,7 +117,7 @@ void Simulation::Impl::start(const RunOptions& options) {
       source = std::make_unique<OracleSource>(oc);
     } else {
       if (!calibration) calibration = calibrate_in_sim(scene).calibration.lm;
-      auto d = detector ? std::move(detector) : vision::make_detector("refined");
+      auto d = detector ? std::move(detector) : make_scene_detector(scene);
       source = std::make_unique<VisionSource>(std::move(d), *calibration);
     }
   }
