@@ -13,6 +13,7 @@ packages=(
   clang-15 libfuzzer-15-dev
   slurm-wlm munge
   pybind11-dev python3-dev python3-numpy python3-pytest
+  python3-torch
 )
 
 missing=()

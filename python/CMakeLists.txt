@@ -40,4 +40,14 @@ if(LFSIM_BUILD_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(python_tests PROPERTIES LABELS python SKIP_RETURN_CODE 77)
+
+  # The learned detector's smoke test (tools/learned_detector, docs/learned-detector.md):
+  # generates a few hundred small images, trains a tiny model on two threads, about a
+  # minute. Exit 77 (skipped) when torch or numpy is missing, saying which.
+  add_test(NAME learned_detector_smoke
+           COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
+                   LFSIM_CLI=$<TARGET_FILE:lfsim> LFSIM_SCENES_DIR=${PROJECT_SOURCE_DIR}/scenes
+                   ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/learned_detector/smoke_test.py
+           WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(learned_detector_smoke PROPERTIES LABELS python SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
