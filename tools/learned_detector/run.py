@@ -53,11 +53,13 @@ def main():
     ap.add_argument("--out", required=True, help="folder for the datasets, the model and report.json")
     ap.add_argument("--scenes-dir", default="scenes")
     ap.add_argument("--photo-corpus", default="tests/data/photo-corpus")
-    ap.add_argument("--train-count", type=int, default=600, help="images per training scene")
+    ap.add_argument("--train-count", type=int, default=500, help="images per training scene")
     ap.add_argument("--held-count", type=int, default=100, help="held-out images per scene")
-    ap.add_argument("--epochs", type=int, default=15)
+    ap.add_argument("--epochs", type=int, default=12)
     ap.add_argument("--width", type=int, default=16, help="the network's channels")
-    ap.add_argument("--threads", type=int, default=2)
+    # One thread: on a loaded machine two OpenMP threads wait for each other (a 160 x 120
+    # frame took 224 ms on two threads, 5.7 ms on one, at load 8 on two cores).
+    ap.add_argument("--threads", type=int, default=1, help="torch's threads")
     ap.add_argument("--loop-scenes", default="default,corridor,s-curve")
     ap.add_argument("--loop-duration", type=float, default=15.0, help="s per closed-loop run")
     a = ap.parse_args()
@@ -124,6 +126,9 @@ def main():
             row = {k: m[k] for k in ("detection_rate", "centre_error_px_median", "position_error_m_rmse",
                                       "follow_range_error_m_rmse", "frames", "leader_lost", "false_detections")}
             row["vision_ms_per_frame"] = 1e3 * m["stage_seconds"]["vision"] / m["frames"]
+            if det == "learned":
+                t = callable_.timing
+                row["callable_ms_per_call"] = 1e3 * t["seconds"] / max(1, t["calls"])
             report["loop"][f"{name}/{det}"] = row
             print(f"| {name} | {det} | {row['detection_rate']:.3f} | {row['centre_error_px_median']:.2f} | "
                   f"{row['position_error_m_rmse']:.4f} | {row['follow_range_error_m_rmse']:.4f} | "

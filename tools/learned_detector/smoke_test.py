@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The learned detector's smoke test (ctest `learned_detector_smoke`, label python;
 docs/learned-detector.md): a few hundred low-resolution images from `lfsim dataset`, a tiny
-model, a few epochs on two threads. Asserts that
+model, a few epochs on one thread. Asserts that
 
 1. the webdataset reader and the COCO reader give the same samples the same targets;
 2. training lowers the loss: the last epoch's mean loss is below LOSS_RATIO times the
@@ -60,7 +60,7 @@ def check(ok, what):
 def main():
     cli = os.environ["LFSIM_CLI"]
     scene = os.path.join(os.environ["LFSIM_SCENES_DIR"], "default.yaml")
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)  # two threads wait for each other on a loaded machine
     good = True
     with tempfile.TemporaryDirectory() as tmp:
         make(cli, scene, f"{tmp}/train", TRAIN, 1, "coco")
