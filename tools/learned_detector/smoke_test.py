@@ -8,7 +8,8 @@ model, a few epochs on one thread. Asserts that
    first's, and the held-out loss is below its value before training;
 3. the model beats a fixed guess (the image centre) on held-out images: its median centre
    error is below GUESS_MARGIN times the guess's, and it finds at least DETECTION_GAIN more
-   of the positives within 3 px than the guess does.
+   of the positives within 3 px than the guess does, and it answers fewer of the negatives
+   than the guess (which answers every image).
 
 Exit 77 (ctest: skipped) when torch or numpy is missing.
 
@@ -35,12 +36,12 @@ import centre_net as cn  # noqa: E402
 
 WIDTH, HEIGHT = 160, 120
 TRAIN, HELD_OUT, WDS = 320, 80, 12
-EPOCHS = 12
+EPOCHS = 24
 # Margins, each far from what the fixed guess can reach and well inside what the run gives
 # (docs/learned-detector.md lists the measured values).
-LOSS_RATIO = 0.6
-GUESS_MARGIN = 0.25
-DETECTION_GAIN = 0.3
+LOSS_RATIO = 0.2
+GUESS_MARGIN = 0.15
+DETECTION_GAIN = 0.5
 
 
 def make(cli, scene, out, count, seed, fmt):
@@ -93,6 +94,9 @@ def main():
     good &= check(m["detection_rate"] >= g["detection_rate"] + DETECTION_GAIN,
                   f"detection rate within 3 px {m['detection_rate']:.3f} >= guess "
                   f"{g['detection_rate']:.3f} + {DETECTION_GAIN}")
+    good &= check(m["false_positives"] < g["false_positives"],
+                  f"false positives {m['false_positives']} < the guess's {g['false_positives']} "
+                  f"(of {g['negatives']} negatives)")
     return 0 if good else 1
 
 
