@@ -33,7 +33,8 @@ def make(cli, scene, out, count, seed, width, height):
     t0 = time.perf_counter()
     p = subprocess.run(args, capture_output=True, text=True, check=False)
     if p.returncode != 0:
-        sys.exit(f"learned_detector: {' '.join(args)} failed ({p.returncode}): {p.stderr.strip()}")
+        print(f"learned_detector: {' '.join(args)} failed ({p.returncode}): {p.stderr.strip()}", file=sys.stderr)
+        sys.exit(p.returncode)  # the CLI's: 2 for bad input
     return time.perf_counter() - t0
 
 
@@ -139,4 +140,9 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+        # A dataset or scene that cannot be read: one line, exit 2 (bad input).
+        print(f"learned_detector: {type(e).__name__}: {e}", file=sys.stderr)
+        sys.exit(2)
