@@ -3,7 +3,8 @@
 docs/learned-detector.md): a few hundred low-resolution images from `lfsim dataset`, a tiny
 model, a few epochs on one thread. Asserts that
 
-1. the webdataset reader and the COCO reader give the same samples the same targets;
+1. the webdataset reader and the COCO reader give the same samples the same targets, and
+   the heat-map grid's encoding of a target decodes back to it;
 2. training lowers the loss: the last epoch's mean loss is below LOSS_RATIO times the
    first's, and the held-out loss is below its value before training;
 3. the model beats a fixed guess (the image centre) on held-out images: its median centre
@@ -74,6 +75,22 @@ def main():
     same = len(wds) == WDS and torch.allclose(wds.targets, held.targets[:WDS], atol=1e-3) and all(
         torch.equal(a, b) for a, b in zip(wds.images, held.images[:WDS]))
     good &= check(same, f"webdataset and COCO readers agree on the first {WDS} samples of seed 2")
+
+    # The grid's encoding inverts: a network output that puts all probability on the
+    # target's cell with the target's offset decodes to the labelled centre (to float32).
+    cls, _, off = cn._cells(held.targets, WIDTH // (cn.SCALE * cn.STRIDE), HEIGHT // (cn.SCALE * cn.STRIDE))
+    gw, gh = WIDTH // (cn.SCALE * cn.STRIDE), HEIGHT // (cn.SCALE * cn.STRIDE)
+    logits = torch.full((len(held), gw * gh + 1), -30.0)
+    logits[torch.arange(len(held)), cls] = 30.0
+    offsets = torch.zeros(len(held), 2, gh, gw)
+    for i, c in enumerate(cls.tolist()):
+        if c < gw * gh:
+            offsets[i, :, c // gw, c % gw] = off[i]
+    decoded = cn.decode((logits, offsets))
+    err = max((abs(d[0] - t[1]) + abs(d[1] - t[2]) if d else (0.0 if t[0] < 0.5 else float("inf")))
+              for d, t in zip(decoded, held.targets.tolist()))
+    good &= check(err < 1e-3 and all((d is None) == (t < 0.5) for d, t in zip(decoded, held.targets[:, 0].tolist())),
+                  f"the grid encoding decodes to the labels (largest error {err:.1e} px)")
 
     torch.manual_seed(0)
     model = cn.CentreNet(width=16)
