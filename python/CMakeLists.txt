@@ -57,7 +57,8 @@ if(LFSIM_BUILD_TESTS)
   set_tests_properties(python_install PROPERTIES LABELS python PASS_REGULAR_EXPRESSION "^default")
 
   # The learned detector's smoke test (tools/learned_detector, docs/learned-detector.md):
-  # generates a few hundred small images, trains a tiny model on one thread, seconds. Exit 77 (skipped) when torch or numpy is missing, saying which.
+  # generates a few hundred small images, trains a tiny model on one thread, in seconds.
+  # Exit 77 (skipped) when torch or numpy is missing, saying which.
   add_test(NAME learned_detector_smoke
            COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
                    LFSIM_CLI=$<TARGET_FILE:lfsim> LFSIM_SCENES_DIR=${PROJECT_SOURCE_DIR}/scenes
