@@ -4,7 +4,7 @@
 pybind11_add_module(lfsim_python MODULE src/module.cpp)
 set_target_properties(lfsim_python PROPERTIES OUTPUT_NAME _lfsim
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/lfsim)
-target_link_libraries(lfsim_python PRIVATE lfsim::harness lfsim_options nlohmann_json::nlohmann_json)
+target_link_libraries(lfsim_python PRIVATE lfsim::harness lfsim::dataset lfsim_options nlohmann_json::nlohmann_json)
 # The libraries the module links are static: they are compiled as position-independent
 # code (-fPIC) so that a shared module can hold them (the toolchain's default -fPIE code
 # cannot: its thread_local variables use the local-exec TLS model). The version script

@@ -8,6 +8,8 @@
 #include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/harness/stress.hpp"
+#include "lfsim/sim/dataset/source.hpp"
+#include "lfsim/sim/dataset/writer.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/vision/calibration.hpp"
@@ -488,6 +490,53 @@ py::object run(sim::Scene scene, const std::optional<std::uint64_t>& seed, const
   return to_python(metrics);
 }
 
+// `lfsim dataset`: the same configuration, checks and writer as cmd_dataset.cpp, the
+// keyword arguments standing for its flags.
+py::dict dataset(const sim::Scene& scene, const std::string& out, std::uint64_t count, const std::string& format,
+                 const std::string& source, const std::optional<std::uint64_t>& seed, unsigned jobs,
+                 const std::string& image, int jpeg_quality, const std::string& shard, std::uint64_t shard_size,
+                 std::uint64_t shard_samples, const std::string& shard_name, const std::string& missing_points,
+                 bool fsync) {
+  namespace ds = sim::dataset;
+  if (out.empty()) throw std::invalid_argument("out: an output directory expected");
+  ds::DatasetConfig config;
+  config.out_dir = out;
+  config.format = ds::parse_dataset_format(format);
+  config.count = count;
+  config.shard = core::parse_shard(shard, "shard");
+  config.jobs = jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
+  config.encoding.codec = ds::parse_image_codec(image);
+  config.encoding.jpeg_quality = jpeg_quality;
+  config.max_shard_bytes = shard_size;
+  config.samples_per_shard = shard_samples;
+  config.shard_name = shard_name;
+  config.missing_points_as_zeros = ds::parse_missing_points(missing_points);
+  config.fsync = fsync;
+  ds::validate_config(config);
+  const ds::SourceKind kind = ds::parse_source_kind(source);
+  config.seed = seed.value_or(scene.seed);
+  config.provenance = {{"scene", scene.source}, {"scene_name", scene.name}, {"set", nlohmann::json::array()}};
+  config.source_hash = sim::scene_hash(scene);
+  if (kind != ds::SourceKind::render) config.source_kind = source;
+  ds::DatasetRunStats stats;
+  {
+    py::gil_scoped_release released;
+    sim::choose_render_threads(static_cast<int>(config.jobs));  // one renderer per worker
+    // One source now, so that photographs that are not there fail before any output.
+    if (kind == ds::SourceKind::composite || !scene.dataset.backgrounds.photos.empty())
+      ds::make_scene_sample_source(scene, config.seed, kind);
+    const ds::SourceFactory factory = [&scene, s = config.seed, kind] {
+      return ds::make_scene_sample_source(scene, s, kind);
+    };
+    stats = ds::write_dataset(config, factory);
+  }
+  py::dict d;
+  d["written"] = stats.written;
+  d["skipped"] = stats.skipped;
+  d["seconds"] = stats.seconds;
+  return d;
+}
+
 // `lfsim stress`'s outputs, from the functions cmd_stress.cpp calls. The options are the
 // grid file's keys (docs/stress.md), read by its parser: the same names, ranges and errors.
 py::dict stress(const sim::Scene& scene, const py::kwargs& options) {
@@ -875,6 +924,15 @@ PYBIND11_MODULE(_lfsim, m) {
            "frames.csv's columns for the run so far as numpy arrays (NaN for empty cells).")
       .def("frames_csv", &PySimulation::frames_csv, "frames.csv of the run so far, as `lfsim run` writes it.");
 
+  m.def("dataset", &dataset, py::arg("scene"), py::arg("out"), py::arg("count"), py::kw_only(),
+        py::arg("format") = "folder", py::arg("source") = "render", py::arg("seed") = py::none(),
+        py::arg("jobs") = 0, py::arg("image") = "png", py::arg("jpeg_quality") = 95, py::arg("shard") = "0/1",
+        py::arg("shard_size") = std::uint64_t{1'000'000'000}, py::arg("shard_samples") = 0,
+        py::arg("shard_name") = "shard", py::arg("missing_points") = "null", py::arg("fsync") = false,
+        "A labelled dataset as `lfsim dataset SCENE --count COUNT --out OUT` writes it (docs/datasets.md); "
+        "the keywords are its flags (format folder | coco | webdataset | yolo, source render | composite, "
+        "shard 'K/N', jobs 0 = all cores, ...). A rerun resumes. Returns {written, skipped, seconds}; bad "
+        "arguments raise ValueError. The GIL is released while it runs.");
   m.def("stress", &stress, py::arg("scene"),
         "The stress sweeps of `lfsim stress` on the scene's camera, light and identifier; options are the "
         "grid file's keys (docs/stress.md) as keyword arguments, e.g. quick=True, samples=4, "

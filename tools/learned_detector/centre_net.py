@@ -68,13 +68,15 @@ class CentreDataset(torch.utils.data.Dataset):
     @classmethod
     def from_coco(cls, root):
         """A coco-format dataset: ROOT/annotations.json, images under ROOT/images. Images
-        with no annotation are negatives; the centre is keypoint 0 (`centre`)."""
+        with no annotation are negatives; the centre is grid point `g11`, the checker's
+        middle crossing (docs/datasets.md: the category has no keypoint of its own for it)."""
         path = os.path.join(root, "annotations.json")
         with open(path) as f:
             coco = json.load(f)
         names = [c["keypoints"] for c in coco["categories"]]
-        if not names or names[0][0] != "centre":
-            raise ValueError(f"{path}: categories[0].keypoints[0] is not 'centre'")
+        if not names or "g11" not in names[0]:
+            raise ValueError(f"{path}: categories[0].keypoints has no 'g11' (the identifier's centre)")
+        k = 3 * names[0].index("g11")
         ann = {a["image_id"]: a for a in coco["annotations"]}
         images, targets, files = [], [], []
         for im in sorted(coco["images"], key=lambda e: e["id"]):
@@ -82,7 +84,7 @@ class CentreDataset(torch.utils.data.Dataset):
             a = ann.get(im["id"])
             centre, visible = None, False
             if a is not None:
-                x, y, v = a["keypoints"][0:3]
+                x, y, v = a["keypoints"][k:k + 3]
                 visible = v > 0
                 centre = (x - 0.5, y - 0.5)
             images.append(_to_input(lfsim.read_image(file)))
