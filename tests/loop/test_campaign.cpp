@@ -51,7 +51,8 @@ TEST(CampaignSpec, BadSpecsNameTheLineAndKey) {
       {"presets: [normal]\n", "spec.yaml:1: scenes: missing"},
       {"scenes: [default]\npresets: [dim]\n", "spec.yaml:2: presets: element 0: unknown value 'dim'"},
       {"scenes: [default]\nsource: camera\n", "spec.yaml:2: source: unknown value 'camera' (allowed: vision, oracle)"},
-      {"scenes: [default]\ndetector: yolo\n", "spec.yaml:2: detector: unknown value 'yolo'"},
+      {"scenes: [default]\ndetector: yolo\n",
+       "spec.yaml:2: detector: unknown value 'yolo' (allowed: paper, refined, opencv_baseline, apriltag, aruco, scene)"},
       {"scenes: [default]\nduration: -1\n", "spec.yaml:2: duration: value -1 out of range (allowed in [0, 1e+05])"},
       {"scenes: [default]\nseeds: [1, 1.5]\n", "spec.yaml:2: seeds: element 1 is not a whole number"},
       {"scenes: [default]\nseeds: [3, 3]\n", "spec.yaml:2: seeds: element 1: seed 3 twice"},
@@ -294,6 +295,22 @@ void CampaignCli::resumes_after_sigkill(int jobs) {
   ASSERT_EQ(rerun.code, 0) << rerun.err;
   EXPECT_NE(rerun.err.find(std::to_string(kept) + " already complete"), std::string::npos) << rerun.err;
   EXPECT_EQ(tree("killed"), tree("whole"));
+}
+
+// detector: scene gives each run its scene's own detector, so a grid over the identifier's
+// kind compares the checker and the tags; with `refined` for all, the tags are not found.
+TEST_F(CampaignCli, DetectorSceneRunsEachKindWithItsOwnDetector) {
+  const std::string body = "scenes: [" LFSIM_SCENES_DIR "/straight.yaml]\nduration: 2\n"
+                           "set: {camera.width: 320, camera.height: 240}\n"
+                           "grid: {leader.identifier.kind: [checker, apriltag, aruco]}\n"
+                           "criteria: {max_follow_range_rmse_m: 1, min_detection_rate: 0.5, max_position_rmse_m: 0.5}\n";
+  std::ofstream(dir_ / "kinds.yaml") << body << "detector: scene\n";
+  const CliResult own = lfsim("campaign " + path("kinds.yaml") + " --quiet --jobs 2 --out " + path("kinds"));
+  EXPECT_EQ(own.code, 0) << own.err;
+  std::ofstream(dir_ / "refined.yaml") << body << "detector: refined\n";
+  const CliResult refined = lfsim("campaign " + path("refined.yaml") + " --quiet --jobs 2 --out " + path("refined"));
+  EXPECT_EQ(refined.code, 1) << refined.err;
+  EXPECT_NE(refined.out.find("3 runs, 1 pass, 2 fail"), std::string::npos) << refined.out;
 }
 
 TEST_F(CampaignCli, ResumesAfterSigkill) { resumes_after_sigkill(1); }

@@ -136,7 +136,7 @@ std::string png(const cv::Mat& img) {
 // The run `r` made into DIR: its files in the partial folder, then one rename.
 void make_run(const Campaign& c, const CampaignRun& r, const std::string& dir) {
   const sim::Scene scene = campaign_scene(c, r);
-  const FollowingRun run = run_following(scene, {}, c.spec.detector);
+  const FollowingRun run = run_following(scene, {}, c.spec.detector == "scene" ? "" : c.spec.detector);
   nlohmann::json metrics = following_metrics_json(scene, run);
   // The wall clock differs from one try to the next: a campaign's files hold only what
   // its parameters determine.

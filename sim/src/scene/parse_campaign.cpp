@@ -4,6 +4,7 @@
 
 #include "lfsim/io/input_file.hpp"
 #include "lfsim/sim/camera/cmos_config.hpp"
+#include "lfsim/vision/detector.hpp"
 #include "scene/read_table.hpp"
 #include "scene/yaml_reader.hpp"
 
@@ -18,8 +19,16 @@ namespace {
 
 using core::Range;
 
-// The detector names of vision::make_detector.
-const std::vector<std::string> kDetectors{"paper", "refined", "opencv_baseline"};
+// The detector names of vision::make_detector, and `scene`: each run's scene's own detector
+// (refined for the checker, the tag's kind for a tag: harness/scene_detector.hpp).
+const std::vector<std::string>& detector_choices() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = vision::detector_names();
+    n.push_back("scene");
+    return n;
+  }();
+  return names;
+}
 // Seeds are read as numbers: whole and exactly representable.
 constexpr double kMaxSeed = 9007199254740992.0;  // 2^53
 
@@ -39,7 +48,8 @@ const auto& spec_table() {
       core::name("name", &C::name, {}, "the campaign's name in report.md and summary.json"),
       core::names("presets", &C::presets, cmos_preset_names(), 1, "camera presets, each run once with every one"),
       core::name("source", &C::source, {"vision", "oracle"}, "what the follower measures (controller.source)"),
-      core::name("detector", &C::detector, kDetectors, "the vision source's detector"),
+      core::name("detector", &C::detector, detector_choices(),
+                 "the vision source's detector; scene = each scene's own (refined, or the tag's kind)"),
       core::number("duration", &C::duration_s, "s", Range::closed(0.0, 1e5),
                    "simulated seconds of every run; 0 = each scene's own duration"),
       core::section("draws", &C::draws, draws_table(), "random draws of scene keys (draws.uniform, draws.integer)"),
