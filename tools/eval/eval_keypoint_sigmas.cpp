@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < kK; ++k) {
     const int c = kind[k];
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%s%.4f", k ? ", " : "", cnt[c] ? std::sqrt(sq[c] / (2.0 * cnt[c])) : 0.0);
+    std::snprintf(buf, sizeof buf, "%s%.4f", k ? ", " : "", cnt[c] > 0.0 ? std::sqrt(sq[c] / (2.0 * cnt[c])) : 0.0);
     pooled += buf;
   }
   std::printf("kpt_oks_sigmas (pooled: corners, edge midpoints, centre) = [%s]\n", pooled.c_str());
