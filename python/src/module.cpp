@@ -8,8 +8,7 @@
 #include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/harness/stress.hpp"
-#include "lfsim/sim/dataset/source.hpp"
-#include "lfsim/sim/dataset/writer.hpp"
+#include "lfsim/sim/dataset/request.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 #include "lfsim/vision/calibration.hpp"
@@ -499,36 +498,27 @@ py::dict dataset(const sim::Scene& scene, const std::string& out, std::uint64_t 
                  bool fsync) {
   namespace ds = sim::dataset;
   if (out.empty()) throw std::invalid_argument("out: an output directory expected");
-  ds::DatasetConfig config;
-  config.out_dir = out;
-  config.format = ds::parse_dataset_format(format);
-  config.count = count;
-  config.shard = core::parse_shard(shard, "shard");
-  config.jobs = jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
-  config.encoding.codec = ds::parse_image_codec(image);
-  config.encoding.jpeg_quality = jpeg_quality;
-  config.max_shard_bytes = shard_size;
-  config.samples_per_shard = shard_samples;
-  config.shard_name = shard_name;
-  config.missing_points_as_zeros = ds::parse_missing_points(missing_points);
-  config.fsync = fsync;
-  ds::validate_config(config);
-  const ds::SourceKind kind = ds::parse_source_kind(source);
-  config.seed = seed.value_or(scene.seed);
-  config.provenance = {{"scene", scene.source}, {"scene_name", scene.name}, {"set", nlohmann::json::array()}};
-  config.source_hash = sim::scene_hash(scene);
-  if (kind != ds::SourceKind::render) config.source_kind = source;
+  ds::DatasetRequest request;
+  request.out = out;
+  request.count = count;
+  request.format = format;
+  request.source = source;
+  request.shard = shard;
+  request.seed = seed;
+  request.jobs = jobs;
+  request.image = image;
+  request.jpeg_quality = jpeg_quality;
+  request.shard_size = shard_size;
+  request.shard_samples = shard_samples;
+  request.shard_name = shard_name;
+  request.missing_points = missing_points;
+  request.fsync = fsync;
+  ds::DatasetConfig config = ds::parse_request(request);
   ds::DatasetRunStats stats;
   {
     py::gil_scoped_release released;
-    sim::choose_render_threads(static_cast<int>(config.jobs));  // one renderer per worker
-    // One source now, so that photographs that are not there fail before any output.
-    if (kind == ds::SourceKind::composite || !scene.dataset.backgrounds.photos.empty())
-      ds::make_scene_sample_source(scene, config.seed, kind);
-    const ds::SourceFactory factory = [&scene, s = config.seed, kind] {
-      return ds::make_scene_sample_source(scene, s, kind);
-    };
-    stats = ds::write_dataset(config, factory);
+    ds::bind_scene(config, request, scene);
+    stats = ds::write_scene_dataset(config, scene);
   }
   py::dict d;
   d["written"] = stats.written;
