@@ -34,6 +34,10 @@ target_link_libraries(lfsim_eval_calibration PRIVATE lfsim::vision lfsim::core l
 if(TARGET lfsim_test_support)
   add_executable(lfsim_eval_detect_photos ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_photos.cpp)
   target_link_libraries(lfsim_eval_detect_photos PRIVATE lfsim::vision lfsim::dataset lfsim::test_support lfsim_options)
+  # A hash of every answer on photo composites and image files, before and after a change
+  # meant to be exact (docs/vision-detection.md, "Speed").
+  add_executable(lfsim_eval_detect_hash ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_detect_hash.cpp)
+  target_link_libraries(lfsim_eval_detect_hash PRIVATE lfsim::vision lfsim::dataset lfsim_options)
 endif()
 
 # The identifier's saddle point in rendered frames against its label, with the pattern
