@@ -282,8 +282,10 @@ TEST(ColourRefined, FastTestsMatchClassifier) {
 
 // The early exits are thresholds on the stored red (or green) for each stored green (or red),
 // derived from the gain tables: they must decide exactly as the balanced values do, at every
-// pair (r, g), for gains at the clamps, gains of 1 with the retry's colour test, and a negative
-// gain (its table decreases, where the thresholds must stand aside).
+// pair (r, g), for gains at the clamps, gains of 1 with the retry's colour test, a negative
+// gain (its table decreases, where the thresholds must stand aside), the largest margin the
+// thresholds take (3), one above it (where they stand aside too), and no floor. b = 0 is
+// where the thresholds (the full tests with b' = 0) are tight.
 TEST(ColourRefined, FastTestsMatchClassifierOnEveryRedGreenPair) {
   struct Case {
     const char* name;
@@ -294,7 +296,10 @@ TEST(ColourRefined, FastTestsMatchClassifierOnEveryRedGreenPair) {
                         {"clamps", {2.5, 0.4, 2.5}, ChromaConfig{}},
                         {"clamps swapped", {0.4, 2.5, 0.4}, ChromaConfig{}},
                         {"retry", {1.0, 1.0, 1.0}, DetectorConfig{}.retry_chroma},
-                        {"negative gain", {1.0, -0.5, 1.2}, ChromaConfig{}}};
+                        {"negative gain", {1.0, -0.5, 1.2}, ChromaConfig{}},
+                        {"margin 3", {1.2, 0.9, 1.1}, ChromaConfig{3.0, 6.0, 0.7, 1.0}},
+                        {"margin above 3", {1.2, 0.9, 1.1}, ChromaConfig{3.5, 6.0, 0.7, 1.0}},
+                        {"no floor", {0.7, 1.4, 1.0}, ChromaConfig{0.22, 0.0, 0.7, 1.0}}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     WhiteBalance wb;

@@ -56,14 +56,21 @@ ChromaClassifier::ChromaClassifier(const WhiteBalance& wb, const ChromaConfig& c
   red_blue_q8_ = static_cast<int>(std::lround(cfg.red_blue_weight * 256.0));
   floor3_q_ = static_cast<int>(std::lround(3.0 * cfg.floor_levels * 64.0));
   eps_q_ = 24 * 64;  // 24 levels: keeps the chroma of near-black pixels near 0
-  // The early exits' thresholds. With each table non-decreasing (a gain >= 0), the values of
-  // one channel that pass, for a fixed other one, are a run from 0, and the run grows with
-  // the fixed one: count on from the last.
-  const bool ordered = std::is_sorted(lut_[1].begin(), lut_[1].end()) && std::is_sorted(lut_[2].begin(), lut_[2].end());
+  // The early exits' thresholds: the full tests with b' = 0, which is where they are weakest
+  // when every table is non-negative and the margin is too (b' then only raises the other
+  // side's maximum and the sum). With each table non-decreasing (a gain >= 0, so from
+  // lut[0] = 0 on every value is >= 0), the values of the weaker channel that pass, for a
+  // fixed dominant one, are a run from 0 (the left side falls by 3 per unit, the right one
+  // does not fall), and the run grows with the dominant channel (a unit of it adds 3 on the
+  // left and at most ceil(margin) <= 3 on the right): count on from the last.
+  const bool ordered = std::is_sorted(lut_[0].begin(), lut_[0].end()) &&
+                       std::is_sorted(lut_[1].begin(), lut_[1].end()) &&
+                       std::is_sorted(lut_[2].begin(), lut_[2].end()) && margin_q8_ >= 0 && margin_q8_ <= 3 * 256;
+  auto dominates = [this](int hi, int lo) { return 3 * (hi - lo) > ((margin_q8_ * (hi + lo)) >> 8) + floor3_q_; };
   std::uint16_t g = 0, r = 0;
   for (std::size_t x = 0; x < 256; ++x) {
-    while (g < 256 && (!ordered || 3 * (lut_[2][x] - lut_[1][g]) > floor3_q_)) ++g;
-    while (r < 256 && (!ordered || 3 * (lut_[1][x] - lut_[2][r]) > floor3_q_)) ++r;
+    while (g < 256 && (!ordered || dominates(lut_[2][x], lut_[1][g]))) ++g;
+    while (r < 256 && (!ordered || dominates(lut_[1][x], lut_[2][r]))) ++r;
     red_g_below_[x] = g;
     green_r_below_[x] = r;
   }

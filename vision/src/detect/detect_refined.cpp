@@ -637,11 +637,11 @@ class CandidateSearch {
         if (!cls.is_red(a)) continue;
         const bool inside = rows_inside && i + x_lo >= 0 && i + x_hi < bgr8_.cols;
         if (inside && packed == used) {
-          for (std::size_t n = 0; n < used; ++n) {
-            if (!cls.is_green(a + first[n])) continue;
-            const Probe& p = probes_[n];
-            if (cls.is_red(a + p.off2) && cls.is_green(a + p.off3)) add_mark(i + p.mx, j + p.my, p.k);
-          }
+          // The defaults' probe counts (15 on the sparse grid, 9 on the dense one) take a loop
+          // of fixed length, unrolled; any other count the general one. Same tests, same order.
+          if (used == 15) probe_anchor<15>(a, first, i, j);
+          else if (used == 9) probe_anchor<9>(a, first, i, j);
+          else probe_anchor_n(a, first, used, i, j);
           continue;
         }
         for (std::size_t n = 0; n < used; ++n) {
@@ -658,6 +658,29 @@ class CandidateSearch {
   }
 
  private:
+  // The probes of one red anchor whose probes all stay inside the image. First the early
+  // exit of each probe's first point (its green partner), without a branch: on a photograph
+  // it fails for nearly every probe. Then, in probe order, the full tests where it held.
+  template <std::size_t N>
+  void probe_anchor(const std::uint8_t* a, const std::array<std::ptrdiff_t, kMaxProbes>& first, int i, int j) {
+    static_assert(N <= kMaxProbes);
+    std::uint32_t maybe = 0;
+#pragma GCC unroll 32
+    for (std::size_t n = 0; n < N; ++n) maybe |= static_cast<std::uint32_t>(cls_.may_be_green(a + first[n])) << n;
+    for (; maybe; maybe &= maybe - 1) probe_full(a, first, static_cast<std::size_t>(__builtin_ctz(maybe)), i, j);
+  }
+  void probe_anchor_n(const std::uint8_t* a, const std::array<std::ptrdiff_t, kMaxProbes>& first, std::size_t used,
+                      int i, int j) {
+    for (std::size_t n = 0; n < used; ++n)
+      if (cls_.may_be_green(a + first[n])) probe_full(a, first, n, i, j);
+  }
+  void probe_full(const std::uint8_t* a, const std::array<std::ptrdiff_t, kMaxProbes>& first, std::size_t n, int i,
+                  int j) {
+    const Probe& p = probes_[n];
+    if (cls_.is_green(a + first[n]) && cls_.is_red(a + p.off2) && cls_.is_green(a + p.off3))
+      add_mark(i + p.mx, j + p.my, p.k);
+  }
+
   void add_mark(double mu, double mv, int k) {
     Candidate* into = nullptr;
     for (Candidate& c : cands_) {

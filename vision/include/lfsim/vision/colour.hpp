@@ -98,11 +98,12 @@ class ChromaClassifier {
     return PixelClass::none;
   }
   // Same as operator()(bgr) == PixelClass::red, with an early exit: red needs
-  // r' - g' > floor, which rejects most neutral pixels with one table look-up (the balanced
-  // values grow with the stored ones, so for each stored r the g that pass are those below
-  // a threshold).
+  // 3 (r' - g') > margin (r' + g') + 3 floor (the full test with b' = 0, its weakest form:
+  // b' only raises max(g', v b') and the sum), which rejects most neutral and warm pixels
+  // with one table look-up (the balanced values grow with the stored ones, so for each
+  // stored r the g that pass are those below a threshold).
   bool is_red(const std::uint8_t* bgr) const {
-    if (bgr[1] >= red_g_below_[bgr[2]]) return false;  // 3 (r' - g') <= floor
+    if (bgr[1] >= red_g_below_[bgr[2]]) return false;  // 3 (r' - g') <= margin (r' + g') + 3 floor
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     if (3 * (r - g) <= floor3_q_) return false;  // (where the gains left a table unordered)
     const int b = lut_[0][bgr[0]];
@@ -110,9 +111,13 @@ class ChromaClassifier {
     const int mgb = g > vb ? g : vb;
     return 3 * (r - mgb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
   }
+  // A necessary condition of is_green(bgr), its early exit alone:
+  // 3 (g' - r') > margin (r' + g') + 3 floor (the full test with b' = 0), one table look-up. False on most pixels of a photograph, so a caller testing many pixels
+  // can run the full test only where it holds.
+  bool may_be_green(const std::uint8_t* bgr) const { return bgr[2] < green_r_below_[bgr[1]]; }
   // Same as operator()(bgr) == PixelClass::green, with the same kind of early exit.
   bool is_green(const std::uint8_t* bgr) const {
-    if (bgr[2] >= green_r_below_[bgr[1]]) return false;  // 3 (g' - r') <= floor
+    if (!may_be_green(bgr)) return false;  // 3 (g' - r') <= floor
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     if (3 * (g - r) <= floor3_q_) return false;
     const int b = lut_[0][bgr[0]];
@@ -132,9 +137,10 @@ class ChromaClassifier {
 
  private:
   std::array<std::array<int, 256>, 3> lut_{};  // balanced channel value * 2^6, per B, G, R
-  // 3 (r' - g') > floor exactly where stored g < red_g_below_[stored r]; likewise
-  // 3 (g' - r') > floor where stored r < green_r_below_[stored g]. 0 .. 256; all 256 (no
-  // early exit) where a gain makes its table decrease somewhere.
+  // 3 (r' - g') > margin (r' + g') + 3 floor (fixed point as in operator()) exactly where
+  // stored g < red_g_below_[stored r]; likewise 3 (g' - r') > margin (r' + g') + 3 floor
+  // where stored r < green_r_below_[stored g]. 0 .. 256; all 256 (no early exit) where a
+  // gain makes its table decrease somewhere or the margin is outside [0, 3].
   std::array<std::uint16_t, 256> red_g_below_{}, green_r_below_{};
   int margin_q8_ = 0;
   int blue_q8_ = 256;  // green_blue_weight * 2^8
