@@ -34,7 +34,7 @@
 namespace {
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::fprintf(stderr, "lfsim_eval_detect_hash: %s\n", what.c_str());
+  std::fprintf(stderr, "lfsim eval-detect-hash: %s\n", what.c_str());
   std::exit(2);
 }
 
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
     const std::string f = argv[a];
     if (f == "--help" || f == "-h") {
       std::printf("usage: lfsim_eval_detect_hash [--images N] [--seed S] [--dir DIR]... [--negatives-only] "
-                  "[--repeat R] [--save DIR]\nExit 0 done, 1 no photographs installed, 2 bad usage.\n");
+                  "[--repeat R] [--save DIR]\nExit 0 done, 1 no photographs installed or an image not written, 2 bad usage.\n");
       return 0;
     }
     if (f == "--negatives-only") {
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
         if (!negatives_only || !s.has_identifier) frames.push_back(std::move(s.bgr8));
       }
     } catch (const std::runtime_error& e) {
-      std::fprintf(stderr, "lfsim_eval_detect_hash: %s\n", e.what());
+      std::fprintf(stderr, "lfsim eval-detect-hash: %s\n", e.what());
       return 1;
     }
   }
@@ -125,7 +125,10 @@ int main(int argc, char** argv) {
     for (std::size_t n = 0; n < frames.size(); ++n) {
       char name[32];
       std::snprintf(name, sizeof name, "/%06zu.png", n);
-      if (!cv::imwrite(save + name, frames[n])) usage_error("--save: " + save.substr(0, 200) + name + ": cannot write");
+      if (!cv::imwrite(save + name, frames[n])) {
+        std::fprintf(stderr, "lfsim eval-detect-hash: --save: %s%s: cannot write\n", save.substr(0, 200).c_str(), name);
+        return 1;
+      }
     }
     std::printf("%zu images written to %s\n", frames.size(), save.c_str());
     return 0;
