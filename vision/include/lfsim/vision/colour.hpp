@@ -112,12 +112,13 @@ class ChromaClassifier {
     return 3 * (r - mgb) > ((margin_q8_ * (r + g + b)) >> 8) + floor3_q_;
   }
   // A necessary condition of is_green(bgr), its early exit alone:
-  // 3 (g' - r') > margin (r' + g') + 3 floor (the full test with b' = 0), one table look-up. False on most pixels of a photograph, so a caller testing many pixels
-  // can run the full test only where it holds.
+  // 3 (g' - r') > margin (r' + g') + 3 floor (the full test with b' = 0), one table look-up.
+  // False on most pixels of a photograph, so a caller testing many pixels can run the full
+  // test only where it holds.
   bool may_be_green(const std::uint8_t* bgr) const { return bgr[2] < green_r_below_[bgr[1]]; }
   // Same as operator()(bgr) == PixelClass::green, with the same kind of early exit.
   bool is_green(const std::uint8_t* bgr) const {
-    if (!may_be_green(bgr)) return false;  // 3 (g' - r') <= floor
+    if (!may_be_green(bgr)) return false;  // 3 (g' - r') <= margin (r' + g') + 3 floor
     const int g = lut_[1][bgr[1]], r = lut_[2][bgr[2]];
     if (3 * (g - r) <= floor3_q_) return false;
     const int b = lut_[0][bgr[0]];
