@@ -94,3 +94,12 @@ if(TARGET lfsim_eval_detect_photos)
                    ${CMAKE_CURRENT_BINARY_DIR}/eval-photos-missing)
   set_tests_properties(eval_detect_photos.missing_photos PROPERTIES LABELS vision SKIP_RETURN_CODE 77 TIMEOUT 60)
 endif()
+
+# The answer hash of exact speed-ups: stable on the committed photo-corpus subset, sensitive
+# to the images, bad input exit 2 (docs/errors.md). About a second.
+if(TARGET lfsim_eval_detect_hash)
+  add_test(NAME eval_detect_hash.stable_and_bad_input
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vision/eval_detect_hash.sh $<TARGET_FILE:lfsim_eval_detect_hash>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/photo-corpus ${CMAKE_CURRENT_BINARY_DIR}/eval-detect-hash)
+  set_tests_properties(eval_detect_hash.stable_and_bad_input PROPERTIES LABELS vision TIMEOUT 60)
+endif()
