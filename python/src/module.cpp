@@ -8,6 +8,7 @@
 #include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/harness/stress.hpp"
+#include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/dataset/source.hpp"
 #include "lfsim/sim/dataset/writer.hpp"
 #include "lfsim/sim/render/renderer.hpp"
@@ -159,6 +160,7 @@ nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
   metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  metrics["camera_model"] = {{"threads", sim::camera_threads().to_json()}};
   return metrics;
 }
 

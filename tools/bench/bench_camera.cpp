@@ -1,4 +1,4 @@
-// BM_Camera: the CMOS camera model on a 640x480 frame, one core.
+// BM_Camera: the CMOS camera model on a 640x480 frame, one core unless /threads says otherwise.
 //   BM_Camera/640x480       every stage on except JPEG (the `normal` preset plus a
 //                           motion of (4, 1) px during the exposure)
 //   BM_Camera/640x480/jpeg  the same plus JPEG re-encode at quality 85
@@ -7,6 +7,9 @@
 //                           (defocus_disc r 1.5, defocus_gaussian sigma 1, lateral_ca
 //                           k +-0.002, sharpen 0.6 / 1 px, chroma_denoise 2 px,
 //                           yuv420 bilinear), and /all_stages with every one of them
+//   BM_Camera/640x480/threads/N, /all_stages/threads/N   BM_Camera/640x480 and
+//                           /all_stages with each frame's rows split over N threads
+//                           (wall time: the workers' CPU time is not the caller's)
 //   BM_StdNormal/640x480    the baseline the noise design avoids: one
 //                           std::normal_distribution draw (mt19937_64) per pixel
 #include "lfsim/sim/camera/cmos.hpp"
@@ -42,9 +45,10 @@ cv::Mat reference_radiance(int w, int h) {
   return img;
 }
 
-void run(benchmark::State& state, CmosConfig config, lfsim::sim::ImageMotion motion) {
+void run(benchmark::State& state, CmosConfig config, lfsim::sim::ImageMotion motion, int threads = 1) {
   const cv::Mat radiance = reference_radiance(640, 480);
   CmosCamera camera(std::move(config), 42);
+  camera.set_threads(threads);
   std::uint64_t frame = 0;
   for (auto _ : state) {
     cv::Mat out = camera.capture(radiance, static_cast<double>(frame) / 30.0, frame, motion);
@@ -84,6 +88,15 @@ void BM_CameraStage(benchmark::State& state, const std::vector<std::string>& sta
   run(state, with_stages(stages), {4.0, 1.0});
 }
 
+// The frame's rows split over state.range(0) threads (the same bytes; the wall time).
+void BM_CameraThreads(benchmark::State& state) {
+  run(state, lfsim::sim::cmos_preset("normal"), {4.0, 1.0}, static_cast<int>(state.range(0)));
+}
+void BM_CameraAllStagesThreads(benchmark::State& state) {
+  run(state, with_stages({"defocus_disc", "lateral_ca", "sharpen", "chroma_denoise", "yuv420"}), {4.0, 1.0},
+      static_cast<int>(state.range(0)));
+}
+
 void BM_StdNormal(benchmark::State& state) {
   std::mt19937_64 rng(42);
   std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -116,4 +129,8 @@ BENCHMARK_CAPTURE(BM_CameraStage, yuv420, std::vector<std::string>{"yuv420"})
 BENCHMARK_CAPTURE(BM_CameraStage, all_stages,
                   std::vector<std::string>{"defocus_disc", "lateral_ca", "sharpen", "chroma_denoise", "yuv420"})
     ->Name("BM_Camera/640x480/all_stages")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraThreads)->Name("BM_Camera/640x480/threads")->Arg(1)->Arg(2)->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraAllStagesThreads)->Name("BM_Camera/640x480/all_stages/threads")->Arg(1)->Arg(2)->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StdNormal)->Name("BM_StdNormal/640x480")->Unit(benchmark::kMillisecond);

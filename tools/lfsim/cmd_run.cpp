@@ -7,6 +7,7 @@
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/harness/following_run.hpp"
 #include "lfsim/harness/simulation.hpp"
+#include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/vision/calibration_file.hpp"
 
@@ -163,6 +164,8 @@ int run(const RunArgs& a) {
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
   metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  const sim::CameraThreads camera_threads = sim::camera_threads();
+  metrics["camera_model"] = {{"threads", camera_threads.to_json()}};
 
   if (a.video) video.release();
   outputs.put(frames_out, control::frames_csv(result.frames));
@@ -186,10 +189,14 @@ int run(const RunArgs& a) {
     const std::string why = threads.chosen_by == "lfsim"  ? std::string("lfsim: ").append(threads.reason)
                             : threads.chosen_by == "user" ? std::string("set by the user")
                                                           : std::string("llvmpipe's default");
-    std::printf("  render back-end %s, LP_NUM_THREADS %s (%s); seconds: physics %.2f, render %.2f, camera %.2f, "
-                "vision %.2f, control %.2f\n",
-                result.render_backend.c_str(), lp.c_str(), why.c_str(), st.physics, st.render, st.camera, st.vision,
-                st.control);
+    const std::string camera_why = camera_threads.chosen_by == "lfsim"
+                                       ? std::string("lfsim: ").append(camera_threads.reason)
+                                   : camera_threads.chosen_by == "user" ? std::string("set by the user")
+                                                                        : std::string("default");
+    std::printf("  render back-end %s, LP_NUM_THREADS %s (%s), camera threads %d (%s); seconds: physics %.2f, "
+                "render %.2f, camera %.2f, vision %.2f, control %.2f\n",
+                result.render_backend.c_str(), lp.c_str(), why.c_str(), camera_threads.count, camera_why.c_str(),
+                st.physics, st.render, st.camera, st.vision, st.control);
     std::printf("  max lost %.2f s, re-acquisitions %d, collisions %d, leader lost: %s\n",
                 m.max_lost_seconds, m.reacquisitions, m.collisions, m.leader_lost ? "yes" : "no");
     std::printf("  wrote %s/{metrics.json,frames.csv,trajectory.png,errors.png%s}\n", a.out.c_str(),

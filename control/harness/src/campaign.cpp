@@ -11,6 +11,7 @@
 #include "lfsim/io/input_file.hpp"
 #include "lfsim/io/process_pool.hpp"
 #include "lfsim/io/progress.hpp"
+#include "lfsim/sim/camera/cmos.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -290,6 +291,7 @@ CampaignRunStats run_campaign(const Campaign& c, const std::string& spec_text, c
   io::ProgressBar bar(options.progress, todo.size(), "runs");
   const unsigned jobs =
       std::max(1u, static_cast<unsigned>(std::min<std::size_t>(options.jobs, std::max<std::size_t>(1, todo.size()))));
+  if (jobs > 1) sim::release_camera_threads();  // its idle workers would forbid the fork
   if (jobs > 1 && io::single_threaded()) {
     // Worker processes: Mesa's llvmpipe rasterises the frames of every context of one
     // process in turn (one rasteriser per screen, one screen per process), so renderers on

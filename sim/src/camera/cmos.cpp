@@ -143,6 +143,7 @@ struct CmosCamera::State {
   std::vector<std::uint8_t> tone;
   cv::Mat vignette;  // cached for the last image size
   camera_detail::IspScratch isp_scratch;  // buffers of the post-tone ISP stages
+  int threads = 0;                        // 0: camera_threads()
 
   // Auto-exposure loop state.
   bool has_previous = false;
@@ -171,6 +172,13 @@ CmosCamera::CmosCamera(CmosCamera&&) noexcept = default;
 CmosCamera& CmosCamera::operator=(CmosCamera&&) noexcept = default;
 
 const CmosConfig& CmosCamera::config() const { return state_->config; }
+
+void CmosCamera::set_threads(int count) {
+  if (count < 0 || count > kMaxCameraThreads)
+    throw std::invalid_argument("CmosCamera::set_threads: " + std::to_string(count) + ": allowed 0 (automatic) .. " +
+                                std::to_string(kMaxCameraThreads));
+  state_->threads = count;
+}
 
 nlohmann::json CmosCamera::last_parameters() const { return state_->last; }
 
@@ -201,9 +209,10 @@ cv::Mat CmosCamera::capture(const cv::Mat& input, double t, std::uint64_t frame_
                                 std::to_string(input.rows));
   State& s = *state_;
   const CmosConfig& c = s.config;
+  const int threads = s.threads > 0 ? s.threads : camera_threads().count;
   // The lens (defocus, lateral CA) forms the image the sensor integrates; `scene`
   // is `input` itself when both are off.
-  const cv::Mat scene = camera_detail::optics_pass(input, c.defocus, c.lateral_ca);
+  const cv::Mat scene = camera_detail::optics_pass(input, c.defocus, c.lateral_ca, threads);
   const cv::Mat& radiance = scene;
 
   // Scheduled changes in effect at t.
@@ -274,7 +283,7 @@ cv::Mat CmosCamera::capture(const cv::Mat& input, double t, std::uint64_t frame_
   p.blur_du_px = du;
   p.blur_dv_px = dv;
   RawStats stats;
-  const cv::Mat raw = camera_detail::sensor_pass(radiance, s.vignette, p, stats);
+  const cv::Mat raw = camera_detail::sensor_pass(radiance, s.vignette, p, stats, threads);
 
   // White balance: gray-world or fixed gains, then scheduled gains blended in.
   std::array<double, 3> wb{1, 1, 1};
@@ -301,8 +310,9 @@ cv::Mat CmosCamera::capture(const cv::Mat& input, double t, std::uint64_t frame_
   for (std::size_t r = 0; r < 3; ++r)
     for (std::size_t k = 0; k < 3; ++k) colour[3 * r + k] = ccm[3 * r + k] * wb[k];
 
-  cv::Mat out = camera_detail::isp_pass(raw, c.bayer.enabled, radiance.cols, radiance.rows, to_float(colour), s.tone);
-  out = camera_detail::isp_post_pass(out, c.sharpen, c.chroma_denoise, c.yuv, s.isp_scratch);
+  cv::Mat out =
+      camera_detail::isp_pass(raw, c.bayer.enabled, radiance.cols, radiance.rows, to_float(colour), s.tone, threads);
+  out = camera_detail::isp_post_pass(out, c.sharpen, c.chroma_denoise, c.yuv, s.isp_scratch, threads);
 
   if (c.jpeg.enabled) {
     std::vector<std::uint8_t> buf;

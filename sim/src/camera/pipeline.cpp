@@ -1,6 +1,7 @@
 #include "camera/pipeline.hpp"
 
 #include "camera/noise.hpp"
+#include "camera/row_pool.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -132,19 +133,21 @@ void accumulate_terms(float* acc, bool first, const Term* t, int width) {
 
 }  // namespace
 
-cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px) {
+cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px, int threads) {
   std::vector<BlurOffset> offsets = blur_offsets(du_px, dv_px);
   if (offsets.empty()) return src;
   while (offsets.size() % 4) offsets.push_back({0, 0, 0.0f});
   const int w = src.cols, h = src.rows;
   cv::Mat out(h, w, CV_32FC3);
-  std::vector<Term> terms(offsets.size());
-  for (int y = 0; y < h; ++y) {
-    for (std::size_t i = 0; i < offsets.size(); ++i)
-      terms[i] = {src.ptr<float>(std::clamp(y + offsets[i].row, 0, h - 1)), offsets[i].col, offsets[i].weight};
-    float* acc = out.ptr<float>(y);
-    for (std::size_t i = 0; i < terms.size(); i += 4) accumulate_terms(acc, i == 0, &terms[i], w);
-  }
+  for_row_bands(threads, h, [&](int y0, int y1) {
+    std::vector<Term> terms(offsets.size());
+    for (int y = y0; y < y1; ++y) {
+      for (std::size_t i = 0; i < offsets.size(); ++i)
+        terms[i] = {src.ptr<float>(std::clamp(y + offsets[i].row, 0, h - 1)), offsets[i].col, offsets[i].weight};
+      float* acc = out.ptr<float>(y);
+      for (std::size_t i = 0; i < terms.size(); i += 4) accumulate_terms(acc, i == 0, &terms[i], w);
+    }
+  });
   return out;
 }
 
@@ -390,7 +393,8 @@ double strided_sum(const float* p, int n) {
 
 }  // namespace
 
-cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats) {
+cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats,
+                    int threads) {
   const int w = radiance.cols, h = radiance.rows;
   const float levels = static_cast<float>((1 << p.adc_bits) - 1);
   const SensorRow row_params{p, GaussianTable::instance().edges(), p.noise_key, p.poisson_key, levels, 1.0f / levels};
@@ -412,41 +416,57 @@ cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const Sens
   // Motion blur: on the mosaic, fused with the colour response (MosaicBlur); without a
   // colour filter every channel is sampled, so the RGB image itself is blurred.
   std::vector<BlurOffset> blur = blur_offsets(p.blur_du_px, p.blur_dv_px);
-  const cv::Mat rgb = !p.bayer && !blur.empty() ? motion_blur(radiance, p.blur_du_px, p.blur_dv_px) : radiance;
-  std::optional<MosaicBlur> mosaic_blur;
-  if (p.bayer && !blur.empty()) mosaic_blur.emplace(rgb, m, std::move(blur));
-  std::vector<float> zbuf(static_cast<std::size_t>(n)), sigbuf(static_cast<std::size_t>(n));
-  std::vector<std::uint32_t> hbuf(static_cast<std::size_t>(n));
-
+  const cv::Mat rgb =
+      !p.bayer && !blur.empty() ? motion_blur(radiance, p.blur_du_px, p.blur_dv_px, threads) : radiance;
   cv::Mat raw = p.bayer ? cv::Mat(h + 2, w + 2, CV_32FC1) : cv::Mat(h, w, CV_32FC3);
-  for (int y = 0; y < h; ++y) {
-    const float* in = rgb.ptr<float>(y);
-    const float* vig = vignette.ptr<float>(y);
-    float* out = p.bayer ? raw.ptr<float>(y + 1) + 1 : raw.ptr<float>(y);
-    const auto& c = coef[y & 1];
-    if (mosaic_blur) {
-      mosaic_blur->row(y, out);
-      scale_row(out, vig, w);
-    } else if (p.bayer) {
-      row_signal(out, in, vig, c[0].data(), c[1].data(), c[2].data(), w);
-    } else {
-      row_signal3(out, in, vig, m, w);
+  // Per-row sums, added up in row order below: the same double additions in the same
+  // order as one loop over the rows, whatever the bands.
+  std::vector<std::array<double, 3>> row_sums(static_cast<std::size_t>(h));
+  for_row_bands(threads, h, [&](int y0, int y1) {
+    std::optional<MosaicBlur> mosaic_blur;  // each band its own ring of source rows
+    if (p.bayer && !blur.empty()) mosaic_blur.emplace(rgb, m, blur);
+    std::vector<float> zbuf(static_cast<std::size_t>(n)), sigbuf(static_cast<std::size_t>(n));
+    std::vector<std::uint32_t> hbuf(static_cast<std::size_t>(n));
+    for (int y = y0; y < y1; ++y) {
+      const float* in = rgb.ptr<float>(y);
+      const float* vig = vignette.ptr<float>(y);
+      float* out = p.bayer ? raw.ptr<float>(y + 1) + 1 : raw.ptr<float>(y);
+      const auto& c = coef[y & 1];
+      if (mosaic_blur) {
+        mosaic_blur->row(y, out);
+        scale_row(out, vig, w);
+      } else if (p.bayer) {
+        row_signal(out, in, vig, c[0].data(), c[1].data(), c[2].data(), w);
+      } else {
+        row_signal3(out, in, vig, m, w);
+      }
+      const std::uint32_t first = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(n);
+      row_sensor(out, sigbuf.data(), zbuf.data(), hbuf.data(), n, first, row_params);
+      std::array<double, 3>& sum = row_sums[static_cast<std::size_t>(y)];
+      if (p.bayer) {
+        // sum[0]: the row's even sites, sum[1]: its odd sites.
+        sum[0] = strided_sum(out, w);
+        sum[1] = strided_sum(out + 1, w - 1);
+      } else {
+        double s3[3] = {0, 0, 0};
+        for (int x = 0; x < w; ++x)
+          for (int k = 0; k < 3; ++k) s3[k] += out[3 * x + k];
+        sum = {s3[0], s3[1], s3[2]};
+      }
     }
-    const std::uint32_t first = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(n);
-    row_sensor(out, sigbuf.data(), zbuf.data(), hbuf.data(), n, first, row_params);
+  });
+  for (int y = 0; y < h; ++y) {
+    const std::array<double, 3>& sum = row_sums[static_cast<std::size_t>(y)];
     if (p.bayer) {
       const int c0 = (y & 1) ? 1 : 0, c1 = (y & 1) ? 2 : 1;
-      stats.sum[static_cast<std::size_t>(c0)] += strided_sum(out, w);
-      stats.sum[static_cast<std::size_t>(c1)] += strided_sum(out + 1, w - 1);
+      stats.sum[static_cast<std::size_t>(c0)] += sum[0];
+      stats.sum[static_cast<std::size_t>(c1)] += sum[1];
       stats.count[static_cast<std::size_t>(c0)] += (w + 1) / 2;
       stats.count[static_cast<std::size_t>(c1)] += w / 2;
     } else {
-      double sum[3] = {0, 0, 0};
-      for (int x = 0; x < w; ++x)
-        for (int k = 0; k < 3; ++k) sum[k] += out[3 * x + k];
-      for (int k = 0; k < 3; ++k) {
-        stats.sum[static_cast<std::size_t>(k)] += sum[k];
-        stats.count[static_cast<std::size_t>(k)] += w;
+      for (std::size_t k = 0; k < 3; ++k) {
+        stats.sum[k] += sum[k];
+        stats.count[k] += w;
       }
     }
   }
@@ -549,26 +569,28 @@ void tone_row(const std::uint16_t* __restrict ir, const std::uint16_t* __restric
 }  // namespace
 
 cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const std::array<float, 9>& colour,
-                 const std::vector<std::uint8_t>& tone) {
+                 const std::vector<std::uint8_t>& tone, int threads) {
   cv::Mat out(height, width, CV_8UC3);
-  std::vector<float> planes(3 * static_cast<std::size_t>(width));
-  float* r = planes.data();
-  float* g = r + width;
-  float* b = g + width;
-  std::vector<std::uint16_t> idx(3 * static_cast<std::size_t>(width));
-  std::uint16_t* ir = idx.data();
-  std::uint16_t* ig = ir + width;
-  std::uint16_t* ib = ig + width;
-  for (int y = 0; y < height; ++y) {
-    if (bayer) {
-      demosaic_row(raw.ptr<float>(y + 1) + 1, raw.cols, (y & 1) != 0, width, r, g, b);
-      colour_row<1>(r, g, b, width, colour, ir, ig, ib);
-    } else {
-      const float* in = raw.ptr<float>(y);
-      colour_row<3>(in, in + 1, in + 2, width, colour, ir, ig, ib);
+  for_row_bands(threads, height, [&](int y0, int y1) {
+    std::vector<float> planes(3 * static_cast<std::size_t>(width));
+    float* r = planes.data();
+    float* g = r + width;
+    float* b = g + width;
+    std::vector<std::uint16_t> idx(3 * static_cast<std::size_t>(width));
+    std::uint16_t* ir = idx.data();
+    std::uint16_t* ig = ir + width;
+    std::uint16_t* ib = ig + width;
+    for (int y = y0; y < y1; ++y) {
+      if (bayer) {
+        demosaic_row(raw.ptr<float>(y + 1) + 1, raw.cols, (y & 1) != 0, width, r, g, b);
+        colour_row<1>(r, g, b, width, colour, ir, ig, ib);
+      } else {
+        const float* in = raw.ptr<float>(y);
+        colour_row<3>(in, in + 1, in + 2, width, colour, ir, ig, ib);
+      }
+      tone_row(ir, ig, ib, width, tone.data(), out.ptr<std::uint8_t>(y));
     }
-    tone_row(ir, ig, ib, width, tone.data(), out.ptr<std::uint8_t>(y));
-  }
+  });
   return out;
 }
 

@@ -20,7 +20,9 @@ cv::Mat vignetting_map(const VignettingStage& v, int width, int height);
 // displacement (du, dv) px centred on each pixel, sampled at 1-px steps along the major
 // axis (fractional end weights) with linear interpolation across the minor one; borders
 // replicate. Returns `src` itself when the path is shorter than 1 px.
-cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px);
+// `threads` (here and below): the rows are split over that many threads (row_pool.hpp);
+// the result is the same bytes for any count.
+cv::Mat motion_blur(const cv::Mat& src, double du_px, double dv_px, int threads = 1);
 
 // Per-frame inputs of the sensor pass.
 struct SensorParams {
@@ -54,7 +56,8 @@ struct RawStats {
 // Output, in units of full scale: Bayer on, a CV_32FC1 mosaic padded by one pixel on
 // every side (border mirrored, BORDER_REFLECT_101, which keeps each site's colour);
 // Bayer off, a CV_32FC3 R,G,B image.
-cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats);
+cv::Mat sensor_pass(const cv::Mat& radiance, const cv::Mat& vignette, const SensorParams& p, RawStats& stats,
+                    int threads = 1);
 
 // Tone curve as a table over [0, 1]: index round(v * kToneSize) -> 8-bit code.
 constexpr int kToneSize = 16384;
@@ -64,7 +67,7 @@ std::vector<std::uint8_t> tone_table(const ToneStage& t);
 // balance folded into the colour-correction matrix), then the tone table; writes
 // CV_8UC3 B,G,R of size width x height.
 cv::Mat isp_pass(const cv::Mat& raw, bool bayer, int width, int height, const std::array<float, 9>& colour,
-                 const std::vector<std::uint8_t>& tone);
+                 const std::vector<std::uint8_t>& tone, int threads = 1);
 
 // --- Optical stages on the radiance (before the sensor pass) and ISP stages on the
 // tone-mapped output (after isp_pass, before JPEG); optics_isp.cpp. Equations:
@@ -81,11 +84,15 @@ cv::Mat disc_kernel(double radius_px);
 // Lens stages on CV_32FC3 linear R,G,B: defocus (the PSF, borders replicated), then
 // lateral chromatic aberration (R and B rescaled about the centre, bilinear, borders
 // replicated). Returns `radiance` itself when both are off.
-cv::Mat optics_pass(const cv::Mat& radiance, const DefocusStage& defocus, const LateralCaStage& ca);
+cv::Mat optics_pass(const cv::Mat& radiance, const DefocusStage& defocus, const LateralCaStage& ca, int threads = 1);
 
 // Channel c of a CV_32FC3 image scaled radially by 1 + k about ((w-1)/2, (h-1)/2):
 // out_c(x) = in_c(centre + (x - centre) / (1 + k)), bilinear, borders replicated.
-void radial_scale_channel(const cv::Mat& in, cv::Mat& out, int c, double k);
+// Writes output rows [y0, y1) only (reading any row of `in`).
+void radial_scale_channel(const cv::Mat& in, cv::Mat& out, int c, double k, int y0, int y1);
+inline void radial_scale_channel(const cv::Mat& in, cv::Mat& out, int c, double k) {
+  radial_scale_channel(in, out, c, k, 0, in.rows);
+}
 
 // BT.601 full-range YCbCr of 8-bit-scaled R,G,B (0..255), and back:
 //   Y = 0.299 R + 0.587 G + 0.114 B, Cb = 128 + (B - Y) / 1.772, Cr = 128 + (R - Y) / 1.402.
@@ -95,6 +102,9 @@ struct Ycc {
 void to_ycc(const cv::Mat& bgr32, Ycc& out);  // CV_32FC3 B,G,R, 0..255
 // Back to CV_32FC3 B,G,R, each value clamped to [0, 255].
 void from_ycc(const Ycc& ycc, cv::Mat& bgr32);
+// The same on rows [y0, y1) of buffers already of the right size and type.
+void to_ycc_rows(const cv::Mat& bgr32, Ycc& out, int y0, int y1);
+void from_ycc_rows(const Ycc& ycc, cv::Mat& bgr32, int y0, int y1);
 
 // Chroma plane averaged over bw x bh blocks (a partial block at an odd edge averages the
 // pixels it has), then upsampled back to w x h: nearest replicates each block; bilinear
@@ -102,7 +112,8 @@ void from_ycc(const Ycc& ycc, cv::Mat& bgr32);
 // beyond the outer centres.
 // `blocks` and `out` are the caller's buffers (reused when already of the right size);
 // `out` must not be `plane`.
-void subsample_chroma(const cv::Mat& plane, int bw, int bh, bool bilinear, cv::Mat& blocks, cv::Mat& out);
+void subsample_chroma(const cv::Mat& plane, int bw, int bh, bool bilinear, cv::Mat& blocks, cv::Mat& out,
+                      int threads = 1);
 inline cv::Mat subsample_chroma(const cv::Mat& plane, int bw, int bh, bool bilinear) {
   cv::Mat blocks, out;
   subsample_chroma(plane, bw, bh, bilinear, blocks, out);
@@ -121,7 +132,7 @@ struct IspScratch {
 // denoise, YUV subsampling. Computed in float on 0..255, each stage clamped to
 // [0, 255], rounded to 8 bits once at the end. Returns `bgr` itself when all are off.
 cv::Mat isp_post_pass(const cv::Mat& bgr, const SharpenStage& sharpen, const ChromaDenoiseStage& chroma,
-                      const YuvStage& yuv, IspScratch& scratch);
+                      const YuvStage& yuv, IspScratch& scratch, int threads = 1);
 inline cv::Mat isp_post_pass(const cv::Mat& bgr, const SharpenStage& sharpen, const ChromaDenoiseStage& chroma,
                              const YuvStage& yuv) {
   IspScratch scratch;

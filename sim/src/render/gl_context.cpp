@@ -1,6 +1,7 @@
 #include "render/gl_context.hpp"
 
 #include "render/gl.hpp"
+#include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/sim/render/render_config.hpp"
 
 #include "lfsim/sim/render/renderer.hpp"
@@ -72,6 +73,7 @@ nlohmann::json RenderThreads::to_json() const {
 }
 
 RenderThreads choose_render_threads(int side_by_side) {
+  choose_camera_threads(side_by_side);  // the camera model's threads follow the same use
   const std::lock_guard<std::mutex> lock(threads_mutex);
   observe_environment();
   if (context_made || !threads_state.chosen_by.empty()) return threads_state;

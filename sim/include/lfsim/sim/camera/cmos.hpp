@@ -242,6 +242,31 @@ void validate(const CmosConfig& config);
 // Every parameter of `config`, keyed as in the scene file's `cmos:` section.
 nlohmann::json to_json(const CmosConfig& config);
 
+// The threads the camera model splits each frame's rows over (docs/camera.md,
+// "Threads"). Every count gives the same bytes; only the wall time differs.
+inline constexpr int kMaxCameraThreads = 64;
+struct CameraThreads {
+  int count = 1;          // threads per frame, 1..kMaxCameraThreads (typ. 2 for one run, 1 for several)
+  std::string chosen_by;  // "user" (LFSIM_CAMERA_THREADS) | "lfsim" (choose_camera_threads)
+                          // | "" (nobody: 1)
+  std::string reason;     // why lfsim chose it, e.g. "one run on 2 cores"
+  nlohmann::json to_json() const;
+};
+
+// Chooses the count for `side_by_side` runs at once (1: one run; N: --jobs N), as
+// choose_render_threads does for llvmpipe (which calls it): 1 when several runs share
+// the cores, min(2, cores) for one run (the loop's own thread plus one worker). The
+// environment variable LFSIM_CAMERA_THREADS (1..kMaxCameraThreads), when set, wins;
+// throws std::invalid_argument naming it if its value is not allowed. Unlike
+// LP_NUM_THREADS it may be chosen again at any time. Returns what is in force.
+CameraThreads choose_camera_threads(int side_by_side);
+// What is in force now (throws as above on a bad LFSIM_CAMERA_THREADS).
+CameraThreads camera_threads();
+// Joins the workers the camera model has started (call it between frames), so that the
+// process is single-threaded again before it forks worker processes; later frames
+// start them again when they need them.
+void release_camera_threads();
+
 class CmosCamera {
  public:
   // `seed` seeds the counter-based noise: frame `frame_index` of a camera with a given
@@ -265,6 +290,10 @@ class CmosCamera {
   nlohmann::json last_parameters() const;
 
   const CmosConfig& config() const;
+
+  // Threads this camera splits its frames over: 0 (the default) follows
+  // camera_threads(), 1..kMaxCameraThreads fixes it; throws std::invalid_argument otherwise.
+  void set_threads(int count);
 
  private:
   struct State;  // config, seed, auto-exposure state, last parameters (cmos.cpp)

@@ -130,8 +130,9 @@ struct RenderThreads {
 // N: --jobs N), unless the user set it: 0 (each renderer rasterises in its own thread)
 // when several renderers share the cores or the machine has at most kFewCores of them,
 // llvmpipe's default otherwise. Acts only before the first context of the process (and
-// only once); call it before any thread starts, as setenv is not thread-safe. Returns
-// what is in force.
+// only once); call it before any thread starts, as setenv is not thread-safe. It also
+// chooses the camera model's threads for the same use (choose_camera_threads, cmos.hpp).
+// Returns what is in force.
 inline constexpr unsigned kFewCores = 4;
 RenderThreads choose_render_threads(int side_by_side);
 // What is in force now.
