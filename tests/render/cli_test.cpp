@@ -83,6 +83,44 @@ TEST_F(RenderCli, LabelsAndRunMetricsNameTheBackEnd) {
   }
 }
 
+// The camera model's threads follow the same rule: one run gets min(2, cores), with
+// the choice in metrics.json and the summary; a run the user sized keeps their count.
+TEST_F(RenderCli, RunChoosesAndRecordsTheCameraThreads) {
+  const lfsim::test::CliResult r =
+      run_with_env("-u LFSIM_CAMERA_THREADS", "run --duration 0.2 --out " + path("run"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json m = nlohmann::json::parse(read_text(path("run/metrics.json")));
+  const nlohmann::json& threads = m["camera_model"]["threads"];
+  const int expected = std::min(2u, std::max(1u, std::thread::hardware_concurrency()));
+  EXPECT_EQ(threads["count"], expected);
+  EXPECT_EQ(threads["chosen_by"], "lfsim");
+  EXPECT_NE(r.out.find("camera threads " + std::to_string(expected) + " (lfsim: one run on"), std::string::npos)
+      << r.out;
+
+  const lfsim::test::CliResult user =
+      run_with_env("LFSIM_CAMERA_THREADS=3", "run --duration 0.2 --out " + path("run3"));
+  ASSERT_EQ(user.code, 0) << user.err;
+  const nlohmann::json m3 = nlohmann::json::parse(read_text(path("run3/metrics.json")));
+  EXPECT_EQ(m3["camera_model"]["threads"]["count"], 3);
+  EXPECT_EQ(m3["camera_model"]["threads"]["chosen_by"], "user");
+  EXPECT_NE(user.out.find("camera threads 3 (set by the user)"), std::string::npos) << user.out;
+  // The thread count changes the wall time only: the same frame records.
+  EXPECT_EQ(read_text(path("run/frames.csv")), read_text(path("run3/frames.csv")));
+}
+
+// A count outside 1..64 is bad input: exit 2, the variable and its value named, no output.
+TEST_F(RenderCli, RunRefusesABadCameraThreadCount) {
+  for (const std::string value : {"0", "65", "two", "2x", ""}) {
+    SCOPED_TRACE(value);
+    const lfsim::test::CliResult r =
+        run_with_env("LFSIM_CAMERA_THREADS=" + value, "run --duration 0.2 --out " + path("bad"));
+    EXPECT_EQ(r.code, 2) << r.out << r.err;
+    EXPECT_NE(r.err.find("LFSIM_CAMERA_THREADS='" + value + "': allowed an integer 1..64"), std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(path("bad/metrics.json")));
+  }
+}
+
 // A value the user set is kept and reported as theirs.
 TEST_F(RenderCli, RunKeepsTheUsersThreadCount) {
   const lfsim::test::CliResult r = run_with_env("LP_NUM_THREADS=1", "run --duration 0.2 --out " + path("run"));
