@@ -102,13 +102,13 @@ cv::Mat optics_pass(const cv::Mat& radiance, const DefocusStage& defocus, const 
         cv::Mat band = blurred.rowRange(y0, y1);
         cv::sepFilter2D(img.rowRange(y0, y1), band, CV_32F, kernel, kernel, cv::Point(-1, -1), 0.0,
                         cv::BORDER_REPLICATE);
-      });
+      }, 1);  // one band per thread: a filter has a set-up cost
     } else {
       const cv::Mat kernel = disc_kernel(defocus.radius_px);
       for_row_bands(threads, h, [&](int y0, int y1) {
         cv::Mat band = blurred.rowRange(y0, y1);
         cv::filter2D(img.rowRange(y0, y1), band, CV_32F, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
-      });
+      }, 1);  // one band per thread: a filter has a set-up cost
     }
     img = blurred;
   }
@@ -257,7 +257,7 @@ void gaussian_blur(const cv::Mat& img, double sigma_px, cv::Mat& out, int thread
     cv::Mat band = out.rowRange(y0, y1);
     cv::sepFilter2D(img.rowRange(y0, y1), band, CV_32F, kernel, kernel, cv::Point(-1, -1), 0.0,
                     cv::BORDER_REFLECT_101);
-  });
+  }, 1);  // one band per thread: a filter has a set-up cost
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -13,18 +14,48 @@
 namespace lfsim::sim::camera_detail {
 namespace {
 
-// Fewer rows than this per band and the hand-over (a few microseconds) costs more than
-// the band: a frame of a test-sized image stays on one thread.
+// Fewer rows than this per band and the hand-over costs more than the band: a frame of
+// a test-sized image gets a few bands, a one-row image one.
 constexpr int kMinRowsPerBand = 16;
+// How long the caller spins for workers still in their last band before it sleeps
+// (iterations of a relaxed load, about 20 us): a band takes tens of microseconds.
+constexpr int kSpinBeforeWait = 4000;
+// How long a worker spins for the next job before it sleeps (about 50 us): a frame's
+// ISP pass follows its sensor pass within microseconds, and waking a sleeping thread
+// (on a virtual machine, a halted virtual CPU) costs more than that.
+constexpr int kWorkerSpin = 10000;
 
-// `workers` threads that wait on a condition variable for the next job: a job is a
-// number of bands, band 0 run by the caller and band k by worker k - 1.
+// One split: bands taken in order from `next` by whoever is free.
+struct Job {
+  const std::function<void(int)>* band = nullptr;
+  int bands = 0;
+  int helpers = 0;  // workers that may join
+  std::atomic<int> next{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+
+  void drain() {
+    for (;;) {
+      const int k = next.fetch_add(1, std::memory_order_relaxed);
+      if (k >= bands) return;
+      try {
+        (*band)(k);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  }
+};
+
+// `workers` threads that sleep on a condition variable until a job is posted, then take
+// its bands until none is left.
 class RowPool {
  public:
   explicit RowPool(int workers) : pid_(::getpid()) {
     threads_.reserve(static_cast<std::size_t>(workers));
     try {
-      for (int k = 0; k < workers; ++k) threads_.emplace_back([this, k] { work(k + 1); });
+      for (int k = 0; k < workers; ++k) threads_.emplace_back([this] { work(); });
     } catch (...) {
       stop();  // a thread that could not start: join those that did
       throw;
@@ -37,28 +68,33 @@ class RowPool {
   int workers() const { return static_cast<int>(threads_.size()); }
   pid_t pid() const { return pid_; }
 
-  // Runs band(k) for k in [0, bands), bands <= workers() + 1.
-  void run(int bands, const std::function<void(int)>& band) {
+  // Runs band(k) for k in [0, bands) on the caller and up to `helpers` workers.
+  void run(int bands, int helpers, const std::function<void(int)>& band) {
+    Job job;
+    job.band = &band;
+    job.bands = bands;
+    job.helpers = helpers;
     {
       const std::lock_guard<std::mutex> lock(mutex_);
-      job_ = &band;
-      bands_ = bands;
-      pending_ = bands - 1;
-      error_ = nullptr;
-      ++generation_;
+      job_ = &job;
+      joined_ = 0;
+      generation_.fetch_add(1, std::memory_order_relaxed);
     }
     start_.notify_all();
-    std::exception_ptr mine;
-    try {
-      band(0);
-    } catch (...) {
-      mine = std::current_exception();
+    job.drain();
+    {
+      // No worker joins from here on; those inside are in their last band (every band
+      // is taken), and leaving the job is their last touch of it.
+      const std::lock_guard<std::mutex> lock(mutex_);
+      job_ = nullptr;
     }
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [this] { return pending_ == 0; });
-    job_ = nullptr;
-    if (mine) std::rethrow_exception(mine);
-    if (error_) std::rethrow_exception(error_);
+    for (int i = 0; i < kSpinBeforeWait && active_.load(std::memory_order_acquire) != 0; ++i) {
+    }
+    if (active_.load(std::memory_order_acquire) != 0) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_.wait(lock, [this] { return active_.load(std::memory_order_acquire) == 0; });
+    }
+    if (job.error) std::rethrow_exception(job.error);
   }
 
  private:
@@ -71,42 +107,45 @@ class RowPool {
     for (std::thread& t : threads_) t.join();
   }
 
-  void work(int index) {
+  void work() {
     std::uint64_t seen = 0;
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
-      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
-      if (index >= bands_) continue;  // a job with fewer bands than workers
-      const std::function<void(int)>* job = job_;
-      lock.unlock();
-      std::exception_ptr failed;
-      try {
-        (*job)(index);
-      } catch (...) {
-        failed = std::current_exception();
+      if (!stop_ && generation_.load(std::memory_order_relaxed) == seen) {
+        lock.unlock();
+        for (int i = 0; i < kWorkerSpin && generation_.load(std::memory_order_relaxed) == seen; ++i) {
+        }
+        lock.lock();
       }
+      start_.wait(lock, [&] { return stop_ || generation_.load(std::memory_order_relaxed) != seen; });
+      if (stop_) return;
+      seen = generation_.load(std::memory_order_relaxed);
+      if (!job_ || joined_ >= job_->helpers) continue;  // over, or enough helpers
+      Job* job = job_;
+      ++joined_;
+      active_.fetch_add(1, std::memory_order_relaxed);
+      lock.unlock();
+      job->drain();
       lock.lock();
-      if (failed && !error_) error_ = failed;
-      if (--pending_ == 0) done_.notify_one();
+      // Release: the caller that reads 0 sees every row this worker wrote.
+      if (active_.fetch_sub(1, std::memory_order_acq_rel) == 1) done_.notify_one();
     }
   }
 
   const pid_t pid_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
-  const std::function<void(int)>* job_ = nullptr;
-  int bands_ = 0, pending_ = 0;
-  std::uint64_t generation_ = 0;
+  Job* job_ = nullptr;  // the job open to workers, under mutex_
+  int joined_ = 0;      // workers that joined it
+  std::atomic<std::uint64_t> generation_{0};  // written under mutex_, read also outside it
+  std::atomic<int> active_{0};  // workers inside a job
   bool stop_ = false;
-  std::exception_ptr error_;
   std::vector<std::thread> threads_;
 };
 
-// `busy` is held for a whole job, so one camera's frame at a time uses the pool; a
+// `busy` is held for a whole split, so one camera's frame at a time uses the pool; a
 // camera that finds it taken runs its frame on its own thread (the same bytes).
-std::mutex pool_mutex;  // guards `pool` itself
+std::mutex pool_mutex;  // guards `holder`
 std::mutex busy;
 
 // The process's pool. One inherited through fork() has no threads in this process: it
@@ -124,9 +163,10 @@ PoolHolder holder;
 
 }  // namespace
 
-void for_row_bands(int threads, int rows, const std::function<void(int, int)>& part) {
-  const int bands = std::clamp(rows / kMinRowsPerBand, 1, std::max(1, threads));
-  if (bands == 1) {
+void for_row_bands(int threads, int rows, const std::function<void(int, int)>& part, int bands_per_thread) {
+  threads = std::max(1, threads);
+  const int bands = std::clamp(rows / kMinRowsPerBand, 1, threads * std::max(1, bands_per_thread));
+  if (threads == 1 || bands == 1) {
     part(0, rows);
     return;
   }
@@ -135,23 +175,27 @@ void for_row_bands(int threads, int rows, const std::function<void(int, int)>& p
     part(0, rows);
     return;
   }
+  const int helpers = std::min(threads, bands) - 1;
   RowPool* p = nullptr;
   {
     const std::lock_guard<std::mutex> lock(pool_mutex);
-    if (holder.pool && (holder.pool->pid() != ::getpid() || holder.pool->workers() < bands - 1))
+    if (holder.pool && (holder.pool->pid() != ::getpid() || holder.pool->workers() < helpers))
       holder.reset();  // idle (we hold `busy`): joins a smaller pool's workers
     if (!holder.pool) {
       try {
-        holder.pool = new RowPool(bands - 1);
+        holder.pool = new RowPool(helpers);
       } catch (const std::system_error&) {
-        part(0, rows);  // no thread to be had: the same bytes on this one
-        return;
+        holder.pool = nullptr;
       }
     }
     p = holder.pool;
   }
+  if (!p) {
+    part(0, rows);  // no thread to be had: the same bytes on this one
+    return;
+  }
   // Band k covers [k rows / bands, (k + 1) rows / bands).
-  p->run(bands, [&](int k) {
+  p->run(bands, helpers, [&](int k) {
     const int y0 = static_cast<int>(static_cast<long long>(k) * rows / bands);
     const int y1 = static_cast<int>(static_cast<long long>(k + 1) * rows / bands);
     part(y0, y1);
