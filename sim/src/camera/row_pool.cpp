@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -17,13 +18,31 @@ namespace {
 // Fewer rows than this per band and the hand-over costs more than the band: a frame of
 // a test-sized image gets a few bands, a one-row image one.
 constexpr int kMinRowsPerBand = 16;
-// How long the caller spins for workers still in their last band before it sleeps
-// (iterations of a relaxed load, about 20 us): a band takes tens of microseconds.
-constexpr int kSpinBeforeWait = 4000;
-// How long a worker spins for the next job before it sleeps (about 50 us): a frame's
-// ISP pass follows its sensor pass within microseconds, and waking a sleeping thread
-// (on a virtual machine, a halted virtual CPU) costs more than that.
-constexpr int kWorkerSpin = 10000;
+// How long the caller spins for workers still in their last band before it sleeps: a
+// band takes tens of microseconds, and a thread that sleeps may wait far longer to run
+// again on a busy machine.
+constexpr std::chrono::microseconds kCallerSpin{100};
+// How long a worker spins for the next job before it sleeps: a frame's ISP pass follows
+// its sensor pass within microseconds, and waking a sleeping thread (on a virtual
+// machine, a halted virtual CPU) costs more than that.
+constexpr std::chrono::microseconds kWorkerSpin{50};
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+// Spins until done() or `limit` has passed; whether done() held.
+template <typename Done>
+bool spin_until(Done done, std::chrono::microseconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  for (int i = 0;; ++i) {
+    if (done()) return true;
+    cpu_relax();
+    if ((i & 63) == 63 && std::chrono::steady_clock::now() >= end) return done();
+  }
+}
 
 // One split: bands taken in order from `next` by whoever is free.
 struct Job {
@@ -88,9 +107,7 @@ class RowPool {
       const std::lock_guard<std::mutex> lock(mutex_);
       job_ = nullptr;
     }
-    for (int i = 0; i < kSpinBeforeWait && active_.load(std::memory_order_acquire) != 0; ++i) {
-    }
-    if (active_.load(std::memory_order_acquire) != 0) {
+    if (!spin_until([this] { return active_.load(std::memory_order_acquire) == 0; }, kCallerSpin)) {
       std::unique_lock<std::mutex> lock(mutex_);
       done_.wait(lock, [this] { return active_.load(std::memory_order_acquire) == 0; });
     }
@@ -113,8 +130,7 @@ class RowPool {
     for (;;) {
       if (!stop_ && generation_.load(std::memory_order_relaxed) == seen) {
         lock.unlock();
-        for (int i = 0; i < kWorkerSpin && generation_.load(std::memory_order_relaxed) == seen; ++i) {
-        }
+        spin_until([&] { return generation_.load(std::memory_order_relaxed) != seen; }, kWorkerSpin);
         lock.lock();
       }
       start_.wait(lock, [&] { return stop_ || generation_.load(std::memory_order_relaxed) != seen; });
