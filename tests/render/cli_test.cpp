@@ -110,12 +110,13 @@ TEST_F(RenderCli, RunChoosesAndRecordsTheCameraThreads) {
 
 // A count outside 1..64 is bad input: exit 2, the variable and its value named, no output.
 TEST_F(RenderCli, RunRefusesABadCameraThreadCount) {
-  for (const std::string value : {"0", "65", "two", "2x", ""}) {
+  for (const char* value : {"0", "65", "two", "2x", ""}) {
     SCOPED_TRACE(value);
     const lfsim::test::CliResult r =
-        run_with_env("LFSIM_CAMERA_THREADS=" + value, "run --duration 0.2 --out " + path("bad"));
+        run_with_env(std::string("LFSIM_CAMERA_THREADS=") + value, "run --duration 0.2 --out " + path("bad"));
     EXPECT_EQ(r.code, 2) << r.out << r.err;
-    EXPECT_NE(r.err.find("LFSIM_CAMERA_THREADS='" + value + "': allowed an integer 1..64"), std::string::npos)
+    EXPECT_NE(r.err.find(std::string("LFSIM_CAMERA_THREADS='") + value + "': allowed an integer 1..64"),
+              std::string::npos)
         << r.err;
     EXPECT_FALSE(fs::exists(path("bad/metrics.json")));
   }
