@@ -8,5 +8,5 @@ target_include_directories(lfsim_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(lfsim_vision
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE lfsim_options lfsim::io nlohmann_json::nlohmann_json PkgConfig::SPNG JPEG::JPEG
-          opencv_aruco apriltag::apriltag apriltag::apriltag-utils)
+          opencv_aruco opencv_calib3d apriltag::apriltag apriltag::apriltag-utils)
 target_compile_definitions(lfsim_vision PRIVATE LFSIM_VERSION="${PROJECT_VERSION}")
