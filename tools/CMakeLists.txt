@@ -51,3 +51,9 @@ target_link_libraries(lfsim_eval_keypoint_sigmas PRIVATE lfsim::dataset lfsim_op
 add_executable(lfsim_eval_tag_range ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_tag_range.cpp)
 target_link_libraries(lfsim_eval_tag_range PRIVATE lfsim::harness lfsim_options)
 target_compile_definitions(lfsim_eval_tag_range PRIVATE LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+
+# A tag's two measurement sources, the plane homography and the pose by PnP, in the closed
+# loop and by distance (docs/fiducials.md, "The tag's pose by PnP").
+add_executable(lfsim_eval_tag_pnp ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_tag_pnp.cpp)
+target_link_libraries(lfsim_eval_tag_pnp PRIVATE lfsim::harness lfsim_options)
+target_compile_definitions(lfsim_eval_tag_pnp PRIVATE LFSIM_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")

@@ -110,6 +110,8 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "camp-key.yaml") << "scenes: [default]\nsedes: [1, 2]\n";
     std::ofstream(dir_ / "camp-grid.yaml") << "scenes: [default]\ngrid:\n  camera.width: [320, 5]\n";
     std::ofstream(dir_ / "camp-scene.yaml") << "scenes: [gone.yaml]\n";
+    // The pnp measurement source on a scene whose leader shows the checker (no corners).
+    std::ofstream(dir_ / "pnp-checker.yaml") << "name: pnp-checker\ncontroller:\n  source: pnp\n";
     std::ofstream(dir_ / "camp-draw.yaml") << "scenes: [default]\ndraws: {count: 1, integer: {camera.width: [1, 2]}}\n";
   }
   bool has_devices_ = false;  // mknod needs root
@@ -287,6 +289,15 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        "lfsim detect: unknown apriltag family 'tag99' (allowed: tag36h11, tag25h9, tag16h5)", {}},
       {"detect --mode aruco --tag-id 5000 " LFSIM_TEST_DATA_DIR "/sample.png", 2,
        "lfsim detect: aruco detector: id 5000 out of range for DICT_4X4_50 (allowed 0..49)", {}},
+      // The measurement source: pnp needs a tag's corners.
+      {"run --duration 1 --set controller.source=pnp --out r", 2,
+       "lfsim run: --set: controller.source: value 'pnp' needs a fiducial tag on the leader (leader.identifier.kind is "
+       "checker; allowed with kind apriltag or aruco, or source vision | oracle)",
+       {"r"}},
+      {"run pnp-checker.yaml --duration 1 --out r", 2,
+       "pnp-checker.yaml:3: controller.source: value 'pnp' needs a fiducial tag on the leader", {"r"}},
+      {"sim --duration 1 --set controller.source=sonar", 2,
+       "--set: controller.source: unknown value 'sonar' (allowed: vision, pnp, oracle)", {}},
       // Dataset formats and label options.
       {"dataset --count 1 --out ds --missing-points none", 2,
        "lfsim dataset: --missing-points 'none' unknown (allowed null, zeros)", {"ds"}},

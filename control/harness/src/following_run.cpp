@@ -8,6 +8,11 @@ namespace lfsim::harness {
 
 nlohmann::json configure_following(Simulation& simulation, const std::string& detector) {
   const sim::Scene& scene = simulation.scene();
+  if (scene.controller.source == "pnp") {
+    // The tag's own detector, no calibration: the pose comes from the corners.
+    simulation.set_source(make_scene_pnp_source(scene, detector));
+    return nullptr;
+  }
   if (scene.controller.source != "vision") return nullptr;
   const CalibrateSimResult cal = calibrate_in_sim(scene);
   simulation.set_calibration(cal.calibration.lm);

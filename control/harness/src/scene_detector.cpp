@@ -1,5 +1,10 @@
 #include "lfsim/harness/scene_detector.hpp"
 
+#include "lfsim/sim/geometry.hpp"
+#include "lfsim/sim/render/renderer.hpp"
+
+#include <stdexcept>
+
 namespace lfsim::harness {
 
 std::string scene_detector_name(const sim::Scene& scene) {
@@ -18,6 +23,30 @@ std::unique_ptr<vision::IdentifierDetector> make_scene_detector(const sim::Scene
     cfg.tag.id = id.tag_id;
   }
   return vision::make_detector(n, cfg);
+}
+
+control::PnpConfig scene_pnp_config(const sim::Scene& scene) {
+  const std::optional<sim::TagLayout> tag = sim::tag_layout(scene.leader.identifier);
+  if (!tag)
+    throw std::invalid_argument("controller.source pnp needs a fiducial tag on the leader "
+                                "(leader.identifier.kind is checker; allowed: apriltag, aruco)");
+  control::PnpConfig c;
+  c.kind = tag->kind;
+  c.tag_size_m = 2.0 * tag->black_half_m;
+  const sim::Intrinsics in = sim::resolve_intrinsics(scene.camera);
+  c.intrinsics = {in.fx, in.fy, in.cx, in.cy, in.dist};
+  const sim::CameraMount& m = scene.follower.camera;
+  c.mounting = {m.height_m, m.tilt_deg, m.forward_m, m.lateral_m, m.yaw_deg};
+  return c;
+}
+
+std::unique_ptr<control::PnpSource> make_scene_pnp_source(const sim::Scene& scene, const std::string& detector) {
+  const control::PnpConfig c = scene_pnp_config(scene);
+  const std::string kind = scene.leader.identifier.kind;
+  if (!detector.empty() && detector != kind)
+    throw std::invalid_argument("controller.source pnp: detector '" + detector + "' for a " + kind +
+                                " tag (allowed: " + kind + ", the tag's own)");
+  return std::make_unique<control::PnpSource>(make_scene_detector(scene, kind), c);
 }
 
 }  // namespace lfsim::harness

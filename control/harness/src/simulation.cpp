@@ -1,5 +1,6 @@
 #include "lfsim/harness/simulation.hpp"
 
+#include "lfsim/control/pnp_source.hpp"
 #include "lfsim/control/vision_source.hpp"
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/harness/scene_detector.hpp"
@@ -115,6 +116,10 @@ void Simulation::Impl::start(const RunOptions& options) {
       OracleConfig oc;
       oc.seed = scene.seed + 17;
       source = std::make_unique<OracleSource>(oc);
+    } else if (scene.controller.source == "pnp") {
+      // No calibration: the tag's size, the intrinsics and the mounting stand in for it.
+      source = detector ? std::make_unique<PnpSource>(std::move(detector), scene_pnp_config(scene))
+                        : make_scene_pnp_source(scene);
     } else {
       if (!calibration) calibration = calibrate_in_sim(scene).calibration.lm;
       auto d = detector ? std::move(detector) : make_scene_detector(scene);

@@ -47,7 +47,7 @@ const auto& spec_table() {
   static const auto t = core::table<C>(
       core::name("name", &C::name, {}, "the campaign's name in report.md and summary.json"),
       core::names("presets", &C::presets, cmos_preset_names(), 1, "camera presets, each run once with every one"),
-      core::name("source", &C::source, {"vision", "oracle"}, "what the follower measures (controller.source)"),
+      core::name("source", &C::source, {"vision", "pnp", "oracle"}, "what the follower measures (controller.source)"),
       core::name("detector", &C::detector, detector_choices(),
                  "the vision source's detector; scene = each scene's own (refined, or the tag's kind)"),
       core::number("duration", &C::duration_s, "s", Range::closed(0.0, 1e5),

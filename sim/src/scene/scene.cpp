@@ -186,6 +186,14 @@ void check_miss_tolerance(const ControllerSetup& c, const CameraOptics& camera) 
                                                     format_double(period) + " s (allowed > 1/camera.rate_hz)");
 }
 
+// The pnp source solves a tag's pose from its four corners: the checker has none. The rule
+// ties two sections, so it lives here.
+void check_source_kind(const ControllerSetup& c, const IdentifierConfig& identifier) {
+  if (c.source == "pnp" && identifier.kind == "checker")
+    throw core::ConfigError("source", "value 'pnp' needs a fiducial tag on the leader (leader.identifier.kind is "
+                                      "checker; allowed with kind apriltag or aruco, or source vision | oracle)");
+}
+
 // A camera centre in the identifier's plane sees every plane point on one image line: no
 // homography, no position (vision's plane_homography_from_pinhole refuses it too).
 void check_camera_height(const RobotConfig& leader, const RobotConfig& follower) {
@@ -236,6 +244,11 @@ Scene parse_root(YAML::Node root, const std::string& source, const std::vector<O
   sp::parse_controller(r.child("controller"), s.controller);
   if (s.controller.type == "script" && s.controller.script.type == "none")
     r.child("controller").fail("script", "controller type 'script' needs controller.script.type");
+  try {
+    check_source_kind(s.controller, s.leader.identifier);
+  } catch (const core::ConfigError& e) {
+    r.child("controller").fail(e.key(), e.message());
+  }
   sp::parse_camera_optics(r.child("camera"), s.camera);
   try {
     check_miss_tolerance(s.controller, s.camera);
@@ -279,6 +292,7 @@ void validate(const Scene& s) {
   core::check_section(world_tables::motion(), s.controller.script, "controller.script");
   core::check_section(render_tables::optics(), s.camera, "camera");
   try {
+    check_source_kind(s.controller, s.leader.identifier);
     check_miss_tolerance(s.controller, s.camera);
   } catch (const core::ConfigError& e) {
     throw core::ConfigError("controller." + e.key(), e.message());

@@ -49,7 +49,7 @@ struct CampaignSpec {
   std::vector<std::string> scene_where;  // "FILE:LINE" of each entry
   std::vector<std::string> presets{"normal"};  // camera presets (cmos.preset)
   std::vector<std::uint64_t> seeds{1};          // scene seeds (the scene's `seed`)
-  std::string source = "vision";     // vision | oracle (controller.source)
+  std::string source = "vision";     // vision | pnp | oracle (controller.source)
   std::string detector = "refined";  // paper | refined | opencv_baseline | apriltag | aruco |
                                      // scene (each scene's own) (vision source)
   double duration_s = 0.0;           // s, 0 = each scene's own duration

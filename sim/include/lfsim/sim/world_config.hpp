@@ -374,7 +374,7 @@ inline const auto& motion() {
 // its motion. The keys are flat in the file (controller.k_range, controller.type).
 struct ControllerSetup : control::ControllerConfig {
   std::string type = "follow";    // follow | script | parked
-  std::string source = "vision";  // vision | oracle
+  std::string source = "vision";  // vision | pnp (tags only) | oracle
   MotionConfig script;            // follower motion when type == script
 };
 
@@ -385,8 +385,9 @@ inline const auto& controller_setup_table() {
   static const auto t = core::table<C>(
       core::name("type", &C::type, {"follow", "script", "parked"},
                  "follow = the follower controller, script = controller.script's motion, parked = still"),
-      core::name("source", &C::source, {"vision", "oracle"},
-                 "what the follower measures: the camera and detector, or the ground truth with noise"),
+      core::name("source", &C::source, {"vision", "pnp", "oracle"},
+                 "what the follower measures: the camera and detector on the calibrated plane (vision), "
+                 "a tag's pose from its corners (pnp, tags only), or the ground truth with noise"),
       core::base<C, control::ControllerConfig>(control::controller_table()));
   return t;
 }
