@@ -456,6 +456,10 @@ struct PlugIns {
       if (controller_fn) sim.set_controller(std::make_unique<PythonController>(controller_fn));
       return nullptr;
     }
+    // A callable gives a centre; the pnp source solves from a tag's four corners.
+    if (detector_fn && sim.scene().controller.source == "pnp")
+      throw std::invalid_argument("detector: a callable gives a centre, and controller.source pnp needs the "
+                                  "tag's corners (allowed: detector=None or a tag detector's name)");
     // A callable detector measures in the loop; the calibration in the sim keeps the
     // shipped detector, as it does for a named one.
     nlohmann::json calibration = harness::configure_following(sim, detector_fn ? "refined" : detector_name);

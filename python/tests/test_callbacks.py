@@ -135,3 +135,17 @@ def test_source_and_detector_callables_do_not_go_together():
         lfsim.run(lfsim.Scene.default(overrides=SMALL), detector=lambda im: None, source=lambda t, im: None)
     with pytest.raises(ValueError, match="source: None or a callable"):
         lfsim.Simulation(lfsim.Scene.default(overrides=SMALL), source="oracle")
+
+
+def test_the_pnp_source_runs_by_name_and_refuses_a_centre_callback():
+    # 320x240: at 160x120 the default plate's tag (15 px) is below what apriltag finds.
+    tag = {"camera.width": 320, "camera.height": 240, "leader.identifier.kind": "apriltag", "controller.source": "pnp"}
+    scene = lfsim.Scene.default(overrides=tag)
+    metrics = lfsim.run(scene, seed=2, duration=0.5, detector="apriltag")
+    assert metrics["source"] == "pnp" and metrics["detection_rate"] > 0.5
+    # A callable gives a centre only; the pose needs the tag's four corners.
+    with pytest.raises(ValueError, match="controller.source pnp needs the tag's corners"):
+        lfsim.run(scene, seed=2, duration=0.5, detector=lambda image: None)
+    # The default detector, refined, finds the checker: it has no corners to give.
+    with pytest.raises(ValueError, match="detector 'refined' gives no apriltag corners"):
+        lfsim.run(scene, seed=2, duration=0.5)

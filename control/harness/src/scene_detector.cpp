@@ -44,8 +44,8 @@ std::unique_ptr<control::PnpSource> make_scene_pnp_source(const sim::Scene& scen
   const control::PnpConfig c = scene_pnp_config(scene);
   const std::string kind = scene.leader.identifier.kind;
   if (!detector.empty() && detector != kind)
-    throw std::invalid_argument("controller.source pnp: detector '" + detector + "' for a " + kind +
-                                " tag (allowed: " + kind + ", the tag's own)");
+    throw std::invalid_argument("controller.source pnp: detector '" + detector + "' gives no " + kind +
+                                " corners (allowed: " + kind + ", the tag's own)");
   return std::make_unique<control::PnpSource>(make_scene_detector(scene, kind), c);
 }
 
