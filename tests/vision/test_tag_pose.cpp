@@ -87,7 +87,9 @@ constexpr double kExactReprojectionTolPx = 1e-4;
 TEST(TagPose, RecoversKnownPosesInBothCornerOrders) {
   const std::vector<Pose> poses{pose(0, 0, 0.6, 0, 0, 0),       pose(0.1, 0.05, 1.0, 30, -10, 5),
                                 pose(-0.3, 0.1, 2.5, -45, 15, -20), pose(0.02, -0.08, 0.4, 10, 35, 90),
-                                pose(0.5, 0.2, 3.0, 60, 0, 0)};
+                                pose(0.5, 0.2, 3.0, 60, 0, 0),
+                                // facing the camera squarely, off its axis: IPPE alone misses it
+                                pose(-0.25, -0.05, 1.12, 0, 0, 0)};
   for (const CameraIntrinsics& cam : {camera_640(), camera_distorted()}) {
     for (const TagKind kind : {TagKind::apriltag, TagKind::aruco}) {
       for (std::size_t i = 0; i < poses.size(); ++i) {

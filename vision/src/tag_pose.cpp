@@ -87,11 +87,18 @@ TagPose tag_pose(const TagCorners& corners, TagKind kind, double tag_size_m, con
   // A plane seen by four points has two poses that reproject almost alike (the tag tilted
   // toward or away from the camera; the closer to weak perspective, the closer the two).
   // IPPE returns both; each is refined and the one that reprojects best is kept.
-  std::vector<cv::Mat> rvecs, tvecs;
+  // OpenCV 4.6's IPPE misses both on a tag that faces the camera squarely off the optical axis
+  // (measured: 0.125 px and 2 mm off on exact corners of a tag 1.1 m ahead and 0.25 m aside,
+  // tests/control/pnp_source_test.cpp); SQPnP (globally optimal) finds that one, so its
+  // solution is a third candidate.
+  std::vector<cv::Mat> rvecs, tvecs, sq_r, sq_t;
   cv::solvePnPGeneric(object, image, K, dist, rvecs, tvecs, false, cv::SOLVEPNP_IPPE_SQUARE);
+  cv::solvePnPGeneric(object, image, K, dist, sq_r, sq_t, false, cv::SOLVEPNP_SQPNP);
+  rvecs.insert(rvecs.end(), sq_r.begin(), sq_r.end());
+  tvecs.insert(tvecs.end(), sq_t.begin(), sq_t.end());
   cv::Mat rvec, tvec, J;
   double best = std::numeric_limits<double>::infinity();
-  for (std::size_t s = 0; s < rvecs.size(); ++s) {
+  for (std::size_t s = 0; s < rvecs.size() && s < tvecs.size(); ++s) {
     cv::Mat r = rvecs[s].clone(), t = tvecs[s].clone();
     cv::solvePnPRefineLM(object, image, K, dist, r, t);
     std::vector<cv::Point2d> projected;

@@ -77,9 +77,10 @@ TagCorners tag_corners_ippe_order(const TagCorners& corners, TagKind kind);
 
 // The pose of a tag whose black border square has side `tag_size_m` (m, > 0), seen at
 // `corners` (px, distorted, kind's order): cv::solvePnPGeneric with SOLVEPNP_IPPE_SQUARE gives
-// the two poses of the planar ambiguity, each refined by cv::solvePnPRefineLM (IPPE solves the
-// homography of the four points, not the least-squares reprojection problem; the refinement
-// makes the covariance above the estimate's own); the one that reprojects best is kept.
+// the two poses of the planar ambiguity and SOLVEPNP_SQPNP a third candidate (IPPE fails on a
+// tag facing the camera squarely off its axis); each is refined by cv::solvePnPRefineLM (IPPE
+// solves the homography of the four points, not the least-squares reprojection problem; the
+// refinement makes the covariance above the estimate's own); the one that reprojects best is kept.
 // No pose (ok = false and the reason) for corners that are not finite, not a convex quad in
 // the kind's order (a mirrored or self-crossing quad), with a side below min_side_px, or whose
 // solution lies behind the camera or reprojects badly. Throws std::invalid_argument for a
