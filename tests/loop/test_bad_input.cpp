@@ -112,6 +112,8 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "camp-scene.yaml") << "scenes: [gone.yaml]\n";
     // The pnp measurement source on a scene whose leader shows the checker (no corners).
     std::ofstream(dir_ / "pnp-checker.yaml") << "name: pnp-checker\ncontroller:\n  source: pnp\n";
+    std::ofstream(dir_ / "camp-pnp.yaml") << "scenes: [default]\nsource: pnp\ndetector: paper\n";
+    std::ofstream(dir_ / "camp-pnp-checker.yaml") << "scenes: [default]\nsource: pnp\ndetector: scene\n";
     std::ofstream(dir_ / "camp-draw.yaml") << "scenes: [default]\ndraws: {count: 1, integer: {camera.width: [1, 2]}}\n";
   }
   bool has_devices_ = false;  // mknod needs root
@@ -296,6 +298,12 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        {"r"}},
       {"run pnp-checker.yaml --duration 1 --out r", 2,
        "pnp-checker.yaml:3: controller.source: value 'pnp' needs a fiducial tag on the leader", {"r"}},
+      {"campaign camp-pnp.yaml --out cp", 2,
+       "lfsim campaign: camp-pnp.yaml:3: detector: value 'paper' gives no tag corners for source pnp (allowed: scene, "
+       "apriltag, aruco)",
+       {"cp"}},
+      {"campaign camp-pnp-checker.yaml --out cp", 2,
+       "lfsim campaign: --set: controller.source: value 'pnp' needs a fiducial tag on the leader", {"cp"}},
       {"sim --duration 1 --set controller.source=sonar", 2,
        "--set: controller.source: unknown value 'sonar' (allowed: vision, pnp, oracle)", {}},
       // Dataset formats and label options.

@@ -42,9 +42,17 @@ const auto& draws_table() {
   return t;
 }
 
+// The pnp source solves from a tag's four corners: only a tag's own detector gives them.
+void check_spec(const CampaignSpec& c) {
+  if (c.source == "pnp" && c.detector != "scene" && c.detector != "apriltag" && c.detector != "aruco")
+    throw core::ConfigError("detector", "value '" + c.detector +
+                                            "' gives no tag corners for source pnp (allowed: scene, apriltag, aruco)");
+}
+
 const auto& spec_table() {
   using C = CampaignSpec;
   static const auto t = core::table<C>(
+      &check_spec,
       core::name("name", &C::name, {}, "the campaign's name in report.md and summary.json"),
       core::names("presets", &C::presets, cmos_preset_names(), 1, "camera presets, each run once with every one"),
       core::name("source", &C::source, {"vision", "pnp", "oracle"}, "what the follower measures (controller.source)"),
