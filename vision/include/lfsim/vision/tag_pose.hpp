@@ -38,8 +38,8 @@ void validate(const CameraIntrinsics& camera);
 
 struct TagPoseOptions {
   double corner_sigma_px = 0.5;  // px; std of the detector's corner noise, per axis, for the
-                                 // covariance (typ. 0.5; the tags' corners sit within 0.5 px of
-                                 // the labels on rendered frames, docs/fiducials.md)
+                                 // covariance (typ. 0.5; rendered tags' corners sit 0.35 to 0.9 px
+                                 // from the labels, mostly as a bias, docs/fiducials.md)
   double min_side_px = 4.0;      // px; a quad with a side shorter than this has no pose (its
                                  // corners cannot be told apart from one another; typ. 4)
   double max_reprojection_rms_px = 3.0;  // px; a solution whose corners reproject farther than
