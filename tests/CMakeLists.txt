@@ -81,8 +81,26 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME dataset.collate_torch
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/collate_torch.py $<TARGET_FILE:lfsim>
                    ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers)
-  set_tests_properties(dataset.yolo_pose_reader dataset.coco_reader_fields dataset.coco_reader_pycocotools
-                       dataset.collate_torch PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
+  # Tag datasets through the same readers, and webdataset against coco of the same scene:
+  # keypoints equal the labels' tag corners (docs/datasets.md, "Tags").
+  set(LFSIM_READER_TESTS dataset.yolo_pose_reader dataset.coco_reader_fields dataset.coco_reader_pycocotools
+                         dataset.collate_torch)
+  foreach(kind checker apriltag aruco)
+    if(NOT kind STREQUAL checker)
+      add_test(NAME dataset.yolo_pose_reader_${kind}
+               COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/yolo_pose_reader.py
+                       $<TARGET_FILE:lfsim> ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers ${kind})
+      add_test(NAME dataset.coco_reader_fields_${kind}
+               COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/coco_reader.py fields
+                       $<TARGET_FILE:lfsim> ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers ${kind})
+      list(APPEND LFSIM_READER_TESTS dataset.yolo_pose_reader_${kind} dataset.coco_reader_fields_${kind})
+    endif()
+    add_test(NAME dataset.webdataset_reader_${kind}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset/webdataset_reader.py
+                     $<TARGET_FILE:lfsim> ${LFSIM_READER_SCENE} ${CMAKE_CURRENT_BINARY_DIR}/dataset-readers ${kind})
+    list(APPEND LFSIM_READER_TESTS dataset.webdataset_reader_${kind})
+  endforeach()
+  set_tests_properties(${LFSIM_READER_TESTS} PROPERTIES LABELS dataset SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
 
 # The photo eval without photographs: --photos folders without any exit 2, none installed

@@ -17,7 +17,12 @@ exp(-1/4) for every point off by sqrt(2) sigma sqrt(area), as docs/datasets.md s
 sigmas set by the three documented lines; AP must be 1. Exit 77 (skipped) when
 pycocotools is not installed (Debian bookworm has no package of it).
 
-usage: coco_reader.py fields|pycocotools LFSIM SCENE WORKDIR
+`fields` also checks every annotation's keypoints against the sample's JSON labels
+(x = u + 0.5, v as the labels' occlusion flags say). With KIND apriltag or aruco the
+dataset is made of the scene with leader.identifier.kind=KIND: one category of that name,
+5 keypoints (the black square's corners as printed, then its centre).
+
+usage: coco_reader.py fields|pycocotools LFSIM SCENE WORKDIR [KIND]
 """
 import json
 import math
@@ -32,12 +37,37 @@ def fail(msg):
     sys.exit(1)
 
 
-def make_dataset(lfsim, scene, work):
-    out = os.path.join(work, "coco")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from yolo_pose_reader import truth_points  # noqa: E402  (the same label-to-keypoint map)
+
+
+def make_dataset(lfsim, scene, work, kind):
+    out = os.path.join(work, "coco" if kind == "checker" else "coco-" + kind)
     shutil.rmtree(out, ignore_errors=True)
+    extra = [] if kind == "checker" else ["--set", "leader.identifier.kind=" + kind]
+    size = ["camera.width=160", "camera.height=120"] if kind == "checker" else ["camera.width=320", "camera.height=240"]
     subprocess.run([lfsim, "dataset", scene, "--count", "16", "--out", out, "--format", "coco", "--jobs", "2",
-                    "--quiet", "--set", "camera.width=160", "--set", "camera.height=120"], check=True)
+                    "--quiet", "--set", size[0], "--set", size[1]] + extra, check=True)
     return out
+
+
+def check_against_labels(out, coco, kind):
+    """Every annotation's keypoints are the labels' points in COCO's convention."""
+    files = {im["id"]: im["file_name"] for im in coco["images"]}
+    for a in coco["annotations"]:
+        stem = os.path.splitext(files[a["image_id"]])[0]
+        with open(os.path.join(out, "labels", stem + ".json")) as f:
+            truth = json.load(f)["identifier"]
+        kp = a["keypoints"]
+        for i, (u, v, occluded) in enumerate(truth_points(truth, kind)):
+            x, y, vis = kp[3 * i:3 * i + 3]
+            if vis == 0:
+                if (x, y) != (0, 0):
+                    fail("annotation %r: keypoint %d v = 0 not at 0, 0" % (a["id"], i))
+                continue
+            if abs(x - (u + 0.5)) > 1e-9 or abs(y - (v + 0.5)) > 1e-9 or vis != (1 if occluded else 2):
+                fail("annotation %r: keypoint %d %r, labels (%r, %r, occluded %r)" % (a["id"], i, kp[3 * i:3 * i + 3],
+                                                                                     u, v, occluded))
 
 
 def shoelace(poly):
@@ -65,7 +95,7 @@ def oks(gt, dt_keypoints, sigmas):
     return total / n
 
 
-def check_fields(coco):
+def check_fields(coco, kind):
     for key in ("images", "annotations", "categories"):
         if not isinstance(coco.get(key), list):
             fail(key + " missing")
@@ -80,7 +110,10 @@ def check_fields(coco):
     sigmas = cat.get("kpt_oks_sigmas")
     if not isinstance(sigmas, list) or len(sigmas) != k or min(sigmas) <= 0:
         fail("kpt_oks_sigmas %r: need one positive sigma per keypoint (%d)" % (sigmas, k))
-    if "centre" in cat["keypoints"]:
+    want = ("identifier", 9) if kind == "checker" else (kind, 5)
+    if (cat["name"], k) != want:
+        fail("category %r with %d keypoints, expected %r" % (cat["name"], k, want))
+    if kind == "checker" and "centre" in cat["keypoints"]:
         fail("the centre is g11; a keypoint of its own would count twice in OKS")
     for a in coco["annotations"]:
         where = "annotation %r" % a.get("id")
@@ -132,11 +165,12 @@ def check_pycocotools(path, coco):
         print("SKIP: pycocotools not importable (%s); Debian bookworm has no package of it" % e)
         sys.exit(77)
     gt = COCO(path)
-    dt = gt.loadRes([{"image_id": a["image_id"], "category_id": 1, "keypoints": a["keypoints"], "score": 1.0}
+    cat = coco["categories"][0]["id"]
+    dt = gt.loadRes([{"image_id": a["image_id"], "category_id": cat, "keypoints": a["keypoints"], "score": 1.0}
                      for a in coco["annotations"]])
     # The three lines of docs/datasets.md:
     E = COCOeval(gt, dt, "keypoints")
-    E.params.kpt_oks_sigmas = np.array(gt.loadCats(1)[0]["kpt_oks_sigmas"])
+    E.params.kpt_oks_sigmas = np.array(gt.loadCats(cat)[0]["kpt_oks_sigmas"])
     E.evaluate(); E.accumulate(); E.summarize()
     if abs(E.stats[0] - 1.0) > 1e-9:
         fail("AP %r for detections equal to the ground truth" % E.stats[0])
@@ -145,12 +179,14 @@ def check_pycocotools(path, coco):
 
 def main():
     mode, lfsim, scene, work = sys.argv[1:5]
-    out = make_dataset(lfsim, scene, os.path.join(work, mode))
+    kind = sys.argv[5] if len(sys.argv) > 5 else "checker"
+    out = make_dataset(lfsim, scene, os.path.join(work, mode), kind)
     path = os.path.join(out, "annotations.json")
     with open(path) as f:
         coco = json.load(f)
     if mode == "fields":
-        check_fields(coco)
+        check_fields(coco, kind)
+        check_against_labels(out, coco, kind)
     elif mode == "pycocotools":
         check_pycocotools(path, coco)
     else:

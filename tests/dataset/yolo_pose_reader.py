@@ -13,7 +13,12 @@ The documented format, which this reader implements and nothing more:
   or height (so in [0, 1]), v 0 = not labelled, 1 = labelled but not visible, 2 = visible;
   an empty file is an image with no object.
 
-usage: yolo_pose_reader.py LFSIM SCENE WORKDIR
+A tag dataset (KIND apriltag or aruco: the scene with leader.identifier.kind=KIND) has 5
+keypoints, the black square's corners as printed (top-left, top-right, bottom-right,
+bottom-left) and the centre, checked against the labels' identifier.tag.corners_px, which
+hold each library's own corner order (docs/fiducials.md, "Labels").
+
+usage: yolo_pose_reader.py LFSIM SCENE WORKDIR [KIND]
 """
 import json
 import os
@@ -80,14 +85,39 @@ def label_path(image_path):
     return head + os.sep + "labels" + os.sep + os.path.splitext(tail)[0] + ".txt"
 
 
+# Where keypoint k of a tag (top-left, top-right, bottom-right, bottom-left as printed) is
+# in corners_px: apriltag lists bottom-left, bottom-right, top-right, top-left; aruco
+# top-left, top-right, bottom-right, bottom-left.
+TAG_CORNER_INDEX = {"apriltag": [3, 2, 1, 0], "aruco": [0, 1, 2, 3]}
+
+
+def truth_points(truth, kind):
+    """(u, v, occluded) per keypoint from the JSON labels' identifier object."""
+    occluded = truth.get("grid_occluded", [False] * 9)
+    if kind == "checker":
+        return [(p[0], p[1], occluded[i]) for i, p in enumerate(truth["grid_px"])]
+    tag = truth["tag"]
+    if tag["kind"] != kind:
+        fail("labels show a %s, expected %s" % (tag["kind"], kind))
+    hidden = tag.get("corners_occluded", [False] * 4)
+    points = [(tag["corners_px"][i][0], tag["corners_px"][i][1], hidden[i]) for i in TAG_CORNER_INDEX[kind]]
+    # The tag's centre is the grid's centre g11, tested for occlusion as such.
+    return points + [(truth["centre_px"][0], truth["centre_px"][1], occluded[4])]
+
+
 def main():
     lfsim, scene, work = sys.argv[1:4]
-    out = os.path.join(work, "yolo")
+    kind = sys.argv[4] if len(sys.argv) > 4 else "checker"
+    out = os.path.join(work, "yolo" if kind == "checker" else "yolo-" + kind)
     shutil.rmtree(out, ignore_errors=True)
     count = 16
+    extra = [] if kind == "checker" else ["--set", "leader.identifier.kind=" + kind]
+    # A tag needs more pixels than the checker to show its corners: 320x240 for tags.
+    size = ["camera.width=160", "camera.height=120"] if kind == "checker" else ["camera.width=320", "camera.height=240"]
     subprocess.run([lfsim, "dataset", scene, "--count", str(count), "--out", out, "--format", "yolo",
-                    "--jobs", "2", "--quiet", "--set", "camera.width=160", "--set", "camera.height=120"],
+                    "--jobs", "2", "--quiet", "--set", size[0], "--set", size[1]] + extra,
                    check=True)
+    want_k, want_name = (9, "identifier") if kind == "checker" else (5, kind)
 
     data = read_yaml_subset(os.path.join(out, "dataset.yaml"))
     for key in ("train", "val", "kpt_shape", "flip_idx", "names"):
@@ -95,12 +125,12 @@ def main():
             fail("dataset.yaml: %s missing" % key)
     root = data.get("path", out)
     k, dims = data["kpt_shape"]
-    if (k, dims) != (9, 3):
-        fail("kpt_shape %r, expected [9, 3]" % data["kpt_shape"])
+    if (k, dims) != (want_k, 3):
+        fail("kpt_shape %r, expected [%d, 3]" % (data["kpt_shape"], want_k))
     flip = data["flip_idx"]
     if sorted(flip) != list(range(k)) or any(flip[flip[i]] != i for i in range(k)):
         fail("flip_idx %r is not a permutation that undoes itself" % flip)
-    if data["names"] != {0: "identifier"}:
+    if data["names"] != {0: want_name}:
         fail("names %r" % data["names"])
 
     images_dir = os.path.join(root, data["train"])
@@ -122,7 +152,7 @@ def main():
             continue
         positives += 1
         if len(lines) != 1 or len(lines[0]) != 5 + 3 * k:
-            fail(text_path + ": expected one line of 5 + 3 x 9 fields")
+            fail(text_path + ": expected one line of 5 + 3 x %d fields" % k)
         fields = lines[0]
         if fields[0] != "0":
             fail(text_path + ": class " + fields[0])
@@ -131,17 +161,17 @@ def main():
         for v in values:
             if not 0.0 <= v <= 1.0 and v not in (2.0,):
                 fail("%s: value %r outside [0, 1]" % (text_path, v))
+        points = truth_points(truth, kind)
         for i in range(k):
             x, y, vis = values[4 + 3 * i:7 + 3 * i]
             if vis not in (0.0, 1.0, 2.0):
                 fail("%s: visibility %r" % (text_path, vis))
-            u, v = truth["grid_px"][i]
+            u, v, occluded = points[i]
             inside = 0 <= u + 0.5 < w and 0 <= v + 0.5 < h
             if (vis > 0) != inside:
                 fail("%s: keypoint %d visibility %r, label says inside=%r" % (text_path, i, vis, inside))
-            occluded = truth.get("grid_occluded", [False] * k)[i]
             if inside and vis != (1.0 if occluded else 2.0):
-                fail("%s: keypoint %d visibility %r, grid_occluded %r" % (text_path, i, vis, occluded))
+                fail("%s: keypoint %d visibility %r, occluded %r" % (text_path, i, vis, occluded))
             if not inside:
                 if (x, y) != (0.0, 0.0):
                     fail("%s: unlabelled keypoint %d not at 0, 0" % (text_path, i))
@@ -155,11 +185,12 @@ def main():
                     cy - bh / 2 - box_tol <= y <= cy + bh / 2 + box_tol):
                 fail("%s: keypoint %d outside its box" % (text_path, i))
         centre = truth["centre_px"]
-        if abs(values[4 + 3 * 4] - (centre[0] + 0.5) / w) > tol:
-            fail(text_path + ": keypoint g11 is not the labelled centre")
+        centre_k = 4  # g11, or the tag's fifth keypoint
+        if abs(values[4 + 3 * centre_k] - (centre[0] + 0.5) / w) > tol:
+            fail(text_path + ": keypoint %d is not the labelled centre" % centre_k)
     if positives == 0:
         fail("no positive sample among %d" % count)
-    print("yolo pose reader: %d images, %d positives, every label matches" % (count, positives))
+    print("yolo pose reader (%s): %d images, %d positives, every label matches" % (kind, count, positives))
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
-// `lfsim dataset-check DIR` on a dataset with one file mutated. The four datasets of
-// tests/fuzz/dataset (`lfsim dataset --count 2`, one per format) are copied into a scratch
+// `lfsim dataset-check DIR` on a dataset with one file mutated. The datasets of
+// tests/fuzz/dataset (`lfsim dataset --count 2`, one per format, and two of tags: coco of
+// an AprilTag, yolo of an ArUco marker) are copied into a scratch
 // folder of this process; the input's first byte picks one of their files, the rest of the
 // input replaces that file's contents for one check, after which the original returns.
 // The checker reports problems as lines of its own; only a directory it cannot recognise
@@ -50,7 +51,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   fs::remove_all(g_scratch);
   fs::copy(LFSIM_FUZZ_DATASETS_DIR, g_scratch, fs::copy_options::recursive);
   std::atexit(remove_scratch);
-  for (const char* format : {"coco", "folder", "webdataset", "yolo"}) {
+  for (const char* format : {"coco", "folder", "webdataset", "yolo", "coco-apriltag", "yolo-aruco"}) {
     const fs::path root = g_scratch / format;
     std::vector<fs::path> files;
     for (const auto& e : fs::recursive_directory_iterator(root))

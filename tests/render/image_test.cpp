@@ -243,6 +243,40 @@ TEST(Image, GridPointsHiddenByAnObstacleAreLabelledOccluded) {
   EXPECT_EQ(coco["annotations"][0]["num_keypoints"], 9);  // occluded points are labelled
 }
 
+// A box like the one above, 5 mm further left, over a tag: its right-hand corners (as the camera sees it) are hidden, and
+// the COCO export marks them v = 1. apriltag's corner order: bottom-left, bottom-right,
+// top-right, top-left.
+TEST(Image, TagCornersHiddenByAnObstacleAreLabelledOccluded) {
+  Scene s = test::small_scene(160, 120, 1.2);
+  s.leader.identifier.kind = "apriltag";
+  {
+    Renderer r(s);
+    const FrameLabels L = r.render(test::start_state(s)).labels;
+    ASSERT_TRUE(L.tag && L.tag->corners_occluded);
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_FALSE((*L.tag->corners_occluded)[k]) << "corner " << k;
+    EXPECT_FALSE(r.labels(test::start_state(s)).tag->corners_occluded) << "nothing drawn, nothing to tell";
+  }
+  Obstacle column;
+  column.pose = {0.5, -0.105, 0.0};  // edge at y = -0.005: its shadow falls inside the tag's right half
+  column.size = {0.02, 0.2};
+  column.height = 0.4;
+  s.world.obstacles = {column};
+  Renderer r(s);
+  const FrameLabels L = r.render(test::start_state(s)).labels;
+  ASSERT_TRUE(L.tag && L.tag->corners_occluded);
+  const std::array<bool, 4> expected{false, true, true, false};
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ((*L.tag->corners_occluded)[k], expected[k]) << "corner " << k;
+  nlohmann::json labels = L.to_json();
+  labels["index"] = 0;
+  labels["seed"] = 1;
+  const nlohmann::json coco = dataset::build_coco({{"000000000.png", labels}});
+  ASSERT_EQ(coco["annotations"].size(), 1u);
+  const nlohmann::json& kp = coco["annotations"][0]["keypoints"];
+  // Printed top-left, top-right, bottom-right, bottom-left, centre: the right ones hidden.
+  const std::array<int, 5> v{2, 1, 1, 2, 2};
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(kp[3 * k + 2], v[k]) << "keypoint " << k;
+}
+
 TEST(Image, OutOfViewIsNotVisible) {
   Scene s = test::small_scene(160, 120);
   Renderer r(s);

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -167,6 +168,120 @@ TEST(DatasetWriter, CocoKeypointOutsideImageIsUnlabelledAndOccludedIsOne) {
   EXPECT_EQ(kp[3 * 1 + 2], 2);
   EXPECT_EQ(coco["annotations"][0]["num_keypoints"], 8);
   EXPECT_EQ(coco["annotations"][0]["bbox"][0], 0.0);  // clipped to the image
+}
+
+namespace {
+
+// A tag's labels: its black square's corners in the library's order, one corner hidden.
+json tag_labels(const char* kind, std::uint64_t index) {
+  json labels = ds::SyntheticSampleSource(small_frames(), 1).make(index).labels;
+  labels["index"] = index;
+  labels["seed"] = 1;
+  labels["identifier"]["visible"] = true;
+  const double u = labels["identifier"]["centre_px"][0].get<double>(), v = labels["identifier"]["centre_px"][1].get<double>();
+  const double r = 10.0;  // px, half the square's side
+  // Printed top-left, top-right, bottom-right, bottom-left (image v down) ...
+  const json printed = {{u - r, v - r}, {u + r, v - r}, {u + r, v + r}, {u - r, v + r}};
+  // ... in each library's order: apriltag from the bottom-left, counter-clockwise on screen.
+  const bool april = std::string(kind) == "apriltag";
+  json corners = april ? json{printed[3], printed[2], printed[1], printed[0]} : printed;
+  json hidden = {false, false, false, false};
+  hidden[april ? 1 : 2] = true;  // the bottom-right corner
+  labels["identifier"]["tag"] = {{"kind", kind}, {"family", april ? "tag36h11" : "DICT_4X4_50"}, {"id", 0},
+                                 {"corners_px", corners}, {"corners_occluded", hidden}};
+  EXPECT_TRUE(ds::validate_labels(labels).empty());
+  return labels;
+}
+
+}  // namespace
+
+TEST(DatasetWriter, TagAnnotationIsItsCornersAsPrintedThenItsCentre) {
+  for (const char* kind : {"apriltag", "aruco"}) {
+    SCOPED_TRACE(kind);
+    const json labels = tag_labels(kind, 0);
+    const json coco = ds::build_coco({{"000000000.png", labels}});
+    ASSERT_EQ(coco["categories"].size(), 1u);
+    const json& cat = coco["categories"][0];
+    EXPECT_EQ(cat["name"], kind);
+    EXPECT_EQ(cat["id"], std::string(kind) == "apriltag" ? 2 : 3);
+    EXPECT_EQ(cat["keypoints"], json({"top_left", "top_right", "bottom_right", "bottom_left", "centre"}));
+    EXPECT_EQ(cat["kpt_oks_sigmas"].size(), 5u);
+    ASSERT_EQ(coco["annotations"].size(), 1u);
+    const json& a = coco["annotations"][0];
+    EXPECT_EQ(a["category_id"], cat["id"]);
+    const json& kp = a["keypoints"];
+    ASSERT_EQ(kp.size(), 15u);
+    const double u = labels["identifier"]["centre_px"][0].get<double>(), v = labels["identifier"]["centre_px"][1].get<double>();
+    const double expected[5][3] = {{u - 10, v - 10, 2}, {u + 10, v - 10, 2}, {u + 10, v + 10, 1}, {u - 10, v + 10, 2}, {u, v, 2}};
+    constexpr double kTolPx = 1e-9;  // the labels' values plus COCO's half pixel, nothing computed
+    for (int k = 0; k < 5; ++k) {
+      SCOPED_TRACE(k);
+      EXPECT_NEAR(kp[3 * k].get<double>(), expected[k][0] + 0.5, kTolPx);
+      EXPECT_NEAR(kp[3 * k + 1].get<double>(), expected[k][1] + 0.5, kTolPx);
+      EXPECT_EQ(kp[3 * k + 2].get<int>(), static_cast<int>(expected[k][2]));
+    }
+    EXPECT_EQ(a["num_keypoints"], 5);
+    // The segmentation is the square itself (the synthetic camera has no distortion).
+    constexpr double kOutlineTolPx = 1e-4;  // undistortPoints' iteration and the homography's round trip
+    EXPECT_NEAR(a["area"].get<double>(), 400.0, 4.0 * 20.0 * kOutlineTolPx);
+    EXPECT_NEAR(a["bbox"][2].get<double>(), 20.0, kOutlineTolPx);
+    EXPECT_EQ(a["segmentation"][0].size(), 32u);
+    // YOLO: class 0, the same 5 points normalised, and the YAML of the kind.
+    const std::string line = ds::yolo_label_text(labels);
+    std::istringstream in(line);
+    std::vector<double> f;
+    for (double x; in >> x;) f.push_back(x);
+    ASSERT_EQ(f.size(), 5u + 15u);
+    const double W = labels["camera"]["width"].get<double>();
+    EXPECT_NEAR(f[5], (u - 10 + 0.5) / W, 1e-6);
+    EXPECT_EQ(f[5 + 3 * 2 + 2], 1.0);
+    const std::string yaml = ds::yolo_dataset_yaml(ds::marker_kind(labels));
+    EXPECT_NE(yaml.find("kpt_shape: [5, 3]\n"), std::string::npos);
+    EXPECT_NE(yaml.find("flip_idx: [1, 0, 3, 2, 4]\n"), std::string::npos);
+    EXPECT_NE(yaml.find(std::string("  0: ") + kind + "\n"), std::string::npos);
+  }
+}
+
+TEST(DatasetWriter, MixedKindsAreOneCocoCategoryEachAndNoYoloDataset) {
+  json checker = ds::SyntheticSampleSource(small_frames(), 1).make(0).labels;
+  checker["index"] = 0;
+  checker["seed"] = 1;
+  checker["identifier"]["visible"] = true;
+  const json april = tag_labels("apriltag", 1), aruco = tag_labels("aruco", 2);
+  const json coco = ds::build_coco({{"000000000.png", checker}, {"000000001.png", april}, {"000000002.png", aruco}});
+  ASSERT_EQ(coco["categories"].size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(coco["categories"][k]["id"], k + 1);
+  std::map<std::uint64_t, int> category;
+  for (const json& a : coco["annotations"]) category[a["image_id"].get<std::uint64_t>()] = a["category_id"].get<int>();
+  EXPECT_EQ(category[1], 2);
+  EXPECT_EQ(category[2], 3);
+  EXPECT_EQ(category[0], 1);
+  // A negative tag sample still names its kind's category.
+  json hidden = april;
+  hidden["identifier"]["visible"] = false;
+  const json negative = ds::build_coco({{"000000001.png", hidden}});
+  EXPECT_TRUE(negative["annotations"].empty());
+  EXPECT_EQ(negative["categories"][0]["name"], "apriltag");
+  // YOLO pose has one kpt_shape per dataset.
+  EXPECT_EQ(ds::yolo_kind({{1, ds::MarkerKind::aruco}, {2, ds::MarkerKind::aruco}}), ds::MarkerKind::aruco);
+  EXPECT_EQ(ds::yolo_kind({}), ds::MarkerKind::checker);
+  try {
+    ds::yolo_kind({{0, ds::MarkerKind::checker}, {1, ds::MarkerKind::apriltag}});
+    ADD_FAILURE() << "mixed kinds accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 0 shows identifier, sample 1 apriltag"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DatasetWriter, TagLabelsAreChecked) {
+  json labels = tag_labels("aruco", 0);
+  labels["identifier"]["tag"]["corners_px"] = json{{1.0, 2.0}};
+  EXPECT_FALSE(ds::validate_labels(labels).empty());
+  labels = tag_labels("aruco", 0);
+  labels["identifier"]["tag"]["kind"] = "qr";
+  const auto problems = ds::validate_labels(labels);
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems[0].find("identifier.tag.kind"), std::string::npos) << problems[0];
 }
 
 TEST(DatasetWriter, YoloLabelFilesSitBesideTheJsonLabelsWithTheDatasetYaml) {

@@ -292,7 +292,7 @@ class Checker {
       check_annotations(complete, coco_samples);
     } else {
       check_index(complete);
-      if (report_.format == DatasetFormat::yolo) check_yolo_yaml();
+      if (report_.format == DatasetFormat::yolo) check_yolo_yaml(coco_samples);
     }
   }
 
@@ -312,14 +312,24 @@ class Checker {
     }
   }
 
-  void check_yolo_yaml() {
+  // The YAML of the samples' one kind (kpt_shape, names).
+  void check_yolo_yaml(const std::vector<std::pair<std::string, json>>& samples) {
     const fs::path p = dir_ / "dataset.yaml";
     if (!fs::exists(p)) {
       problem(p, "missing");
       return;
     }
+    std::vector<std::pair<std::uint64_t, MarkerKind>> kinds;
+    for (const auto& [file, labels] : samples) kinds.emplace_back(labels["index"].get<std::uint64_t>(), marker_kind(labels));
+    MarkerKind kind = MarkerKind::checker;
+    try {
+      kind = yolo_kind(kinds);
+    } catch (const std::runtime_error& e) {
+      problem(p, e.what());
+      return;
+    }
     const auto bytes = detail::read_file(p);
-    if (std::string(bytes.begin(), bytes.end()) != yolo_dataset_yaml())
+    if (std::string(bytes.begin(), bytes.end()) != yolo_dataset_yaml(kind))
       problem(p, "differs from the YOLO dataset YAML lfsim writes (rerun lfsim dataset)");
   }
 
@@ -404,8 +414,10 @@ class Checker {
     for (const auto& a : coco["annotations"]) {
       if (!a.is_object() || !a.contains("id") || !a["id"].is_number_unsigned() || !a.contains("image_id") ||
           !a["image_id"].is_number_unsigned() || !a.contains("keypoints") || !a["keypoints"].is_array() ||
-          a["keypoints"].size() != 3 * kKeypoints || !a.contains("bbox") || !Validator4(a["bbox"])) {
-        problem(p, "annotations: malformed entry (needs id, image_id, bbox [4], keypoints [27]): " + a.dump().substr(0, 80));
+          !(a["keypoints"].size() == 3 * kKeypoints || a["keypoints"].size() == 3 * kTagKeypoints) ||
+          !a.contains("bbox") || !Validator4(a["bbox"])) {
+        problem(p, "annotations: malformed entry (needs id, image_id, bbox [4], keypoints [27] or [15]): " +
+                       a.dump().substr(0, 80));
         continue;
       }
       const auto id = a["id"].get<std::uint64_t>();

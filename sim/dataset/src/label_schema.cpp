@@ -306,6 +306,31 @@ std::vector<std::string> validate_labels(const nlohmann::json& labels, int versi
         for (const auto& e : g) ok = ok && e.is_number_integer() && e.get<long long>() >= 0 && e.get<long long>() <= 2;
       if (!ok) v.fail("identifier.grid_visibility", "must be an array of 9 integers 0, 1 or 2");
     }
+    // A fiducial tag in place of the checker (docs/fiducials.md, "Labels").
+    if (id->contains("tag")) {
+      if (const json* t = v.object(*id, "identifier", "tag")) {
+        const json* kind = v.member(*t, "identifier.tag", "kind");
+        if (kind && !(kind->is_string() && (*kind == "apriltag" || *kind == "aruco")))
+          v.fail("identifier.tag.kind", "must be \"apriltag\" or \"aruco\"");
+        const json* family = v.member(*t, "identifier.tag", "family");
+        if (family && !family->is_string()) v.fail("identifier.tag.family", "must be a string");
+        v.unsigned_integer(*t, "identifier.tag", "id");
+        if (!(t->contains("corners_px") && (*t)["corners_px"].is_null())) v.points(*t, "identifier.tag", "corners_px", 4);
+        for (const char* key : {"corners_occluded", "corners_visibility"}) {
+          if (!t->contains(key)) continue;
+          const json& g = (*t)[key];
+          const bool flags = key == std::string("corners_occluded");
+          bool ok = g.is_array() && g.size() == 4;
+          if (ok)
+            for (const auto& e : g)
+              ok = ok && (flags ? e.is_boolean()
+                                : e.is_number_integer() && e.get<long long>() >= 0 && e.get<long long>() <= 2);
+          if (!ok)
+            v.fail(std::string("identifier.tag.") + key,
+                   flags ? "must be an array of 4 booleans" : "must be an array of 4 integers 0, 1 or 2");
+        }
+      }
+    }
   }
   // Labels written before the identifier's look could change have no appearance.
   if (labels.contains("appearance")) {

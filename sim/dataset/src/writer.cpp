@@ -173,6 +173,7 @@ class FolderWriter final : public DatasetWriter {
     scan(c_.out_dir / "images", ext_, images, false);
     scan(c_.out_dir / "labels", "json", labels, false);
     std::vector<std::pair<std::string, json>> samples;
+    std::vector<std::pair<std::uint64_t, MarkerKind>> kinds;
     std::string index_text;
     for (std::uint64_t i : labels) {
       if (!images.count(i)) continue;
@@ -182,6 +183,7 @@ class FolderWriter final : public DatasetWriter {
       if (c_.format == DatasetFormat::folder || c_.format == DatasetFormat::yolo) {
         json line = {{"index", i}, {"image", "images/" + key + "." + ext_}, {"labels", "labels/" + key + ".json"}};
         index_text += line.dump() + "\n";
+        if (c_.format == DatasetFormat::yolo) kinds.emplace_back(i, marker_kind(l));
       } else {
         samples.emplace_back(key + "." + ext_, std::move(l));
       }
@@ -192,7 +194,7 @@ class FolderWriter final : public DatasetWriter {
       io::write_file_atomic(p, as_bytes(index_text), {p.string() + "." + tag + ".tmp", c_.fsync});
       if (c_.format == DatasetFormat::yolo) {
         const fs::path y = c_.out_dir / "dataset.yaml";
-        io::write_file_atomic(y, as_bytes(yolo_dataset_yaml()), {y.string() + "." + tag + ".tmp", c_.fsync});
+        io::write_file_atomic(y, as_bytes(yolo_dataset_yaml(yolo_kind(kinds))), {y.string() + "." + tag + ".tmp", c_.fsync});
       }
     } else {
       write_json_atomic(c_.out_dir / "annotations.json", build_coco(samples), tag, c_.fsync);
@@ -363,6 +365,23 @@ void write_missing_points_as_zeros(json& labels) {
   if (!id.contains("grid_occluded")) id["grid_occluded"] = json(9, false);
   if (id["centre_px"].is_null()) id["centre_px"] = {0.0, 0.0};
   if (id["grid_px"].is_null()) id["grid_px"] = json(9, json{0.0, 0.0});
+  // A tag's corners the same way: corners_visibility, corners_occluded in every label.
+  if (id.contains("tag")) {
+    json& tag = id["tag"];
+    json tv = json::array();
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (!tag["corners_px"].is_array()) {
+        tv.push_back(0);
+        continue;
+      }
+      const double x = tag["corners_px"][k][0].get<double>() + 0.5, y = tag["corners_px"][k][1].get<double>() + 0.5;
+      const bool hidden = tag.contains("corners_occluded") && tag["corners_occluded"][k].get<bool>();
+      tv.push_back(x >= 0.0 && x < w && y >= 0.0 && y < h ? (hidden ? 1 : 2) : 0);
+    }
+    tag["corners_visibility"] = tv;
+    if (!tag.contains("corners_occluded")) tag["corners_occluded"] = json(4, false);
+    if (tag["corners_px"].is_null()) tag["corners_px"] = json(4, json{0.0, 0.0});
+  }
 }
 
 EncodedSample encode_sample(SampleSource& source, std::uint64_t index, const DatasetConfig& c,

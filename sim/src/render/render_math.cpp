@@ -195,6 +195,7 @@ nlohmann::json FrameLabels::to_json() const {
       for (const Eigen::Vector2d& p : *tag->corners_px) corners.push_back(vec(p));
     }
     id["tag"] = {{"kind", tag->kind}, {"family", tag->family}, {"id", tag->id}, {"corners_px", corners}};
+    if (tag->corners_occluded) id["tag"]["corners_occluded"] = *tag->corners_occluded;
   }
   j["identifier"] = id;
   j["relative"] = {{"x", relative.x()}, {"y", relative.y()}};

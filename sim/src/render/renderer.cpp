@@ -47,6 +47,7 @@ const Eigen::Vector3d kIdBlack(0.021, 0.021, 0.021);
 const Eigen::Vector3d kIdGrey(0.18, 0.18, 0.18);
 const Eigen::Vector3d kWheel(0.03, 0.03, 0.03);
 constexpr int kOcclusionGrid = 16;  // checker sampled on 16 x 16 points for occluded_fraction
+constexpr std::size_t kGridPoints = 9;  // the checker's 3 x 3 grid points; a tag's corners follow
 
 Eigen::Vector3d rgb(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
@@ -783,6 +784,24 @@ struct Renderer::Impl {
       const double t = i == 4 ? 0.0 : std::clamp(kInsetPx / std::max(span_px, 1e-9), 1.0 / 16.0, 0.5);
       if (const auto p = fine_of(g.grid[i] + t * (g.centre - g.grid[i]))) grid_fine->emplace_back(i, *p);
     }
+    // A tag's corners are tested the same way, as points 9..12 (the black square lies on
+    // the plate, so the inset point is on identifier geometry unless something covers it).
+    if (grid_fine != nullptr && facing && L.tag && L.tag->corners_px) {
+      const std::array<Eigen::Vector3d, 4> cw = tag_corners_world(g, *tag);
+      for (std::size_t i = 0; i < 4; ++i) {
+        const Eigen::Vector2d& px = (*L.tag->corners_px)[i];
+        if (px.x() < -0.5 || px.y() < -0.5 || px.x() >= out.width - 0.5 || px.y() >= out.height - 0.5) continue;
+        constexpr double kInsetPx = 1.5;
+        const Eigen::Vector3d pc = T_cw * cw[i], cc = T_cw * g.centre;
+        if (pc.z() <= kNear || cc.z() <= kNear) continue;
+        const Eigen::Vector2d a = fine_px({out.fx * pc.x() / pc.z() + out.cx, out.fy * pc.y() / pc.z() + out.cy});
+        const Eigen::Vector2d b = fine_px({out.fx * cc.x() / cc.z() + out.cx, out.fy * cc.y() / cc.z() + out.cy});
+        const double t = std::clamp(kInsetPx / std::max((b - a).norm(), 1e-9), 1.0 / 16.0, 0.5);
+        const Eigen::Vector3d q = T_cw * (cw[i] + t * (g.centre - cw[i]));
+        if (q.z() <= kNear) continue;
+        grid_fine->emplace_back(kGridPoints + i, fine_px({out.fx * q.x() / q.z() + out.cx, out.fy * q.y() / q.z() + out.cy}));
+      }
+    }
     L.occluded_fraction = 1.0 - static_cast<double>(inside) / (n * n);
     const bool centre_in = L.centre_px && L.centre_px->x() >= -0.5 && L.centre_px->y() >= -0.5 &&
                            L.centre_px->x() <= out.width - 0.5 && L.centre_px->y() <= out.height - 0.5;
@@ -1013,13 +1032,24 @@ const RenderOutput& Renderer::render(const RenderState& st) {
         seen += m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] > 127;
       }
       if (!grid_samples.empty()) {
+        // Indices 0..8 are the grid points, 9..12 a tag's corners (make_labels).
         std::array<bool, 9> hidden{};
+        std::array<bool, 4> corner_hidden{};
+        bool grid_tested = false, corner_tested = false;
         for (const auto& [i, p] : grid_samples) {
           const int px = std::clamp(static_cast<int>(std::lround(p.x())), x0, x1 - 1);
           const int py = std::clamp(static_cast<int>(std::lround(p.y())), y0, y1 - 1);
-          hidden[i] = m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] <= 127;
+          const bool covered = m.id_buf[static_cast<std::size_t>(py - y0) * w + (px - x0)] <= 127;
+          if (i < kGridPoints) {
+            hidden[i] = covered;
+            grid_tested = true;
+          } else {
+            corner_hidden[i - kGridPoints] = covered;
+            corner_tested = true;
+          }
         }
-        labels.grid_occluded = hidden;
+        if (grid_tested) labels.grid_occluded = hidden;
+        if (corner_tested && labels.tag) labels.tag->corners_occluded = corner_hidden;
       }
     }
     labels.occluded_fraction = 1.0 - static_cast<double>(seen) / n_samples;

@@ -85,6 +85,10 @@ struct TagLabels {
   // The black border square's outer corners, distorted px, in the library's corner order
   // (lfsim/vision/fiducial.hpp); nullopt when one is behind the camera.
   std::optional<std::array<Eigen::Vector2d, 4>> corners_px;
+  // Per corner (as corners_px), from the drawn frame's id pass as FrameLabels::grid_occluded:
+  // true where other geometry covers the tag a little inside that corner. nullopt from
+  // labels() (nothing drawn) or with no corner in the image.
+  std::optional<std::array<bool, 4>> corners_occluded;
 };
 
 // Ground truth of one frame (docs/rendering.md, "Labels").
