@@ -52,6 +52,7 @@ class BadInput : public testing::Test {
     std::ofstream(dir_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
     std::ofstream(dir_ / "grid.yaml") << "quick: true\nangles: [0, 95]\n";
     std::ofstream(dir_ / "grid-zero.yaml") << "quick: true\nsamples: 0\n";
+    std::ofstream(dir_ / "grid-kinds.yaml") << "quick: true\nkinds: [checker, april]\n";
     {  // broken images: half a PNG, a PPM whose raster ends early
       std::ifstream png(LFSIM_TEST_DATA_DIR "/sample.png", std::ios::binary);
       const std::string bytes((std::istreambuf_iterator<char>(png)), std::istreambuf_iterator<char>());
@@ -210,6 +211,12 @@ TEST_F(BadInput, EachCaseExitsWithItsCodeAndOneLine) {
        "--set: controller.miss_tolerance_s: value 0.01 <= the camera period 1/camera.rate_hz", {}},
       {"stress --samples 0 --out st", 2, "lfsim stress: --samples: Value 0 not in range 1 to 10000", {"st"}},
       {"stress --negatives 0 --out st", 2, "lfsim stress: --negatives: Value 0 not in range 1 to 10000", {"st"}},
+      // Marker kinds (docs/stress.md, "Marker kinds"): a name, and each kind its detector.
+      {"stress --quick --out st --kinds checker,qr", 2,
+       "lfsim stress: stress option kinds: 'qr' is not one of checker, apriltag, aruco", {"st"}},
+      {"stress --quick --out st --kinds checker,apriltag", 2,
+       "lfsim stress: stress option kinds: apriltag has no detector among detectors (apriltag)", {"st"}},
+      {"stress --grid grid-kinds.yaml --out st", 2, "grid-kinds.yaml:2: stress option kinds: 'april' is not one of", {"st"}},
       // Slurm job arrays (docs/scaling.md): refused before anything is written or submitted.
       {"dataset --count 1 --out ds --slurm --array-size 0", 2, "--array-size: Value 0 not in range 1 to 10000", {"ds"}},
       {"dataset --count 1 --out ds --slurm --array-size 10001", 2, "--array-size: Value 10001 not in range", {"ds"}},

@@ -40,6 +40,7 @@ void apply_flags(const harness::StressOptions& flags, harness::StressOptions& op
   if (flags.negatives != none.negatives) opts.negatives = flags.negatives;
   if (flags.photo_samples != none.photo_samples) opts.photo_samples = flags.photo_samples;
   if (flags.detectors != none.detectors) opts.detectors = flags.detectors;
+  if (!flags.kinds.empty()) opts.kinds = flags.kinds;
   if (flags.correct_px != none.correct_px) opts.correct_px = flags.correct_px;
   if (flags.envelope_rate != none.envelope_rate) opts.envelope_rate = flags.envelope_rate;
   const harness::StressGrid& f = flags.grid;
@@ -206,6 +207,10 @@ const Register stress_command(120, [](CLI::App& root) {
                   "Photo composites per cell for the photo rate, 0 .. 10000; 0 = none (default 8 quick, 24 full)")
       ->check(CLI::Range(0, 10000));
   app->add_option("--detectors", o.detectors, "Detectors to run: paper, refined, opencv_baseline (default all); apriltag, aruco for a tag scene (docs/fiducials.md)")->delimiter(',');
+  app->add_option("--kinds", o.kinds,
+                  "Marker kinds to sweep, each on its own renders with its detectors among --detectors: checker, "
+                  "apriltag, aruco (default the scene's kind; docs/stress.md)")
+      ->delimiter(',');
   app->add_option("--correct-px", o.correct_px, "A detection within this many px of the true centre is correct (default 1)");
   app->add_option("--envelope-rate", o.envelope_rate, "Correct rate that puts a cell inside an envelope, (0, 1] (default 0.99)");
   const std::pair<const char*, std::vector<double>*> axes[] = {

@@ -245,8 +245,8 @@ class CellScorer {
   // `corpus` null: no photo rate.
   // A tag detector searches the scene's tag family and id (scene_detector.hpp).
   CellScorer(const StressOptions& opts, const sim::Scene& scene, const sim::dataset::PhotoCorpus* corpus,
-             double focal_px, core::Shard shard)
-      : opts_(opts), seed_(scene.seed), corpus_(corpus), focal_px_(focal_px), shard_(shard) {
+             double focal_px, core::Shard shard, std::size_t first_group)
+      : opts_(opts), seed_(scene.seed), corpus_(corpus), focal_px_(focal_px), shard_(shard), next_group_(first_group) {
     for (const std::string& name : opts.detectors) detectors_.push_back(make_scene_detector(scene, name));
   }
 
@@ -635,18 +635,20 @@ std::vector<const StressCell*> cells_of(const StressResult& r, const std::string
 
 void summarise_stress(StressResult& result, const StressOptions& opts) {
   result.summary = nlohmann::json();
-  for (const std::string& det : opts.detectors)
+  for (const std::string& det : opts.detectors) {
     result.summary[det] = envelope_of(result, det, opts.envelope_rate, result.ref_kelvin);
+    if (!opts.kinds.empty()) result.summary[det]["kind"] = stress_detector_kind(det);
+  }
 }
 
-StressResult run_stress(const sim::Scene& input, const StressOptions& options, core::Shard shard) {
-  validate(options);
+namespace {
+
+// The sweeps of one marker kind (the scene's), its sweep cells numbered from first_group.
+StressResult run_stress_kind(const sim::Scene& input, const StressOptions& options, core::Shard shard,
+                             std::size_t first_group) {
   // The photo composites paste the checker: a tag scene has no photo rate.
   StressOptions opts = options;
   if (input.leader.identifier.kind != "checker") opts.photo_samples = 0;
-  if (const std::string problem = core::shard_problem(shard.index, shard.count); !problem.empty())
-    throw std::invalid_argument("stress: shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) + ": " +
-                                problem);
   const int n_pos = opts.resolved_samples();
   const sim::Scene scene = stress_scene(input, opts.distractors);
   ShotSampler shots(scene);
@@ -673,14 +675,55 @@ StressResult run_stress(const sim::Scene& input, const StressOptions& options, c
     }
   }
   const PhotoCell nominal = nominal_photo_cell(scene.leader.identifier, ref);
-  CellScorer scorer(opts, scene, corpus.get(), shots.intrinsics().fx, shard);
+  CellScorer scorer(opts, scene, corpus.get(), shots.intrinsics().fx, shard, first_group);
   run_camera_sweeps(result, scorer, ref, ref_kelvin, base, negatives, nominal);
   // The geometry sweeps draw their poses from one generator in turn: every shard renders
   // them all, and scores only its own cells.
   run_geometry_sweeps(result, scorer, shots, ref, n_pos, nominal);
   run_look_sweeps(result, scorer, scene, ref, n_pos, opts.resolved_negatives(), negatives, nominal);
   result.groups = scorer.groups();
-  if (shard.count == 1) summarise_stress(result, opts);
+  return result;
+}
+
+}  // namespace
+
+StressResult run_stress(const sim::Scene& input, const StressOptions& options, core::Shard shard) {
+  validate(options);
+  if (const std::string problem = core::shard_problem(shard.index, shard.count); !problem.empty())
+    throw std::invalid_argument("stress: shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) + ": " +
+                                problem);
+  if (options.kinds.empty()) {
+    StressResult result = run_stress_kind(input, options, shard, 0);
+    if (shard.count == 1) summarise_stress(result, options);
+    return result;
+  }
+  // One kind after another, each on renders of its own (the same poses, cameras and
+  // clutter: only the plate differs), its sweep cells numbered on from the previous kind's
+  // so that the run shards split all of them.
+  StressResult result;
+  std::size_t groups = 0;
+  for (const std::string& kind : options.kinds) {
+    sim::Scene scene = input;
+    if (scene.leader.identifier.kind != kind) {
+      scene.leader.identifier.kind = kind;
+      scene.leader.identifier.family = "";  // the kind's default family, id 0
+      scene.leader.identifier.tag_id = 0;
+    }
+    StressOptions opts = options;
+    opts.kinds.clear();
+    opts.detectors.clear();
+    for (const std::string& d : options.detectors)
+      if (stress_detector_kind(d) == kind) opts.detectors.push_back(d);
+    StressResult r = run_stress_kind(scene, opts, shard, groups);
+    groups = r.groups;
+    if (kind == options.kinds.front()) {
+      result = std::move(r);
+    } else {
+      result.cells.insert(result.cells.end(), r.cells.begin(), r.cells.end());
+    }
+  }
+  result.groups = groups;
+  if (shard.count == 1) summarise_stress(result, options);
   return result;
 }
 

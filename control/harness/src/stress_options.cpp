@@ -166,6 +166,10 @@ StressLook parse_stress_look(const std::string& name) {
   return look;
 }
 
+std::string stress_detector_kind(const std::string& detector) {
+  return detector == "apriltag" || detector == "aruco" ? detector : "checker";
+}
+
 void validate(const StressOptions& o) {
   const std::vector<std::string>& names = vision::detector_names();
   const std::string allowed = core::join(names);
@@ -173,6 +177,23 @@ void validate(const StressOptions& o) {
   for (const std::string& d : o.detectors)
     if (std::find(names.begin(), names.end(), d) == names.end())
       throw std::invalid_argument("stress option detectors: '" + d + "' is not one of " + allowed);
+  if (!o.kinds.empty()) {
+    for (std::size_t i = 0; i < o.kinds.size(); ++i) {
+      const std::string& k = o.kinds[i];
+      if (k != "checker" && k != "apriltag" && k != "aruco")
+        throw std::invalid_argument("stress option kinds: '" + k + "' is not one of checker, apriltag, aruco");
+      if (std::find(o.kinds.begin(), o.kinds.begin() + static_cast<std::ptrdiff_t>(i), k) != o.kinds.begin() + static_cast<std::ptrdiff_t>(i))
+        throw std::invalid_argument("stress option kinds: '" + k + "' given twice");
+      if (std::none_of(o.detectors.begin(), o.detectors.end(),
+                       [&](const std::string& d) { return stress_detector_kind(d) == k; }))
+        throw std::invalid_argument("stress option kinds: " + k + " has no detector among detectors (" +
+                                    (k == "checker" ? std::string("paper, refined, opencv_baseline") : k) + ")");
+    }
+    for (const std::string& d : o.detectors)
+      if (std::find(o.kinds.begin(), o.kinds.end(), stress_detector_kind(d)) == o.kinds.end())
+        throw std::invalid_argument("stress option detectors: '" + d + "' reads " + stress_detector_kind(d) +
+                                    ", which is not among kinds");
+  }
   check(kSamples, o.samples);
   check(kNegatives, o.negatives);
   if (o.photo_samples != -1) check(kPhotoSamples, o.photo_samples);
@@ -230,6 +251,7 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       {&kCasts, &o.grid.casts},   {&kIlluminations, &o.grid.illuminations}, {&kTemperatures, &o.grid.temperatures},
       {&kNoises, &o.grid.noises}, {&kBlurs, &o.grid.blurs},                 {&kJpegs, &o.grid.jpegs},
       {&kDistances, &o.grid.distances}, {&kAngles, &o.grid.angles}};
+  YAML::Node kinds_node;  // checked against the detectors once the whole file is read
   for (const auto& entry : root) {
     if (!entry.first.IsScalar())
       throw std::invalid_argument(where(entry.first) + "a key is a name (quick, samples, ...), not a list or map");
@@ -291,11 +313,31 @@ void parse_stress_grid(const std::string& text, const std::string& path, StressO
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(where(value) + e.what());
       }
+    } else if (key == "kinds") {
+      if (!value.IsSequence() || value.size() == 0)
+        throw std::invalid_argument(where(value) + "kinds: expected a non-empty list of checker, apriltag, aruco");
+      o.kinds.clear();
+      for (const YAML::Node& k : value) {
+        if (!k.IsScalar())
+          throw std::invalid_argument(where(k) + "kinds: expected names of checker, apriltag, aruco, not a list or map");
+        if (k.Scalar() != "checker" && k.Scalar() != "apriltag" && k.Scalar() != "aruco")
+          throw std::invalid_argument(where(k) + "stress option kinds: '" + k.Scalar() +
+                                      "' is not one of checker, apriltag, aruco");
+        o.kinds.push_back(k.Scalar());
+      }
+      kinds_node = value;
     } else {
       throw std::invalid_argument(where(entry.first) + "unknown key '" + key +
                                   "'; allowed quick, samples, negatives, photo_samples, correct_px, envelope_rate, "
-                                  "detectors, casts, illuminations, temperatures, noises, blurs, jpegs, distances, "
+                                  "detectors, kinds, casts, illuminations, temperatures, noises, blurs, jpegs, distances, "
                                   "angles, appearances, backgrounds");
+    }
+  }
+  if (kinds_node) {
+    try {
+      validate(o);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where(kinds_node) + e.what());
     }
   }
 }

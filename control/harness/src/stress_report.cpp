@@ -78,7 +78,7 @@ std::string stress_report(const StressResult& r, const StressOptions& o, double 
   std::ostringstream md;
   md << "# Colour-robustness stress report\n\n"
      << "Images " << r.width << "x" << r.height << ", " << (o.quick ? "quick" : "full") << " grid, "
-     << r.cells.size() / o.detectors.size() << " cells, " << format_double(std::round(seconds * 10) / 10)
+     << (o.kinds.empty() ? r.cells.size() / o.detectors.size() : r.groups) << " cells, " << format_double(std::round(seconds * 10) / 10)
      << " s. A detection is correct within " << format_double(o.correct_px)
      << " px of the true centre; a detector's robust envelope is where it keeps "
      << format_double(o.envelope_rate * 100) << "% correct detections (docs/stress.md).\n\n";
@@ -86,7 +86,9 @@ std::string stress_report(const StressResult& r, const StressOptions& o, double 
         "distance | angle | cast x illumination cells | false positives |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& d : o.detectors) {
     const nlohmann::json& e = r.summary.at(d);
-    md << "| " << d << " | " << describe(e["illumination_scale"], "x") << " | " << describe(e["green_gain"], "x")
+    // With several kinds each detector reads its own kind's renders.
+    const std::string label = o.kinds.empty() ? d : d + " (" + stress_detector_kind(d) + ")";
+    md << "| " << label << " | " << describe(e["illumination_scale"], "x") << " | " << describe(e["green_gain"], "x")
        << " | " << describe(e["colour_temperature_k"], " K") << " | " << describe(e["read_noise_e"], " e-")
        << " | " << describe(e["blur_px"], " px") << " | " << describe(e["jpeg_quality"], "")
        << " | " << describe(e["distance_m"], " m") << " | " << describe(e["angle_deg"], " deg") << " | "

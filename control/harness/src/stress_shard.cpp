@@ -86,6 +86,7 @@ json stress_shard_json(const StressResult& r, const StressOptions& o, core::Shar
               {"angles", r.angles},
               {"appearances", r.appearances},
               {"backgrounds", r.backgrounds}};
+  if (!o.kinds.empty()) run["kinds"] = o.kinds;  // absent: the scene's kind alone
   json cells = json::array();
   for (const StressCell& c : r.cells) cells.push_back(cell_json(c));
   return {{"shard", shard.index}, {"seconds", seconds}, {"run", run}, {"cells", cells}};
@@ -107,6 +108,7 @@ StressShardFile parse_stress_shard(const std::string& text, const std::string& n
     const json& run = f.run;
     f.options.quick = run.at("quick").get<bool>();
     f.options.detectors = run.at("detectors").get<std::vector<std::string>>();
+    if (run.contains("kinds")) f.options.kinds = run.at("kinds").get<std::vector<std::string>>();
     f.options.correct_px = run.at("correct_px").get<double>();
     f.options.envelope_rate = run.at("envelope_rate").get<double>();
     f.options.samples = run.at("samples").get<int>();
@@ -160,24 +162,31 @@ StressResult merge_stress_shards(const std::vector<StressShardFile>& shards) {
         {"jpeg", r.jpegs.size()}, {"distance", r.distances.size()}, {"angle", r.angles.size()},
         {"appearance", r.appearances.size()}, {"background", r.backgrounds.size()}})
     sweeps.insert(sweeps.end(), n, sweep);
-  if (sweeps.size() != r.groups)
+  // With kinds, every kind sweeps the same axes in turn, scored by its own detectors.
+  const std::vector<std::string>& kinds = first.options.kinds;
+  const std::size_t per_kind = sweeps.size(), n_kinds = std::max<std::size_t>(1, kinds.size());
+  if (per_kind * n_kinds != r.groups)
     throw std::invalid_argument("stress merge: " + std::to_string(r.groups) + " sweep cells recorded, the axes make " +
-                                std::to_string(sweeps.size()));
+                                std::to_string(per_kind * n_kinds));
   if (first.options.detectors.empty()) throw std::invalid_argument("stress merge: no detectors recorded");
+  validate(first.options);  // every kind has a detector, every detector a kind
+  std::vector<std::vector<std::string>> detectors_of(n_kinds);
+  for (std::size_t k = 0; k < n_kinds; ++k)
+    for (const std::string& d : first.options.detectors)
+      if (kinds.empty() || stress_detector_kind(d) == kinds[k]) detectors_of[k].push_back(d);
   // Cell group g is shard g % N's (g / N)-th group: taken in run order, the cells come
   // out as one unsharded run appends them.
   std::vector<std::size_t> next(by_index.size(), 0);
-  const std::size_t n_det = first.options.detectors.size();
   for (std::size_t g = 0; g < first.result.groups; ++g) {
     const auto& cells = by_index[g % by_index.size()]->result.cells;
     std::size_t& at = next[g % by_index.size()];
-    for (std::size_t d = 0; d < n_det; ++d, ++at) {
-      if (at >= cells.size() || cells[at].group != g || cells[at].sweep != sweeps[g] ||
-          cells[at].detector != first.options.detectors[d])
-        throw std::invalid_argument("stress merge: shard " + std::to_string(g % by_index.size()) +
-                                    " lacks the " + first.options.detectors[d] + " cell of sweep cell " +
-                                    std::to_string(g) + " (" + sweeps[g] + ")");
+    const std::string& sweep = sweeps[g % per_kind];
+    for (const std::string& det : detectors_of[g / per_kind]) {
+      if (at >= cells.size() || cells[at].group != g || cells[at].sweep != sweep || cells[at].detector != det)
+        throw std::invalid_argument("stress merge: shard " + std::to_string(g % by_index.size()) + " lacks the " +
+                                    det + " cell of sweep cell " + std::to_string(g) + " (" + sweep + ")");
       r.cells.push_back(cells[at]);
+      ++at;
     }
   }
   for (std::size_t k = 0; k < by_index.size(); ++k)

@@ -67,6 +67,10 @@ struct StressOptions {
   int photo_samples = -1;       // photo composites per cell, [0, 10000]; 0 = no photo rate;
                                 // -1 = 8 quick, 24 full
   std::vector<std::string> detectors{"paper", "refined", "opencv_baseline"};
+  // Marker kinds to sweep (checker, apriltag, aruco), each on renders of its own with the
+  // listed detectors of that kind (stress_detector_kind); empty = the scene's kind alone.
+  // A detector names its kind, so each results row is one (kind, detector).
+  std::vector<std::string> kinds;
   double correct_px = 1.0;      // px, (0, 100]: a detection within this of the true centre is correct
   double envelope_rate = 0.99;  // (0, 1]: a cell is inside a detector's envelope at this correct rate
   // Clutter added to every image, each `position` in the follower frame F (x to the right of
@@ -98,12 +102,16 @@ StressLook parse_stress_look(const std::string& name);
 // `scene` with its identifier drawn in `look` (a cell of the appearance axis).
 sim::Scene with_stress_look(const sim::Scene& scene, const StressLook& look);
 
+// The marker kind a detector reads: checker (paper, refined, opencv_baseline, ...),
+// apriltag or aruco.
+std::string stress_detector_kind(const std::string& detector);
+
 // Throws std::invalid_argument with one line naming the first bad option (its key, as in a
 // grid file and, with "--", on the command line) and the allowed range.
 void validate(const StressOptions& options);
 
 // Reads a grid file (YAML or JSON: a map with any of the keys quick, samples, negatives,
-// photo_samples, correct_px, envelope_rate, detectors, casts, illuminations, temperatures,
+// photo_samples, correct_px, envelope_rate, detectors, kinds, casts, illuminations, temperatures,
 // noises, blurs, jpegs, distances, angles, appearances, backgrounds; docs/stress.md) onto `options`. An unknown key or a bad value
 // throws std::invalid_argument naming the file, line and key.
 void load_stress_grid(const std::string& path, StressOptions& options);
