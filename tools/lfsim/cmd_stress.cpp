@@ -15,6 +15,7 @@
 #include <iostream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 
 namespace lfsim::cli {
@@ -128,8 +129,9 @@ int stress(StressArgs& a) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     outputs.put(out, harness::stress_shard_json(r, opts, shard, sim::scene_hash(scene), seconds).dump() + "\n");
     outputs.commit();
-    std::cout << "lfsim stress: shard " << a.shard << ": " << r.cells.size() / std::max<std::size_t>(1, opts.detectors.size())
-              << " of " << r.groups << " sweep cells, " << format_double(std::round(seconds * 10) / 10) << " s: "
+    std::set<std::size_t> mine;  // this shard's sweep cells (with kinds, not every cell has every detector)
+    for (const harness::StressCell& c : r.cells) mine.insert(c.group);
+    std::cout << "lfsim stress: shard " << a.shard << ": " << mine.size() << " of " << r.groups << " sweep cells, " << format_double(std::round(seconds * 10) / 10) << " s: "
               << outputs.path(out) << '\n';
     return kExitOk;
   }
