@@ -1,4 +1,4 @@
-// Recommended OKS sigmas of the identifier's 9 keypoints (docs/datasets.md, "OKS sigmas"),
+// Recommended OKS sigmas of the checker's 9 keypoints and a tag's 5 (docs/datasets.md, "OKS sigmas"),
 // from a COCO dataset written by `lfsim dataset --format coco`.
 //
 // COCO's sigmas are the spread of human annotators' clicks around the true point, over
