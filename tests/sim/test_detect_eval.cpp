@@ -187,10 +187,9 @@ TEST(DetectEval, RefinedCentreAtSmallBlocksIsNoWorseThanPapers) {
   EXPECT_LE(row[refined].median_px(), row[paper].median_px());
 }
 
-// The targets and the property on the subset. Off while refined misses them here (the
-// table in docs/vision-detection.md, "Scoring a dataset", says where); enable with
-// --gtest_also_run_disabled_tests, and for good once the detector meets them.
-TEST(DetectEval, DISABLED_RefinedMeetsTheTargetsAndThePropertyOnTheSubset) {
+// The targets and the property on the subset (the table in docs/vision-detection.md,
+// "Scoring a dataset"): met since green joined the saddle fit (median 0.321 -> 0.231 px).
+TEST(DetectEval, RefinedMeetsTheTargetsAndThePropertyOnTheSubset) {
   const std::vector<std::string> f = failures(subset_report(), "refined");
   EXPECT_TRUE(f.empty()) << f.size() << " failures, first: " << (f.empty() ? "" : f.front());
 }

@@ -127,8 +127,11 @@ TEST(DetectRobust, RefinedUnderCastsIlluminationNoiseBlurJpeg) {
 
 // Heavy JPEG compression of small, dim identifiers: JPEG keeps chroma at half resolution
 // and quantises it coarsely (the "Known limits" section of docs/vision-detection.md).
-// Well-exposed frames: found within this down to quality 40 (measured 0.015-0.57 px).
-constexpr double kHeavyJpegTolPx = 0.6;
+// Well-exposed frames: found within this down to quality 40 (measured 0.016-0.65 px; the
+// largest, quality 40 with 16 px blocks, was 0.57 px before green joined the saddle fit:
+// under 4:2:0 green and chroma share the same half-resolution Cr error,
+// docs/vision-detection.md, "Green in the saddle fit").
+constexpr double kHeavyJpegTolPx = 0.7;
 // Dim (x0.3, green-heavy) frames may be missed (8-px blocks at quality 60 are), but a
 // reported centre is within this (measured 0.22-0.79 px).
 constexpr double kHeavyJpegDimTolPx = 1.0;

@@ -21,22 +21,26 @@ class ChromaPatch {
     const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
     data_.resize(n);
     luma_.resize(n);
+    green_.resize(n);
     for (int y = 0; y < r.height; ++y) {
       const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
       const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
       float* out = &data_[o];
       float* lum = &luma_[o];
+      float* grn = &green_[o];
       for (int x = 0; x < r.width; ++x) {
         const std::uint8_t* p = row + 3 * x;
         out[x] = chroma.red_minus_green(p);
         // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
         // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
         lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
+        grn[x] = static_cast<float>(p[1]);
       }
     }
     if (smoothed) {
       smooth(data_);
       smooth(luma_);
+      smooth(green_);
     }
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
@@ -49,7 +53,8 @@ class ChromaPatch {
   // The samples at(us[x], vs[y]) (and luma_at, where `luma` is given) for x < us.size(),
   // y < vs.size(), row-major: the same values, bit for bit, with each column's and row's
   // split into pixel and fraction made once instead of per sample.
-  void sample_grid(const std::vector<double>& us, const std::vector<double>& vs, float* chroma, float* luma) const {
+  void sample_grid(const std::vector<double>& us, const std::vector<double>& vs, float* chroma, float* luma,
+                   float* green) const {
     const std::size_t nx = us.size(), ny = vs.size();
     split_.resize(nx + ny);
     for (std::size_t x = 0; x < nx; ++x) split_[x] = split(us[x] - rect_.x);
@@ -62,6 +67,7 @@ class ChromaPatch {
         const std::size_t o = row + static_cast<std::size_t>(sx.i);
         chroma[y * nx + x] = lerp2(&data_[o], sx.f, sy.f);
         if (luma) luma[y * nx + x] = lerp2(&luma_[o], sx.f, sy.f);
+        if (green) green[y * nx + x] = lerp2(&green_[o], sx.f, sy.f);
       }
     }
   }
@@ -133,6 +139,7 @@ class ChromaPatch {
   cv::Rect rect_;
   std::vector<float> data_;  // red-minus-green chroma
   std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
+  std::vector<float> green_;  // green of the stored pixel, 8-bit levels
   mutable std::vector<Split> split_;  // sample_grid's columns, then rows
 };
 
@@ -175,30 +182,42 @@ struct SaddleSystem {
 // point-symmetric pattern (two straight edges crossing, which a homography keeps) then has
 // its crossing as the exact fixed point.
 //
-// Two channels: red-minus-green chroma D and luma Y. Green blocks are brighter than red
-// ones in luma, so the identifier is a checker there too, and a 4:2:0 codec (JPEG) keeps
-// luma at full resolution while it halves and coarsely quantises chroma. Each channel's
-// normal equations are weighted by the inverse of its own residual per unit of gradient
-// energy (an estimate of the variance of its line-distance errors, as in Foerstner's
-// precision), which is the inverse-covariance combination of the two estimates. On a clean
-// checker chroma fits almost exactly and dominates; luma, whose outer block edges against
-// a bright board are stronger than the checker's own, then carries little weight. Under
-// JPEG, chroma's residual grows with its block artefacts and luma takes over.
+// Three channels: red-minus-green chroma D, luma Y and green G. Green blocks are brighter
+// than red ones in luma, so the identifier is a checker there too, and a 4:2:0 codec (JPEG)
+// keeps luma at full resolution while it halves and coarsely quantises chroma. Green is the
+// channel a Bayer sensor samples at half its pixels (red and blue at a quarter): after
+// demosaicing, red's edges carry the mosaic's phase and its interpolation noise, which D
+// inherits, while the checker is as strong in G alone (the green ink's G against the red
+// ink's). Each channel's normal equations are weighted by the inverse of its own residual
+// per unit of gradient energy (an estimate of the variance of its line-distance errors, as
+// in Foerstner's precision), which is the inverse-covariance combination of the estimates.
+// On a clean checker chroma fits almost exactly and dominates; luma, whose outer block
+// edges against a bright board are stronger than the checker's own, then carries little
+// weight, and joins only in proportion to how much worse chroma fits. Under JPEG, chroma's
+// residual grows with its block artefacts and luma takes over. Green joins at its own
+// weight wherever its gradients oppose chroma's (the checker's, not a board's edge) and it
+// fits the two-edge model no worse than chroma (not in dim, motion-blurred frames); on
+// the default camera it lowers the closed loop's median centre error from 0.165 to 0.119 px
+// (docs/vision-detection.md, "Green in the saddle fit").
 // Floor on a channel's mean squared line distance (px^2; (0.05 px rms)^2): keeps an exactly
 // fitting channel from an infinite weight.
 constexpr double kLineDistanceFloorPx2 = 0.0025;
-// Luma joins the fit only where its gradients oppose chroma's at least this strongly
-// (normalised cross term of the two gradient fields; -1 = exactly opposed).
+// Luma and green join the fit only where their gradients oppose chroma's at least this
+// strongly (normalised cross term of the two gradient fields; -1 = exactly opposed).
 constexpr double kLumaOppositionMax = -0.5;
+// Smallest half-window in which green joins the fit (px; measured: at 3 the photo subset's
+// blocks under 8 px lost to the blocks' outer edges, at 4 they are as without green).
+constexpr int kGreenMinHalfWindowPx = 4;
 
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
                      double eps, double& u, double& v, double* edge_ratio = nullptr) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
-  // The window's samples (chroma s, luma t), rewritten on every iteration before they are
+  // The window's samples (chroma s, luma t, green g), rewritten on every iteration before they are
   // read: buffers kept per thread, not cleared.
-  thread_local std::vector<float> s, t;
+  thread_local std::vector<float> s, t, g;
   s.resize(static_cast<std::size_t>(n * n));
   t.resize(s.size());
+  g.resize(s.size());
   // Gaussian weight, sigma = h / 1.5 + 0.5: falls off before the window edge.
   const double sigma = h / 1.5 + 0.5;
   std::vector<double> w(static_cast<std::size_t>(2 * h + 1));
@@ -209,6 +228,11 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
   // Luma is evaluated while it carries weight; once the gate below excludes it (on a clean
   // chroma checker, from the first iteration on) the fit continues on chroma alone.
   bool use_luma = true;
+  // Green sees the red blocks' outer edges against the board at full contrast, where chroma
+  // sees a red block against a neutral board at half: in the small windows of small blocks
+  // (h < kGreenMinHalfWindowPx, blocks under about 9 px) those edges reach the window and
+  // green stays out.
+  bool use_green = h >= kGreenMinHalfWindowPx;
   std::vector<double> us(static_cast<std::size_t>(n)), vs(us.size());
   for (int it = 0; it < max_iter; ++it) {
     if (!patch.inside(u - h - 1, v - h - 1) || !patch.inside(u + h + 1, v + h + 1)) return false;
@@ -216,9 +240,10 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
       us[static_cast<std::size_t>(x)] = u + x - h - 1;
       vs[static_cast<std::size_t>(x)] = v + x - h - 1;
     }
-    patch.sample_grid(us, vs, s.data(), use_luma ? t.data() : nullptr);
-    SaddleSystem chroma, luma;
+    patch.sample_grid(us, vs, s.data(), use_luma ? t.data() : nullptr, use_green ? g.data() : nullptr);
+    SaddleSystem chroma, luma, green;
     double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
+    double s2g = 0, scg = 0;
     const std::size_t nn = static_cast<std::size_t>(n);
     for (int dy = -h; dy <= h; ++dy) {
       for (int dx = -h; dx <= h; ++dx) {
@@ -226,10 +251,16 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
         const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
         const double cx = 0.5 * (s[c + 1] - s[c - 1]), cy = 0.5 * (s[c + nn] - s[c - nn]);
         chroma.add(cx, cy, dx, dy, wt);
+        s2c += wt * (cx * cx + cy * cy);
+        if (use_green) {
+          const double gx = 0.5 * (g[c + 1] - g[c - 1]), gy = 0.5 * (g[c + nn] - g[c - nn]);
+          green.add(gx, gy, dx, dy, wt);
+          s2g += wt * (gx * gx + gy * gy);
+          scg += wt * (cx * gx + cy * gy);
+        }
         if (!use_luma) continue;
         const double lx = 0.5 * (t[c + 1] - t[c - 1]), ly = 0.5 * (t[c + nn] - t[c - nn]);
         luma.add(lx, ly, dx, dy, wt);
-        s2c += wt * (cx * cx + cy * cy);
         s2l += wt * (lx * lx + ly * ly);
         scl += wt * (cx * lx + cy * ly);
       }
@@ -253,9 +284,17 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
       wl = weight(luma) * std::clamp(rc / std::max(rl, 1e-12) - 1.0, 0.0, 1.0);
     }
     use_luma = wl > 0;
-    const double a11 = wc * chroma.a11 + wl * luma.a11, a12 = wc * chroma.a12 + wl * luma.a12,
-                 a22 = wc * chroma.a22 + wl * luma.a22, b1 = wc * chroma.b1 + wl * luma.b1,
-                 b2 = wc * chroma.b2 + wl * luma.b2;
+    // Green joins at its own weight where it is the checker (its gradients oppose chroma's);
+    // once it does not, it stays out for the remaining iterations, as luma does.
+    double wg = 0;
+    const double rho_g = scg / std::sqrt(std::max(1e-30, s2c * s2g));
+    if (use_green && green.regular() && rho_g < kLumaOppositionMax &&
+        green.residual() / green.trace() <= chroma.residual() / chroma.trace())
+      wg = weight(green);
+    use_green = wg > 0;
+    auto combined = [&](double SaddleSystem::*m) { return wc * chroma.*m + wl * luma.*m + wg * green.*m; };
+    const double a11 = combined(&SaddleSystem::a11), a12 = combined(&SaddleSystem::a12),
+                 a22 = combined(&SaddleSystem::a22), b1 = combined(&SaddleSystem::b1), b2 = combined(&SaddleSystem::b2);
     const double det = a11 * a22 - a12 * a12;
     if (!(det > 1e-12 * (a11 + a22) * (a11 + a22))) return false;
     const double du = (a22 * b1 - a12 * b2) / det, dv = (a11 * b2 - a12 * b1) / det;
