@@ -45,6 +45,11 @@ endif()
 add_executable(lfsim_eval_render_edges ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_render_edges.cpp)
 target_link_libraries(lfsim_eval_render_edges PRIVATE lfsim::harness lfsim_options)
 
+# What a frame of the renderer costs, pattern filter on or off; its render_frames function
+# is the callgrind toggle for an instruction count (docs/performance.md, "The pattern filter").
+add_executable(lfsim_eval_render_cost ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_render_cost.cpp)
+target_link_libraries(lfsim_eval_render_cost PRIVATE lfsim::harness lfsim_options)
+
 # Recommended OKS sigmas of the COCO keypoints: cornerSubPix's offset from each label on
 # a COCO dataset (docs/datasets.md, "OKS sigmas").
 add_executable(lfsim_eval_keypoint_sigmas ${CMAKE_CURRENT_SOURCE_DIR}/eval/eval_keypoint_sigmas.cpp)

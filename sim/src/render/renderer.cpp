@@ -952,13 +952,9 @@ const RenderOutput& Renderer::render(const RenderState& st) {
     glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   }
-  use_colour(m.colour[0]);
-  draw(m.colour[0], m.leader_mesh, model);
-  for (std::size_t p = 0; p < kPatterns; ++p) {
-    if (m.world_mesh[p].count == 0) continue;
-    if (p != 0) use_colour(m.colour[p]);
-    draw(m.colour[p], m.world_mesh[p], identity);
-  }
+  // Front to back, so that the depth test drops hidden fragments before they are shaded:
+  // the plate first (the body behind it is not drawn there), then the leader, then the
+  // world. Depths never tie between these, so the order changes no pixel.
   if (m.plate_mesh.count > 0) {
     const IdentifierConfig& look = m.scene.leader.identifier;
     const Program& prog = m.plate_program(look);
@@ -984,6 +980,13 @@ const RenderOutput& Renderer::render(const RenderState& st) {
       glUniform2fv(prog.block, 1, p.block.data());
     }
     draw(prog, m.plate_mesh, model);
+  }
+  use_colour(m.colour[0]);
+  draw(m.colour[0], m.leader_mesh, model);
+  for (std::size_t p = 0; p < kPatterns; ++p) {
+    if (m.world_mesh[p].count == 0) continue;
+    if (p != 0) use_colour(m.colour[p]);
+    draw(m.colour[p], m.world_mesh[p], identity);
   }
   for (const std::size_t slot : {kFloorSlot, kWallSlot}) {
     if (m.world_mesh[slot].count == 0) continue;

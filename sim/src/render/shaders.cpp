@@ -93,10 +93,10 @@ float hash(vec2 cell) {
 #if PATTERN_FILTER
 // The fraction of [x - w/2, x + w/2] where fract(x) < d (see above). w is bounded
 // below so that a footprint far below a period does not divide rounding noise.
-// floor(x) d + min(fract(x), d) = min(x - (1 - d) floor(x), d (floor(x) + 1)).
+// I(x) = floor(x) d + min(x - floor(x), d): four operations per axis.
 vec2 pulse_integral(vec2 x, float d) {
   vec2 n = floor(x);
-  return min(x - (1.0 - d) * n, d * (n + 1.0));
+  return d * n + min(x - n, vec2(d));
 }
 vec2 filtered_pulse(vec2 x, vec2 w, float d) {
   vec2 ww = max(w, vec2(1e-4));
