@@ -15,6 +15,7 @@
 // --save DIR: write the composites as DIR/NNNNNN.png (lossless) and stop, so that a profiler
 // can run on them with --images 0 --dir DIR without generating them again.
 // Prints per mode: images, found, the hash, and the CPU time per image.
+#include "eval_args.hpp"
 #include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/vision/detector.hpp"
 
@@ -33,20 +34,7 @@
 
 namespace {
 
-[[noreturn]] void usage_error(const std::string& what) {
-  std::fprintf(stderr, "lfsim eval-detect-hash: %s\n", what.c_str());
-  std::exit(2);
-}
-
-long parse_count(const std::string& flag, const char* value, long lo, long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long n = std::strtol(value, &end, 10);
-  if (errno || end == value || *end || n < lo || n > hi)
-    usage_error(flag + ": '" + std::string(value).substr(0, 40) + "' is not an integer in [" + std::to_string(lo) +
-                ", " + std::to_string(hi) + "]");
-  return n;
-}
+constexpr lfsim::eval::ToolArgs kArgs{"lfsim eval-detect-hash"};
 
 // FNV-1a, 64 bit, over the bytes of each value.
 struct Fnv {
@@ -93,14 +81,14 @@ int main(int argc, char** argv) {
       negatives_only = true;
       continue;
     }
-    if (a + 1 >= argc) usage_error(f.substr(0, 40) + ": missing value or unknown flag");
+    if (a + 1 >= argc) kArgs.error(f.substr(0, 40) + ": missing value or unknown flag");
     const char* v = argv[++a];
-    if (f == "--images") images = parse_count(f, v, 0, 1000000);
-    else if (f == "--seed") seed = parse_count(f, v, 0, 2147483647);
-    else if (f == "--repeat") repeat = parse_count(f, v, 1, 100000);
+    if (f == "--images") images = kArgs.count(f, v, 0, 1000000);
+    else if (f == "--seed") seed = kArgs.count(f, v, 0, 2147483647);
+    else if (f == "--repeat") repeat = kArgs.count(f, v, 1, 100000);
     else if (f == "--dir") dirs.emplace_back(v);
     else if (f == "--save") save = v;
-    else usage_error(f.substr(0, 40) +
+    else kArgs.error(f.substr(0, 40) +
                      ": unknown flag (allowed: --images, --seed, --dir, --negatives-only, --repeat, --save)");
   }
 
@@ -121,7 +109,7 @@ int main(int argc, char** argv) {
   if (!save.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(save, ec);
-    if (ec) usage_error("--save: " + save.substr(0, 200) + ": cannot create directory (" + ec.message() + ")");
+    if (ec) kArgs.error("--save: " + save.substr(0, 200) + ": cannot create directory (" + ec.message() + ")");
     for (std::size_t n = 0; n < frames.size(); ++n) {
       char name[32];
       std::snprintf(name, sizeof name, "/%06zu.png", n);
@@ -135,7 +123,7 @@ int main(int argc, char** argv) {
   }
   for (const std::string& dir : dirs) {
     std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec)) usage_error("--dir: " + dir.substr(0, 200) + ": not a directory");
+    if (!std::filesystem::is_directory(dir, ec)) kArgs.error("--dir: " + dir.substr(0, 200) + ": not a directory");
     std::vector<std::filesystem::path> paths;
     for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
       const std::string ext = e.path().extension().string();
@@ -144,7 +132,7 @@ int main(int argc, char** argv) {
     std::sort(paths.begin(), paths.end());
     for (const auto& p : paths) {
       cv::Mat m = cv::imread(p.string(), cv::IMREAD_COLOR);
-      if (m.empty()) usage_error(p.string().substr(0, 200) + ": cannot decode");
+      if (m.empty()) kArgs.error(p.string().substr(0, 200) + ": cannot decode");
       frames.push_back(std::move(m));
     }
   }

@@ -10,6 +10,7 @@
 // answer (found, u, v, error, microseconds).
 // --misses DIR writes every image where paper is within 3 px and refined is not within 1 px
 // (and every refined false positive) as DIR/<index>.png, for inspection.
+#include "eval_args.hpp"
 #include "lfsim/sim/dataset/photo_corpus.hpp"
 #include "lfsim/vision/detector.hpp"
 
@@ -33,20 +34,7 @@ using lfsim::sim::dataset::PhotoSample;
 constexpr double kFoundTolPx = 3.0;   // a detection farther than this is not the identifier
 constexpr double kStrictTolPx = 1.0;  // refined's bound where paper is within kFoundTolPx
 
-[[noreturn]] void usage_error(const std::string& what) {
-  std::fprintf(stderr, "lfsim eval-detect-photos: %s\n", what.c_str());
-  std::exit(2);
-}
-
-long parse_count(const std::string& flag, const char* value, long lo, long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long n = std::strtol(value, &end, 10);
-  if (errno || end == value || *end || n < lo || n > hi)
-    usage_error(flag + ": '" + std::string(value).substr(0, 40) + "' is not an integer in [" + std::to_string(lo) +
-                ", " + std::to_string(hi) + "]");
-  return n;
-}
+constexpr lfsim::eval::ToolArgs kArgs{"lfsim eval-detect-photos"};
 
 struct Outcome {
   bool found = false;
@@ -95,14 +83,14 @@ int main(int argc, char** argv) {
                   "Exit 0 done, 1 no photographs installed, 2 bad usage or --photos folders without photographs.\n");
       return 0;
     }
-    if (a + 1 >= argc) usage_error(f.substr(0, 40) + ": unknown flag or missing value");
+    if (a + 1 >= argc) kArgs.error(f.substr(0, 40) + ": unknown flag or missing value");
     const char* v = argv[++a];
-    if (f == "--images") images = parse_count(f, v, 1, 1000000);
-    else if (f == "--seed") seed = parse_count(f, v, 0, 2147483647);
+    if (f == "--images") images = kArgs.count(f, v, 1, 1000000);
+    else if (f == "--seed") seed = kArgs.count(f, v, 0, 2147483647);
     else if (f == "--photos") dirs.emplace_back(v);
     else if (f == "--misses") misses = v;
     else if (f == "--per-image") per_image_path = v;
-    else usage_error(f.substr(0, 40) + ": unknown flag (allowed: --images, --seed, --photos, --misses, --per-image)");
+    else kArgs.error(f.substr(0, 40) + ": unknown flag (allowed: --images, --seed, --photos, --misses, --per-image)");
   }
   // Folders given with --photos are input (none with a photograph is bad input, exit 2);
   // the installed ones are a resource (none installed is failed work, exit 1: docs/errors.md).
@@ -111,14 +99,14 @@ int main(int argc, char** argv) {
   if (!misses.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(misses, ec);
-    if (ec) usage_error("--misses: " + misses + ": cannot create directory (" + ec.message() + ")");
+    if (ec) kArgs.error("--misses: " + misses + ": cannot create directory (" + ec.message() + ")");
   }
 
   std::unique_ptr<lfsim::sim::dataset::PhotoCorpus> corpus;
   try {
     corpus = std::make_unique<lfsim::sim::dataset::PhotoCorpus>(dirs);
   } catch (const std::exception& e) {
-    if (!installed) usage_error(std::string("--photos: ") + e.what());
+    if (!installed) kArgs.error(std::string("--photos: ") + e.what());
     std::fprintf(stderr, "lfsim eval-detect-photos: error: %s\n", e.what());
     return 1;
   }
@@ -131,7 +119,7 @@ int main(int argc, char** argv) {
   std::FILE* per_image = nullptr;
   if (!per_image_path.empty()) {
     per_image = std::fopen(per_image_path.c_str(), "w");
-    if (!per_image) usage_error("--per-image: " + per_image_path + ": cannot create");
+    if (!per_image) kArgs.error("--per-image: " + per_image_path + ": cannot create");
     std::fprintf(per_image, "index,identifier,painted,block_px,frame,cast,blur_px,jpeg,brightness,u,v");
     for (const std::string& m : modes) std::fprintf(per_image, ",%s_found,%s_u,%s_v,%s_err,%s_us", m.c_str(), m.c_str(), m.c_str(), m.c_str(), m.c_str());
     std::fprintf(per_image, "\n");

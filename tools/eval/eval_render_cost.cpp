@@ -15,6 +15,7 @@
 // compiles the shader variants (docs/performance.md, "The pattern filter").
 //
 //   lfsim_eval_render_cost [--pattern-filter box|none] [--frames N]
+#include "eval_args.hpp"
 #include "lfsim/harness/simulation.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
@@ -48,11 +49,7 @@ __attribute__((noinline)) double render_frames(sim::Renderer& renderer, const st
   return sum;
 }
 
-int usage(const char* why) {
-  std::fprintf(stderr, "lfsim_eval_render_cost: %s\nusage: lfsim_eval_render_cost [--pattern-filter box|none] [--frames N]\n",
-               why);
-  return 2;
-}
+constexpr lfsim::eval::ToolArgs kArgs{"lfsim_eval_render_cost"};
 
 }  // namespace
 
@@ -61,20 +58,14 @@ int main(int argc, char** argv) {
   std::string filter = "box";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--frames" && i + 1 < argc) {
-      char* end = nullptr;
-      const long n = std::strtol(argv[++i], &end, 10);
-      if (end == argv[i] || *end != '\0' || n < 1 || n > kMaxFrames) {
-        return usage(("--frames '" + std::string(argv[i]) + "': allowed an integer 1.." + std::to_string(kMaxFrames)).c_str());
-      }
-      frames = static_cast<int>(n);
-    } else if (a == "--pattern-filter" && i + 1 < argc) {
+    if (i + 1 >= argc) kArgs.error(a.substr(0, 40) + ": unknown flag or missing value");
+    if (a == "--frames") {
+      frames = static_cast<int>(kArgs.count(a, argv[++i], 1, kMaxFrames));
+    } else if (a == "--pattern-filter") {
       filter = argv[++i];
-      if (filter != "box" && filter != "none") {
-        return usage(("--pattern-filter '" + filter + "': allowed box, none").c_str());
-      }
+      if (filter != "box" && filter != "none") kArgs.error("--pattern-filter: '" + filter.substr(0, 40) + "' is not box or none");
     } else {
-      return usage(("unknown or incomplete option '" + a + "'").c_str());
+      kArgs.error(a.substr(0, 40) + ": unknown flag (allowed: --frames, --pattern-filter)");
     }
   }
   sim::Scene scene = sim::default_scene();
