@@ -1,7 +1,6 @@
 // lfsim stress over several marker kinds (docs/stress.md, "Marker kinds"): each kind on
 // renders of its own, scored by its own detectors; run shards merge to the same cells.
-#include "lfsim/harness/stress.hpp"
-#include "lfsim/sim/scene.hpp"
+#include "stress_test_util.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,12 +11,8 @@
 namespace lfsim::harness {
 namespace {
 
-sim::Scene small_scene() {
-  sim::Scene s = sim::default_scene();
-  s.camera.width = 320;
-  s.camera.height = 240;
-  return s;
-}
+using test::nominal_grid;
+using test::stress_scene;
 
 // A --quick-style grid cut to the nominal cell of each axis and two distances: seconds.
 StressOptions tiny_options() {
@@ -28,23 +23,14 @@ StressOptions tiny_options() {
   o.photo_samples = 0;
   o.kinds = {"checker", "apriltag", "aruco"};
   o.detectors = {"paper", "refined", "apriltag", "aruco"};
-  StressGrid& g = o.grid;
-  g.casts = {1};
-  g.illuminations = {1};
-  g.temperatures = {5500};
-  g.noises = {4};
-  g.blurs = {0};
-  g.jpegs = {100};
-  g.distances = {0.4, 1.0};
-  g.angles = {0};
-  g.appearances = {"white-primary"};
-  g.backgrounds = {"enclosure"};
+  o.grid = nominal_grid();
+  o.grid.distances = {0.4, 1.0};
   return o;
 }
 
 TEST(StressKinds, EachKindIsScoredByItsOwnDetectorsWithAnEnvelope) {
   const StressOptions o = tiny_options();
-  const StressResult r = run_stress(small_scene(), o);
+  const StressResult r = run_stress(stress_scene(), o);
   std::set<std::size_t> groups_of[4];
   for (const StressCell& c : r.cells) {
     const auto at = std::find(o.detectors.begin(), o.detectors.end(), c.detector);
@@ -79,7 +65,7 @@ TEST(StressKinds, EachKindIsScoredByItsOwnDetectorsWithAnEnvelope) {
 TEST(StressKinds, CheckerDetectorsDoNotFindTags) {
   for (const char* kind : {"apriltag", "aruco"}) {
     SCOPED_TRACE(kind);
-    sim::Scene s = small_scene();
+    sim::Scene s = stress_scene();
     s.leader.identifier.kind = kind;
     StressOptions o = tiny_options();
     o.kinds.clear();
@@ -99,7 +85,7 @@ TEST(StressKinds, CheckerDetectorsDoNotFindTags) {
 
 TEST(StressKinds, RunShardsMergeToTheUnshardedCells) {
   const StressOptions o = tiny_options();
-  const sim::Scene scene = small_scene();
+  const sim::Scene scene = stress_scene();
   const StressResult whole = run_stress(scene, o);
   std::vector<StressShardFile> files;
   for (std::uint64_t k = 0; k < 3; ++k) {

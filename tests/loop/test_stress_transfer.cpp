@@ -1,7 +1,7 @@
 // The stress sweep's look and surroundings axes, the photo rate of each cell (PhotoCorpus
 // with the cell's conditions), and the transfer verdict between rendered and photo rates.
 #include "lfsim/harness/calibrate_sim.hpp"
-#include "lfsim/harness/stress.hpp"
+#include "stress_test_util.hpp"
 #include "lfsim/sim/render/renderer.hpp"
 
 #include <gtest/gtest.h>
@@ -14,12 +14,8 @@
 namespace lfsim::harness {
 namespace {
 
-sim::Scene small_scene() {
-  sim::Scene s = sim::default_scene();
-  s.camera.width = 320;
-  s.camera.height = 240;
-  return s;
-}
+using test::nominal_grid;
+using test::stress_scene;
 
 // One value per camera and geometry axis, a normal and a saturating illumination, two
 // looks and three surroundings: 13 cells of 3 renders and 6 composites each.
@@ -30,14 +26,9 @@ StressOptions small_grid() {
   o.samples = 3;
   o.negatives = 1;
   o.photo_samples = 6;
-  o.grid.casts = {1.0};
+  o.grid = nominal_grid();
   o.grid.illuminations = {1.0, 100.0};
-  o.grid.temperatures = {5500};
   o.grid.noises = {30};
-  o.grid.blurs = {0};
-  o.grid.jpegs = {100};
-  o.grid.distances = {1.0};
-  o.grid.angles = {0};
   o.grid.appearances = {"white-primary", "none-print-a0.6"};
   o.grid.backgrounds = {"enclosure", "photo", "composite"};
   return o;
@@ -47,7 +38,7 @@ void expect_one_transfer_row_per_cell(const StressResult& r);
 
 class StressPhotoRate : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { first_ = new StressResult(run_stress(small_scene(), small_grid())); }
+  static void SetUpTestSuite() { first_ = new StressResult(run_stress(stress_scene(), small_grid())); }
   static void TearDownTestSuite() {
     delete first_;
     first_ = nullptr;
@@ -94,7 +85,7 @@ TEST(StressPhotoRuns, TwoRunsGiveTheSameBytes) {
   o.grid.illuminations = {1.0};
   o.grid.appearances = {"none-print"};
   o.grid.backgrounds = {"photo-walls"};
-  const StressResult first = run_stress(small_scene(), o), second = run_stress(small_scene(), o);
+  const StressResult first = run_stress(stress_scene(), o), second = run_stress(stress_scene(), o);
   EXPECT_EQ(stress_results_csv(first), stress_results_csv(second));
   EXPECT_EQ(stress_transfer_csv(first), stress_transfer_csv(second));
   EXPECT_EQ(stress_report(first, o, 1.0), stress_report(second, o, 1.0));
@@ -117,7 +108,7 @@ void expect_one_transfer_row_per_cell(const StressResult& r) {
 // The same frame with two looks: the look reaches the renderer (and only through the scene:
 // the same look twice gives the same radiance).
 TEST(StressLook, TheAppearanceAxisChangesTheRenderedImage) {
-  sim::Scene scene = small_scene();
+  sim::Scene scene = stress_scene();
   scene.camera.msaa_samples = 1;
   const lfsim::Pose2 follower = scene.follower.start;
   auto render = [&](const std::string& look) {
