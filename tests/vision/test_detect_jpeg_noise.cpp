@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <vector>
 
 namespace lfsim::vision {
@@ -151,6 +152,55 @@ TEST(DetectJpegNoise, DarkNoiseIsNotACheckerButTheIdentifierStillIs) {
   EXPECT_EQ(found, trials);
   // The condition is what rejects them: without it, dark noise does form checkers.
   EXPECT_GT(unguarded_false_positives, 0);
+}
+
+// In weak light a dark green ink keeps little of its r - g while the red keeps much: the
+// green sectors fall below the minimum signal that dark noise never reaches, the red ones
+// stay far above it. The weak-ink rule (ring_weak_ink_floor, ring_strong_ink_factor) finds
+// such identifiers; the same frames without one give no detection.
+TEST(DetectJpegNoise, AWeakInkBesideAStrongOneIsFoundAndNoiseStillIsNot) {
+  DetectorConfig every_sector;  // the floor on every sector, as before the rule
+  every_sector.ring_weak_ink_floor = 1.0;
+  int found = 0, found_every_sector = 0, false_positives = 0, trials = 0;
+  for (const double sigma : {5.0, 7.0})
+    for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+      SCOPED_TRACE("sigma " + std::to_string(sigma) + " seed " + std::to_string(seed));
+      cv::Mat floor = test::floor_texture(320, 240, 200 + seed) * 0.3;
+      cv::Mat img = floor.clone();
+      test::CheckerSpec spec;
+      spec.H = test::checker_homography(160.4, 176.7, 12.0, 6.0);
+      spec.red = {120, 32, 28};
+      spec.green = {34, 46, 36};
+      spec.board = {62, 62, 60};
+      test::draw_checker(img, spec);
+      img = dark_sky_and_noise(img, sigma, 200 + seed);
+      ++trials;
+      const cv::Point2d c = test::checker_centre(spec.H);
+      const Detection d = detect_identifier(img);
+      if (d.found && std::hypot(d.u - c.x, d.v - c.y) < 1.0) ++found;
+      const Detection e = detect_identifier(img, every_sector);
+      if (e.found && std::hypot(e.u - c.x, e.v - c.y) < 1.0) ++found_every_sector;
+      const Detection n = detect_identifier(dark_sky_and_noise(floor, sigma, 200 + seed));
+      EXPECT_FALSE(n.found) << "at " << n.u << ", " << n.v;
+      false_positives += n.found;
+    }
+  std::printf("weak green ink: found %d/%d (every sector at the floor: %d/%d); without it %d/%d false positives\n",
+              found, trials, found_every_sector, trials, false_positives, trials);
+  // Measured: 11/12 found, 3/12 with every sector held to the floor; no false positive.
+  EXPECT_GE(found, trials - 1);
+  // The rule is what finds them: with every sector held to the floor most are missed.
+  EXPECT_LT(found_every_sector, trials / 2);
+}
+
+TEST(DetectJpegNoise, WeakInkSettingsOutOfRangeAreRefused) {
+  for (const double bad : {0.0, -0.5, 1.5}) {
+    DetectorConfig c;
+    c.ring_weak_ink_floor = bad;
+    EXPECT_THROW(detect_identifier(cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), c), std::invalid_argument) << bad;
+  }
+  DetectorConfig c;
+  c.ring_strong_ink_factor = 0.5;
+  EXPECT_THROW(detect_identifier(cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), c), std::invalid_argument);
 }
 
 }  // namespace

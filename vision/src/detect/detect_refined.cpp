@@ -526,9 +526,17 @@ RingResult ring_test(const cv::Mat& bgr8, const ChromaClassifier& cls, const Chr
       if (std::abs(run_blue[r] / run_len[r] - run_blue[r + 2] / run_len[r + 2]) > kMaxOppositeBlueShareGap) return res;
     }
   }
+  // Every sector at the floor; or, where one ink is weak (a dark green in weak light, its
+  // r' - g' small beside a strong red), its sectors at weak_ink_floor of it while the other
+  // ink's pair averages strong_ink_factor times it (DetectorConfig).
   const double need = min_level();
-  for (std::size_t r = 0; r < 4; ++r)
-    if (run_lv[r] / run_len[r] < need) return res;
+  std::array<double, 4> level{};
+  for (std::size_t r = 0; r < 4; ++r) level[r] = run_lv[r] / run_len[r];
+  const double weakest = *std::min_element(level.begin(), level.end());
+  if (weakest < need) {
+    const double strong_pair = std::max(level[0] + level[2], level[1] + level[3]) / 2.0;
+    if (weakest < min_level.weak_ink_floor() * need || strong_pair < min_level.strong_ink_factor() * need) return res;
+  }
   res.ok = true;
   res.contrast = worst;
   return res;
@@ -751,18 +759,32 @@ class CandidateSearch {
 class RingSignalFloor {
  public:
   RingSignalFloor(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg)
-      : bgr8_(bgr8), cls_(cls), sigmas_(cfg.ring_min_signal_sigmas), step_px_(cfg.white_balance.sample_step_px) {}
+      : bgr8_(bgr8),
+        cls_(cls),
+        sigmas_(cfg.ring_min_signal_sigmas),
+        weak_(cfg.ring_weak_ink_floor),
+        strong_(cfg.ring_strong_ink_factor),
+        step_px_(cfg.white_balance.sample_step_px) {}
   double operator()() {
     if (level_ < 0) level_ = sigmas_ * chroma_noise_levels(bgr8_, cls_, step_px_);
     return level_;
   }
+  double weak_ink_floor() const { return weak_; }
+  double strong_ink_factor() const { return strong_; }
 
  private:
   const cv::Mat& bgr8_;
   const ChromaClassifier& cls_;
-  double sigmas_;
+  double sigmas_, weak_, strong_;
   int step_px_;
   double level_ = -1;
+};
+
+// No minimum signal (the second rings, which only place the sector boundaries).
+struct NoSignalFloor {
+  double operator()() const { return 0.0; }
+  double weak_ink_floor() const { return 1.0; }
+  double strong_ink_factor() const { return 1.0; }
 };
 
 // A candidate's centre refined to the checker's saddle and verified by the ring test.
@@ -819,7 +841,7 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
       // angles; parallel stripes, whose edges pass beside it, show them elsewhere or not
       // at all.
       const RingResult inner = ring_test(bgr8, cls, patch, out.u, out.v, rho * kInnerRingFraction,
-                                         0.5 * cfg.min_ring_contrast, 0.0, false, relative, [] { return 0.0; });
+                                         0.5 * cfg.min_ring_contrast, 0.0, false, relative, NoSignalFloor{});
       auto same_boundaries = [&](const RingResult& other) {
         bool same = other.ok;
         for (const double a : out.ring.boundary_rad) {
@@ -836,7 +858,7 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
         // that the inner ring sees mostly edge. A ring outside the first one, still inside the
         // blocks where they are that large, tells a stripe from a checker as well.
         same = same_boundaries(ring_test(bgr8, cls, patch, out.u, out.v, rho_outer, cfg.min_ring_contrast,
-                                         0.0, false, relative, [] { return 0.0; }));
+                                         0.0, false, relative, NoSignalFloor{}));
       }
       if (!same) {
         out.ring.ok = false;

@@ -44,6 +44,12 @@ void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   if (!(cfg.ring_min_signal_sigmas >= 0) || !std::isfinite(cfg.ring_min_signal_sigmas))
     throw std::invalid_argument("detector config: ring_min_signal_sigmas must be a finite value >= 0, got " +
                                 std::to_string(cfg.ring_min_signal_sigmas));
+  if (!(cfg.ring_weak_ink_floor > 0 && cfg.ring_weak_ink_floor <= 1))
+    throw std::invalid_argument("detector config: ring_weak_ink_floor must be in (0, 1], got " +
+                                std::to_string(cfg.ring_weak_ink_floor));
+  if (!(cfg.ring_strong_ink_factor >= 1) || !std::isfinite(cfg.ring_strong_ink_factor))
+    throw std::invalid_argument("detector config: ring_strong_ink_factor must be a finite value >= 1, got " +
+                                std::to_string(cfg.ring_strong_ink_factor));
   if (cfg.refined_probe_angles_deg.empty())
     throw std::invalid_argument("detector config: refined_probe_angles_deg must not be empty");
 }

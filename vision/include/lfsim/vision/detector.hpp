@@ -110,6 +110,13 @@ struct DetectorConfig {
                                         // chroma test amplifies noise where the image is dark.
                                         // Measured: dark-noise rings <= 2.0, identifiers at
                                         // 1/20 of nominal light >= 4.0 (typ. 2.8)
+  double ring_weak_ink_floor = 0.5;     // 1; where a sector misses that floor, the ring still
+  double ring_strong_ink_factor = 2.0;  // passes when every sector reaches weak_ink_floor times
+                                        // it and the other ink's two sectors average
+                                        // strong_ink_factor times it: one ink weak beside a
+                                        // strong one (a dark green in weak light), which noise
+                                        // does not give (weak_ink_floor 1: every sector at the
+                                        // floor, as before; in (0, 1], strong factor >= 1)
   double min_edge_direction_ratio = 0.15;  // 1; smaller over larger eigenvalue of the chroma
                                            // gradient tensor in the saddle window: two block
                                            // edges cross at the centre, where parallel stripes
