@@ -1,6 +1,5 @@
 // The paper's colour test (Section II), P_mark, the refined chroma test and the detector
 // API's error handling.
-#include <array>
 #include "lfsim/test/synth_checker.hpp"
 
 #include "lfsim/vision/colour.hpp"
@@ -8,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 namespace lfsim::vision {
@@ -222,6 +223,43 @@ TEST(DetectorApi, RejectsBadImagesAndConfig) {
   cfg = {};
   cfg.refined_offsets_px.clear();
   EXPECT_THROW(detect_identifier(test::grey_image(32, 32), cfg), std::invalid_argument);
+}
+
+// The colour test's settings and gains out of range (NaN included) are refused with the key
+// named, before any fixed-point table is built from them.
+TEST(DetectorApi, RejectsColourSettingsOutOfRange) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Bad {
+    void (*set)(DetectorConfig&, double);
+    double value;
+    const char* key;
+  };
+  const Bad bad[] = {
+      {[](DetectorConfig& c, double v) { c.chroma.margin = v; }, nan, "detector config: chroma.margin"},
+      {[](DetectorConfig& c, double v) { c.chroma.margin = v; }, -0.1, "detector config: chroma.margin"},
+      {[](DetectorConfig& c, double v) { c.chroma.floor_levels = v; }, 300, "detector config: chroma.floor_levels"},
+      {[](DetectorConfig& c, double v) { c.retry_chroma.red_blue_weight = v; }, nan, "detector config: retry_chroma.red_blue_weight"},
+      {[](DetectorConfig& c, double v) { c.retry_chroma.green_blue_weight = v; }, 1e9, "detector config: retry_chroma.green_blue_weight"},
+      {[](DetectorConfig& c, double v) { c.white_balance.max_gain = v; }, 0.5, "detector config: white_balance.max_gain"},
+      {[](DetectorConfig& c, double v) { c.white_balance.max_gain = v; }, nan, "detector config: white_balance.max_gain"},
+  };
+  for (const Bad& b : bad) {
+    DetectorConfig cfg;
+    b.set(cfg, b.value);
+    try {
+      detect_identifier(test::grey_image(32, 32), cfg);
+      ADD_FAILURE() << b.key << " " << b.value << ": no exception";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(b.key), std::string::npos) << e.what();
+    }
+  }
+  WhiteBalance wb;
+  wb.gain_bgr[1] = nan;
+  EXPECT_THROW(ChromaClassifier(wb, ChromaConfig{}), std::invalid_argument);
+  wb.gain_bgr[1] = -kMaxChromaGain * 2;
+  EXPECT_THROW(ChromaClassifier(wb, ChromaConfig{}), std::invalid_argument);
+  wb.gain_bgr[1] = kMaxChromaGain;
+  EXPECT_NO_THROW(ChromaClassifier(wb, ChromaConfig{}));
 }
 
 TEST(DetectorApi, MakeDetectorByName) {

@@ -46,7 +46,24 @@ WhiteBalance estimate_white_balance(const cv::Mat& bgr8, const WhiteBalanceConfi
   return wb;
 }
 
+void check_chroma_config(const ChromaConfig& cfg, const std::string& key) {
+  auto in = [&](double value, double lo, double hi, const char* field) {
+    if (!(value >= lo && value <= hi))
+      throw std::invalid_argument(key + "." + field + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                  "], got " + std::to_string(value));
+  };
+  in(cfg.margin, 0.0, 8.0, "margin");
+  in(cfg.floor_levels, 0.0, 255.0, "floor_levels");
+  in(cfg.green_blue_weight, 0.0, 16.0, "green_blue_weight");
+  in(cfg.red_blue_weight, 0.0, 16.0, "red_blue_weight");
+}
+
 ChromaClassifier::ChromaClassifier(const WhiteBalance& wb, const ChromaConfig& cfg) {
+  check_chroma_config(cfg, "chroma");
+  for (const double g : wb.gain_bgr)
+    if (!(std::abs(g) <= kMaxChromaGain))
+      throw std::invalid_argument("white balance gain must be finite and within +-" + std::to_string(kMaxChromaGain) +
+                                  ", got " + std::to_string(g));
   for (std::size_t c = 0; c < 3; ++c)
     for (int x = 0; x < 256; ++x)
       lut_[c][static_cast<std::size_t>(x)] =

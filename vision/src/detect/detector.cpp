@@ -50,6 +50,12 @@ void validate(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   if (!(cfg.ring_strong_ink_factor >= 1) || !std::isfinite(cfg.ring_strong_ink_factor))
     throw std::invalid_argument("detector config: ring_strong_ink_factor must be a finite value >= 1, got " +
                                 std::to_string(cfg.ring_strong_ink_factor));
+  check_chroma_config(cfg.chroma, "detector config: chroma");
+  check_chroma_config(cfg.retry_chroma, "detector config: retry_chroma");
+  positive(cfg.white_balance.sample_step_px, "white_balance.sample_step_px");
+  if (!(cfg.white_balance.max_gain >= 1.0 && cfg.white_balance.max_gain <= kMaxChromaGain))
+    throw std::invalid_argument("detector config: white_balance.max_gain must be in [1, " +
+                                std::to_string(kMaxChromaGain) + "], got " + std::to_string(cfg.white_balance.max_gain));
   if (cfg.refined_probe_angles_deg.empty())
     throw std::invalid_argument("detector config: refined_probe_angles_deg must not be empty");
 }

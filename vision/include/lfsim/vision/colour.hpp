@@ -20,6 +20,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <string>
 #include <cstdint>
 
 namespace lfsim::vision {
@@ -82,8 +83,18 @@ struct ChromaConfig {
                                  // detector's retry on the camera's pixels does: a camera's
                                  // balance at its limit turns a printed red magenta or salmon)
 };
+// Throws std::invalid_argument naming `key` (e.g. "chroma") and the field when one is out of
+// its range: margin in [0, 8], floor_levels in [0, 255], both blue weights in [0, 16], all
+// finite (the classifier's 32-bit fixed point holds every product in these ranges).
+void check_chroma_config(const ChromaConfig& cfg, const std::string& key);
+// The largest white balance gain, in magnitude, a ChromaClassifier takes (its fixed-point
+// tables).
+inline constexpr double kMaxChromaGain = 16.0;
+
 class ChromaClassifier {
  public:
+  // Throws std::invalid_argument for a config out of range (check_chroma_config) or a gain
+  // not finite or beyond +-kMaxChromaGain.
   ChromaClassifier(const WhiteBalance& wb = {}, const ChromaConfig& cfg = {});
   // Pixel given as OpenCV's B, G, R bytes. Fixed point: balanced values * 2^6, margin * 2^8.
   PixelClass operator()(const std::uint8_t* bgr) const {
