@@ -121,3 +121,13 @@ if(TARGET lfsim_eval_detect_hash)
                    ${CMAKE_CURRENT_SOURCE_DIR}/data/photo-corpus ${CMAKE_CURRENT_BINARY_DIR}/eval-detect-hash)
   set_tests_properties(eval_detect_hash.stable_and_bad_input PROPERTIES LABELS vision TIMEOUT 60)
 endif()
+
+# The render cost tool: one frame each with the pattern filter on and off, bad input exit 2
+# (docs/performance.md, "The pattern filter"). Seconds.
+if(TARGET lfsim_eval_render_cost)
+  add_test(NAME eval_render_cost.runs_and_bad_input
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render/eval_render_cost.sh $<TARGET_FILE:lfsim_eval_render_cost>
+                   ${CMAKE_CURRENT_BINARY_DIR}/eval-render-cost)
+  set_tests_properties(eval_render_cost.runs_and_bad_input PROPERTIES LABELS render TIMEOUT 120
+                       ENVIRONMENT LP_NUM_THREADS=0)
+endif()
