@@ -74,7 +74,7 @@ run_one() {
   [[ $t == scene ]] && args+=(-dict="$src/tests/fuzz/yaml.dict")
   ((jobs > 1)) && args+=(-jobs="$jobs" -workers="$jobs")
   local rc=0
-  (cd "$dir" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  (cd "$dir" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$bin/fuzz_$t" "${args[@]}" corpus >"$t.log" 2>&1) || rc=$?
   ((jobs > 1)) && cat "$dir"/fuzz-*.log >>"$dir/$t.log" 2>/dev/null
   echo "$rc" >"$dir/rc"

@@ -7,7 +7,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -58,22 +57,9 @@ TEST_F(RenderCli, SameFrameSameBytes) {
 }
 
 // `env SETTINGS lfsim ARGS` (stderr apart): the CLI under a chosen environment.
-//
-// These children run without LeakSanitizer's exit-time check (the rest of ASAN_OPTIONS is
-// kept, so a memory error still stops them). In the sanitizer build on a fresh CI machine,
-// the `lfsim run` children of the two tests below ended at exit with LeakSanitizer's own
-// tracer faulting in its pointer scan ("Tracer caught signal 11" at address 0x3f88, in
-// __lsan::ScanRangeForPointers), with no leak reported, while the same build passed them
-// on the build machine. A crash of the checker says nothing about lfsim, and these tests
-// are about the thread choice and its records; the leak check of `lfsim run` stays in the
-// loop label's CLI tests, and that of `lfsim render` in `run` above.
 lfsim::test::CliResult run_with_env(const std::string& env, const std::string& args) {
-  const char* asan = std::getenv("ASAN_OPTIONS");
-  std::string options = asan ? std::string(asan) + ":" : std::string();
-  options += "detect_leaks=0";
-  return lfsim::test::run_program(
-      "env", env + " ASAN_OPTIONS=" + lfsim::test::quote(options) + " " + lfsim::test::quote(LFSIM_CLI) + " " + args,
-      lfsim::test::Stderr::kSeparate);
+  return lfsim::test::run_program("env", env + " " + lfsim::test::quote(LFSIM_CLI) + " " + args,
+                                  lfsim::test::Stderr::kSeparate);
 }
 
 // The back-end that drew is in the labels and in a run's metrics.json, and the same
