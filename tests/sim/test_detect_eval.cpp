@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -161,6 +162,61 @@ TEST(DetectEval, SubsetCoversTheVariants) {
     SCOPED_TRACE(variant + " = " + value);
     EXPECT_TRUE(r.rows.count({variant, value}));
   }
+}
+
+// The "weaker ink" of a positive, recomputed here from its label file and image: the 3 x 3
+// pixel means of R - G at the four block centres (cv::mean over each window), red on the
+// top-right / bottom-left diagonal. With the diagonals swapped the same samples lean the
+// wrong way, so the assignment matters; the bands' rows count every positive once.
+TEST(DetectEval, WeakerInkIsTheStoredChromaAtTheBlockCentres) {
+  const ds::DetectEvalReport& r = subset_report();
+  std::size_t checked = 0, strong = 0;
+  for (const ds::DetectEvalSample& s : r.samples) {
+    SCOPED_TRACE(s.id);
+    if (!s.positive) {
+      EXPECT_TRUE(std::isnan(s.weaker_ink_levels));
+      continue;
+    }
+    const std::size_t colon = s.id.rfind(':');
+    const fs::path dir = s.id.substr(0, colon);
+    const std::string key = s.id.substr(colon + 1);
+    std::ifstream in(dir / "labels" / (key + ".json"));
+    const json labels = json::parse(in);
+    const cv::Mat img = lfsim::vision::read_image((dir / "images" / (key + ".jpg")).string());
+    const json& g = labels["identifier"]["grid_px"];
+    std::vector<double> rg;
+    bool inside = true;
+    for (const auto& [i, j] : std::vector<std::pair<int, int>>{{0, 0}, {0, 1}, {1, 0}, {1, 1}}) {
+      double u = 0, v = 0;
+      for (const int n : {3 * i + j, 3 * i + j + 1, 3 * i + j + 3, 3 * i + j + 4}) {
+        u += g[n][0].get<double>() / 4;
+        v += g[n][1].get<double>() / 4;
+      }
+      const cv::Rect window(static_cast<int>(std::lround(u)) - 1, static_cast<int>(std::lround(v)) - 1, 3, 3);
+      inside = inside && (window & cv::Rect(0, 0, img.cols, img.rows)) == window;
+      if (!inside) break;
+      const cv::Scalar m = cv::mean(img(window));
+      rg.push_back(m[2] - m[1]);
+    }
+    if (!inside) {
+      EXPECT_TRUE(std::isnan(s.weaker_ink_levels));
+      ++checked;
+      continue;
+    }
+    const double red = (rg[1] + rg[2]) / 2, green = -(rg[0] + rg[3]) / 2;
+    EXPECT_NEAR(s.weaker_ink_levels, std::min(red, green), 1e-9);
+    if (s.weaker_ink_levels >= 50) {
+      ++strong;
+      EXPECT_LE(std::min(-red, -green), -50);  // the other diagonal: both inks the wrong way
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, r.positives());
+  EXPECT_GT(strong, 0u);
+  std::uint64_t banded = 0;
+  for (const auto& [key, sc] : r.rows)
+    if (key.first == "weaker ink") banded += sc.front().n;
+  EXPECT_EQ(banded, r.positives());
 }
 
 TEST(DetectEval, RefinedHasNoMoreFalsePositivesThanTheTarget) {

@@ -4,6 +4,7 @@
 #include "lfsim/sim/dataset/writer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -18,10 +19,48 @@ constexpr const char* kGroups[] = {">= 12 px", "8-12 px", "< 8 px"};
 // The printed order of the variants; values within one sort by name.
 constexpr const char* kVariants[] = {"source", "background", "frame colour", "inks", "material", "aspect",
                                      "leader colour", "camera preset", "defocus", "lateral_ca", "sharpen",
-                                     "chroma_denoise", "yuv"};
+                                     "chroma_denoise", "yuv", "weaker ink"};
 constexpr const char* kStages[] = {"defocus", "lateral_ca", "sharpen", "chroma_denoise", "yuv"};
 
 std::string block_group(double b) { return b >= 12 ? kGroups[0] : b >= 8 ? kGroups[1] : kGroups[2]; }
+
+// How far the weaker ink leans its own way in the stored image, in 8-bit levels: the
+// smaller of the red blocks' mean R - G and the green blocks' mean G - R, each block read as
+// the mean of the 3 x 3 pixels around its centre (the mean of its four labelled grid points;
+// grid_px runs row by row as seen from behind, red top right and bottom left). A camera
+// whose balance hit its clamp, or a chroma denoiser mixing a small block with surroundings
+// of the other ink's colour, can leave one ink near neutral while the other stays
+// saturated, which no global balance undoes. NaN where the grid is not labelled or a block
+// centre is not inside the image.
+double weaker_ink_levels(const cv::Mat& bgr8, const json& identifier) {
+  const json* grid = identifier.contains("grid_px") ? &identifier["grid_px"] : nullptr;
+  if (!grid || !grid->is_array() || grid->size() != 9) return NAN;
+  std::array<double, 4> rg{};  // blocks top left, top right, bottom left, bottom right
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      double u = 0, v = 0;
+      for (const int n : {3 * i + j, 3 * i + j + 1, 3 * (i + 1) + j, 3 * (i + 1) + j + 1}) {
+        const json& p = (*grid)[static_cast<std::size_t>(n)];
+        if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) return NAN;
+        u += 0.25 * p[0].get<double>();
+        v += 0.25 * p[1].get<double>();
+      }
+      const long x = std::lround(u), y = std::lround(v);
+      if (!(x >= 1 && y >= 1 && x + 1 < bgr8.cols && y + 1 < bgr8.rows)) return NAN;
+      double sum = 0;
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dx = -1; dx <= 1; ++dx) {
+          const cv::Vec3b& px = bgr8.at<cv::Vec3b>(static_cast<int>(y + dy), static_cast<int>(x + dx));
+          sum += static_cast<double>(px[2]) - static_cast<double>(px[1]);
+        }
+      rg[static_cast<std::size_t>(2 * i + j)] = sum / 9.0;
+    }
+  return std::min(0.5 * (rg[1] + rg[2]), -0.5 * (rg[0] + rg[3]));
+}
+
+std::string ink_band(double levels) {
+  return std::isnan(levels) ? "-" : levels < 20 ? "< 20 levels" : levels < 50 ? "20-50 levels" : ">= 50 levels";
+}
 
 // The labelled block aspect (width / height) in three buckets: tall, square-ish, wide.
 std::string aspect_bucket(double a) { return a < 0.8 ? "< 0.8" : a <= 1.25 ? "0.8-1.25" : "> 1.25"; }
@@ -133,7 +172,9 @@ DetectEvalReport evaluate_detectors(const std::vector<fs::path>& dirs, const Det
         cu = id["centre_px"][0].get<double>();
         cv_ = id["centre_px"][1].get<double>();
         s.group = block_group(s.block_px);
+        s.weaker_ink_levels = weaker_ink_levels(bgr8, id);
       }
+      s.variants.emplace_back("weaker ink", ink_band(s.weaker_ink_levels));
       for (auto& d : detectors) {
         const vision::Detection det = d->detect(bgr8);
         DetectAnswer a;
@@ -313,6 +354,7 @@ nlohmann::ordered_json report_json(const DetectEvalReport& r, const DetectTarget
 std::string report_csv(const DetectEvalReport& r) {
   std::string o = "id,positive,block_px,group";
   for (const char* v : kVariants) o.append(",").append(v);
+  o += ",weaker_ink_levels";
   // `_answered`: the detector reported a centre (on a negative, a false positive);
   // `_within_found_px`: on a positive, that centre is within found_px of the label (what the
   // tables count as found); empty on negatives.
@@ -327,6 +369,7 @@ std::string report_csv(const DetectEvalReport& r) {
         if (name == v) value = val;
       o += "," + value;
     }
+    o += "," + (std::isnan(s.weaker_ink_levels) ? std::string() : fmt("%.2f", s.weaker_ink_levels));
     for (const DetectAnswer& a : s.answers) {
       o += a.found ? std::string(",1,") + fmt("%.3f", a.u) + "," + fmt("%.3f", a.v) + "," : std::string(",0,,,");
       if (a.found && s.positive) o += fmt("%.3f", a.error_px);

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -58,6 +59,10 @@ struct DetectEvalSample {
   double block_px = 0;      // labels' identifier.block_px
   std::string group;        // ">= 12 px", "8-12 px", "< 8 px" (positives)
   std::vector<std::pair<std::string, std::string>> variants;  // (variant, value)
+  // Positives: how far the weaker ink leans its own way as stored, 8-bit levels (the smaller
+  // of the red blocks' mean R - G and the green blocks' G - R at the block centres; variant
+  // "weaker ink" in bands); NaN on negatives and where the grid is not labelled.
+  double weaker_ink_levels = NAN;
   std::vector<DetectAnswer> answers;                          // one per detector
 };
 
