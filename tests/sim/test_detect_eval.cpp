@@ -219,6 +219,25 @@ TEST(DetectEval, WeakerInkIsTheStoredChromaAtTheBlockCentres) {
   EXPECT_EQ(banded, r.positives());
 }
 
+// A tag has no inks: its positives get no weaker-ink number and the band "-" (the committed
+// two-image AprilTag dataset of the fuzzing seeds).
+TEST(DetectEval, TagsHaveNoWeakerInk) {
+  ds::DetectEvalConfig cfg;
+  cfg.detectors = {"refined"};
+  const ds::DetectEvalReport r =
+      ds::evaluate_detectors({fs::path(LFSIM_SOURCE_DIR) / "tests" / "fuzz" / "dataset" / "coco-apriltag"}, cfg);
+  ASSERT_GT(r.positives(), 0u);
+  for (const ds::DetectEvalSample& s : r.samples) {
+    EXPECT_TRUE(std::isnan(s.weaker_ink_levels)) << s.id;
+    for (const auto& [variant, value] : s.variants) {
+      if (variant == "weaker ink") {
+        EXPECT_EQ(value, "-") << s.id;
+      }
+    }
+  }
+  EXPECT_TRUE(r.rows.count({"weaker ink", "-"}));
+}
+
 TEST(DetectEval, RefinedHasNoMoreFalsePositivesThanTheTarget) {
   const ds::DetectEvalReport& r = subset_report();
   for (const ds::TargetResult& t : ds::check_targets(r))

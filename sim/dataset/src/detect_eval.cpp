@@ -30,9 +30,10 @@ std::string block_group(double b) { return b >= 12 ? kGroups[0] : b >= 8 ? kGrou
 // grid_px runs row by row as seen from behind, red top right and bottom left). A camera
 // whose balance hit its clamp, or a chroma denoiser mixing a small block with surroundings
 // of the other ink's colour, can leave one ink near neutral while the other stays
-// saturated, which no global balance undoes. NaN where the grid is not labelled or a block
-// centre is not inside the image.
+// saturated, which no global balance undoes. NaN for a tag (labels with `identifier.tag`:
+// no inks), where the grid is not labelled, or where a block centre is not inside the image.
 double weaker_ink_levels(const cv::Mat& bgr8, const json& identifier) {
+  if (identifier.contains("tag")) return NAN;
   const json* grid = identifier.contains("grid_px") ? &identifier["grid_px"] : nullptr;
   if (!grid || !grid->is_array() || grid->size() != 9) return NAN;
   std::array<double, 4> rg{};  // blocks top left, top right, bottom left, bottom right
