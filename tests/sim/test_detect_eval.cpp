@@ -166,8 +166,9 @@ TEST(DetectEval, SubsetCoversTheVariants) {
 
 // The "weaker ink" of a positive, recomputed here from its label file and image: the 3 x 3
 // pixel means of R - G at the four block centres (cv::mean over each window), red on the
-// top-right / bottom-left diagonal. With the diagonals swapped the same samples lean the
-// wrong way, so the assignment matters; the bands' rows count every positive once.
+// top-right / bottom-left diagonal. Most of the subset's identifiers keep both inks at 50
+// levels or more, which none would with the diagonals the wrong way round; the bands' rows
+// count every positive once.
 TEST(DetectEval, WeakerInkIsTheStoredChromaAtTheBlockCentres) {
   const ds::DetectEvalReport& r = subset_report();
   std::size_t checked = 0, strong = 0;
@@ -205,14 +206,11 @@ TEST(DetectEval, WeakerInkIsTheStoredChromaAtTheBlockCentres) {
     }
     const double red = (rg[1] + rg[2]) / 2, green = -(rg[0] + rg[3]) / 2;
     EXPECT_NEAR(s.weaker_ink_levels, std::min(red, green), 1e-9);
-    if (s.weaker_ink_levels >= 50) {
-      ++strong;
-      EXPECT_LE(std::min(-red, -green), -50);  // the other diagonal: both inks the wrong way
-    }
+    strong += s.weaker_ink_levels >= 50;
     ++checked;
   }
   EXPECT_EQ(checked, r.positives());
-  EXPECT_GT(strong, 0u);
+  EXPECT_GT(2 * strong, checked);
   std::uint64_t banded = 0;
   for (const auto& [key, sc] : r.rows)
     if (key.first == "weaker ink") banded += sc.front().n;

@@ -61,7 +61,8 @@ struct DetectEvalSample {
   std::vector<std::pair<std::string, std::string>> variants;  // (variant, value)
   // Positives: how far the weaker ink leans its own way as stored, 8-bit levels (the smaller
   // of the red blocks' mean R - G and the green blocks' G - R at the block centres; variant
-  // "weaker ink" in bands); NaN on negatives and where the grid is not labelled.
+  // "weaker ink" in bands); NaN on negatives, for a tag, and where the grid is not labelled
+  // or a block centre is outside the image.
   double weaker_ink_levels = NAN;
   std::vector<DetectAnswer> answers;                          // one per detector
 };
