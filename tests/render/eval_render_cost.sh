@@ -16,18 +16,8 @@ for f in box none; do
   echo "ok: $out"
 done
 
-expect() {  # expect TEXT ARGS...: exit 2, TEXT on stderr, nothing on stdout
-  local text=$1
-  shift
-  "$tool" "$@" >"$work/out" 2>"$work/err"
-  local rc=$?
-  if [[ $rc != 2 ]] || ! grep -qF -- "$text" "$work/err" || [[ -s $work/out ]]; then
-    echo "FAIL: $* exited $rc (want 2), stderr / stdout:" >&2
-    cat "$work/err" "$work/out" >&2
-    exit 1
-  fi
-  echo "ok: $* -> 2: $(head -n 1 "$work/err")"
-}
+# expect TEXT ARGS...: exit 2, TEXT on stderr, nothing on stdout
+source "$(dirname "${BASH_SOURCE[0]}")/../support/expect_bad_input.sh"
 expect "--frames: '0' is not an integer in [1, 28]" --frames 0
 expect "--frames: '29' is not an integer in [1, 28]" --frames 29
 expect "--frames: 'x' is not an integer" --frames x

@@ -17,18 +17,8 @@ a=$(hashes --dir "$subset") && b=$(hashes --dir "$subset") && c=$(hashes --dir "
 [[ $a != "$c" ]] || { echo "FAIL: the subset and its render half hash alike: $a" >&2; exit 1; }
 echo "ok: stable: $(tr '\n' ' ' <<<"$a")"
 
-expect() {  # expect TEXT ARGS...: exit 2, TEXT on stderr, nothing on stdout
-  local text=$1
-  shift
-  "$tool" "$@" >"$work/out" 2>"$work/err"
-  local rc=$?
-  if [[ $rc != 2 ]] || ! grep -qF -- "$text" "$work/err" || [[ -s $work/out ]]; then
-    echo "FAIL: $* exited $rc (want 2), stderr / stdout:" >&2
-    cat "$work/err" "$work/out" >&2
-    exit 1
-  fi
-  echo "ok: $* -> 2: $(head -n 1 "$work/err")"
-}
+# expect TEXT ARGS...: exit 2, TEXT on stderr, nothing on stdout
+source "$(dirname "${BASH_SOURCE[0]}")/../support/expect_bad_input.sh"
 printf 'not an image' >"$work/bad/000000.png"
 expect "--dir: $work/missing: not a directory" --images 0 --dir "$work/missing"
 expect "$work/bad/000000.png: cannot decode" --images 0 --dir "$work/bad"
