@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -209,8 +210,22 @@ constexpr double kLumaOppositionMax = -0.5;
 // blocks under 8 px lost to the blocks' outer edges, at 4 they are as without green).
 constexpr int kGreenMinHalfWindowPx = 4;
 
+// Early exits of a candidate's fit, which answer what its checks after the fit would: the
+// fit stops as failed once its estimate is farther than `max_shift_px` from the start (the
+// candidate's check rejects a centre that far; a fit that has left does not come back:
+// none of the 582 accepted fits on the 600-image photo corpus ever went beyond the
+// check's distance), and after its first iteration when the chroma's edge-direction ratio
+// at the start is below `min_start_edge_ratio` (one edge direction, or none, where the marks
+// are: the lowest of those 582 accepted fits started at 0.169; most fits on photographs
+// without the identifier start below 0.05). docs/vision-detection.md, "Speed".
+struct FitExits {
+  double max_shift_px = std::numeric_limits<double>::infinity();
+  double min_start_edge_ratio = 0;
+};
+
 bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int max_iter,
-                     double eps, double& u, double& v, double* edge_ratio = nullptr) {
+                     double eps, double& u, double& v, double* edge_ratio = nullptr,
+                     const FitExits& exits = {}) {
   const int n = 2 * h + 3;  // window plus a one-sample border for central differences
   // The window's samples (chroma s, luma t, green g), rewritten on every iteration before they are
   // read: buffers kept per thread, not cleared.
@@ -267,6 +282,8 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     }
     if (!chroma.regular()) return false;
     if (edge_ratio) *edge_ratio = chroma.eigenvalue_ratio();
+    if (it == 0 && exits.min_start_edge_ratio > 0 && chroma.eigenvalue_ratio() < exits.min_start_edge_ratio)
+      return false;
     // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2).
     auto weight = [](const SaddleSystem& sys) {
       return 1.0 / (sys.residual() + kLineDistanceFloorPx2 * sys.trace());
@@ -300,6 +317,8 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     const double du = (a22 * b1 - a12 * b2) / det, dv = (a11 * b2 - a12 * b1) / det;
     u += du;
     v += dv;
+    const double su = u - u0, sv = v - v0;
+    if (su * su + sv * sv > exits.max_shift_px * exits.max_shift_px) return false;
     if (du * du + dv * dv < eps * eps) return true;
   }
   return true;
@@ -803,6 +822,10 @@ constexpr double kInnerRingFraction = 0.6;
 constexpr double kOuterRingFraction = 1.5;
 constexpr double kInnerRingMinPx = 3.0;
 constexpr double kMaxInnerBoundaryShiftRad = 20.0 * std::numbers::pi / 180.0;
+// The fit's early exits (FitExits): beyond the candidate's largest shift plus this margin,
+// and where the start's edge-direction ratio is below this fraction of the check's minimum.
+constexpr double kFitExitShiftMarginPx = 1.0;
+constexpr double kFitExitStartRatioFraction = 1.0 / 3.0;
 
 VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cls, const DetectorConfig& cfg,
                                  const Candidate& c, RingSignalFloor& min_level, bool relative) {
@@ -826,9 +849,12 @@ VerifiedCentre refine_and_verify(const cv::Mat& bgr8, const ChromaClassifier& cl
   // worse of the two: on the 320 x 240 photo subset its median error there was 0.36 px
   // against 0.14 px smoothed (docs/vision-detection.md).
   const ChromaPatch patch(bgr8, cls, rect, c.kmax >= cfg.smooth_min_offset_px);
+  const FitExits exits{.max_shift_px = max_shift + kFitExitShiftMarginPx,
+                       .min_start_edge_ratio = kFitExitStartRatioFraction * cfg.min_edge_direction_ratio};
   for (int h = h0; h <= h0 + cfg.saddle_window_retries && !out.ring.ok; ++h) {
     double edge_ratio = 0;
-    if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, out.u, out.v, &edge_ratio))
+    if (!saddle_on_patch(patch, c.u(), c.v(), h, cfg.saddle_max_iter, cfg.saddle_eps_px, out.u, out.v, &edge_ratio,
+                         exits))
       continue;
     // Two edge directions cross at a checker's centre; parallel stripes have one.
     if (edge_ratio < cfg.min_edge_direction_ratio) continue;
