@@ -665,8 +665,21 @@ class CandidateSearch {
   int max_offset_px() const { return max_offset_px_; }
   std::vector<Candidate>& candidates() { return cands_; }
 
-  // One pass on a grid of `step` px with the probes up to `max_k`.
+  // One pass on a grid of `step` px with the probes up to `max_k`. A scan after an earlier
+  // one on a coarser grid that it contains (the dense grid after the sparse one, both from
+  // (0, 0), the earlier with every probe this one uses) does not test the anchors they share
+  // again: it adds the marks the earlier scan found there with these probes, at the same
+  // point of its own order, so that the marks, and so the candidates, are the same as if it
+  // had. The earlier scan records them (few: about 50 per photograph) for the next.
   void scan(int step, int max_k) {
+    const bool replay = recorded_step_ > 0 && step < recorded_step_ && recorded_step_ % step == 0 &&
+                        max_k <= recorded_max_k_;
+    const int shared_step = replay ? recorded_step_ : 0;
+    std::vector<SharedMark> replayed;
+    replayed.swap(recorded_);
+    std::size_t next_replayed = 0;
+    recorded_step_ = step;
+    recorded_max_k_ = max_k;
     // The probes in use (probes_ ascend in k), their points as byte offsets from the
     // anchor's, and the band of anchors whose every probe stays inside the image.
     std::size_t used = 0;
@@ -698,7 +711,19 @@ class CandidateSearch {
         for (std::size_t b = 0; b < row_bytes; b += 64) __builtin_prefetch(next + b);
       }
       const bool rows_inside = j + y_lo >= 0 && j + y_hi < bgr8_.rows;
+      // The next anchor of this row that the earlier scan tested (none where it did not
+      // sample the row).
+      int next_shared = replay && j % shared_step == 0 ? 0 : bgr8_.cols;
       for (int i = 0; i < bgr8_.cols; i += step) {
+        if (i == next_shared) {
+          next_shared += shared_step;
+          for (; next_replayed < replayed.size() && replayed[next_replayed].j == j && replayed[next_replayed].i == i;
+               ++next_replayed) {
+            const Probe& p = probes_[replayed[next_replayed].probe];
+            if (p.k <= max_k) mark(i, j, replayed[next_replayed].probe);
+          }
+          continue;
+        }
         const std::uint8_t* a = row + 3 * i;
         if (!cls.is_red(a)) continue;
         const bool inside = rows_inside && i + x_lo >= 0 && i + x_hi < bgr8_.cols;
@@ -716,8 +741,7 @@ class CandidateSearch {
                           j + p.reach_y_hi >= bgr8_.rows))
             continue;
           // The probe's three other points, from the red anchor, are green, red, green.
-          if (cls.is_green(a + p.off1) && cls.is_red(a + p.off2) && cls.is_green(a + p.off3))
-            add_mark(i + p.mx, j + p.my, p.k);
+          if (cls.is_green(a + p.off1) && cls.is_red(a + p.off2) && cls.is_green(a + p.off3)) mark(i, j, n);
         }
       }
     }
@@ -743,8 +767,14 @@ class CandidateSearch {
   void probe_full(const std::uint8_t* a, const std::array<std::ptrdiff_t, kMaxProbes>& first, std::size_t n, int i,
                   int j) {
     const Probe& p = probes_[n];
-    if (cls_.is_green(a + first[n]) && cls_.is_red(a + p.off2) && cls_.is_green(a + p.off3))
-      add_mark(i + p.mx, j + p.my, p.k);
+    if (cls_.is_green(a + first[n]) && cls_.is_red(a + p.off2) && cls_.is_green(a + p.off3)) mark(i, j, n);
+  }
+
+  // A mark of probe n at anchor (i, j), recorded for the next scan.
+  void mark(int i, int j, std::size_t n) {
+    const Probe& p = probes_[n];
+    add_mark(i + p.mx, j + p.my, p.k);
+    recorded_.push_back({i, j, n});
   }
 
   void add_mark(double mu, double mv, int k) {
@@ -770,6 +800,13 @@ class CandidateSearch {
   int max_offset_px_ = 0;
   std::vector<Probe> probes_;
   std::vector<Candidate> cands_;
+  // The marks of the last scan, in its order, and its grid step and largest offset.
+  struct SharedMark {
+    int i, j;
+    std::size_t probe;
+  };
+  std::vector<SharedMark> recorded_;
+  int recorded_step_ = 0, recorded_max_k_ = 0;
 };
 
 // The ring test's minimum signal in balanced levels: ring_min_signal_sigmas times the
