@@ -13,36 +13,14 @@ namespace lfsim::vision {
 
 namespace {
 
-// Red-minus-green chroma D on an integer-pixel patch; bilinear samples in between.
+// Red-minus-green chroma D on an integer-pixel patch; bilinear samples in between. Luma and
+// green, which only some candidates' fits and checks read, are made on first use.
 class ChromaPatch {
  public:
   ChromaPatch(const cv::Mat& bgr8, const ChromaClassifier& chroma, const cv::Rect& r,
               bool smoothed)
-      : rect_(r) {
-    const std::size_t n = static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height);
-    data_.resize(n);
-    luma_.resize(n);
-    green_.resize(n);
-    for (int y = 0; y < r.height; ++y) {
-      const std::uint8_t* row = bgr8.ptr<std::uint8_t>(r.y + y) + 3 * r.x;
-      const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(r.width);
-      float* out = &data_[o];
-      float* lum = &luma_[o];
-      float* grn = &green_[o];
-      for (int x = 0; x < r.width; ++x) {
-        const std::uint8_t* p = row + 3 * x;
-        out[x] = chroma.red_minus_green(p);
-        // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the
-        // pixel as stored: the one channel a 4:2:0 codec keeps at full resolution.
-        lum[x] = static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f);
-        grn[x] = static_cast<float>(p[1]);
-      }
-    }
-    if (smoothed) {
-      smooth(data_);
-      smooth(luma_);
-      smooth(green_);
-    }
+      : bgr8_(bgr8), rect_(r), smoothed_(smoothed) {
+    data_ = fill([&](const std::uint8_t* p) { return chroma.red_minus_green(p); });
   }
   // True when bilinear sampling at image point (u, v) stays inside the patch.
   bool inside(double u, double v) const {
@@ -50,13 +28,15 @@ class ChromaPatch {
     return x >= 0 && y >= 0 && x <= rect_.width - 1.001 && y <= rect_.height - 1.001;
   }
   float at(double u, double v) const { return sample(data_, u, v); }
-  float luma_at(double u, double v) const { return sample(luma_, u, v); }
+  float luma_at(double u, double v) const { return sample(luma(), u, v); }
   // The samples at(us[x], vs[y]) (and luma_at, where `luma` is given) for x < us.size(),
   // y < vs.size(), row-major: the same values, bit for bit, with each column's and row's
   // split into pixel and fraction made once instead of per sample.
   void sample_grid(const std::vector<double>& us, const std::vector<double>& vs, float* chroma, float* luma,
                    float* green) const {
     const std::size_t nx = us.size(), ny = vs.size();
+    const float* luma_img = luma ? luma_plane() : nullptr;
+    const float* green_img = green ? green_plane() : nullptr;
     split_.resize(nx + ny);
     for (std::size_t x = 0; x < nx; ++x) split_[x] = split(us[x] - rect_.x);
     for (std::size_t y = 0; y < ny; ++y) split_[nx + y] = split(vs[y] - rect_.y);
@@ -67,8 +47,8 @@ class ChromaPatch {
         const Split& sx = split_[x];
         const std::size_t o = row + static_cast<std::size_t>(sx.i);
         chroma[y * nx + x] = lerp2(&data_[o], sx.f, sy.f);
-        if (luma) luma[y * nx + x] = lerp2(&luma_[o], sx.f, sy.f);
-        if (green) green[y * nx + x] = lerp2(&green_[o], sx.f, sy.f);
+        if (luma) luma[y * nx + x] = lerp2(&luma_img[o], sx.f, sy.f);
+        if (green) green[y * nx + x] = lerp2(&green_img[o], sx.f, sy.f);
       }
     }
   }
@@ -88,6 +68,31 @@ class ChromaPatch {
     const float top = p[0] + fx * (p[1] - p[0]);
     const float bot = p[rect_.width] + fx * (p[rect_.width + 1] - p[rect_.width]);
     return top + fy * (bot - top);
+  }
+  // One channel f(pixel) over the patch, smoothed where the patch is.
+  template <class F>
+  std::vector<float> fill(F&& f) const {
+    std::vector<float> img(static_cast<std::size_t>(rect_.width) * static_cast<std::size_t>(rect_.height));
+    for (int y = 0; y < rect_.height; ++y) {
+      const std::uint8_t* row = bgr8_.ptr<std::uint8_t>(rect_.y + y) + 3 * rect_.x;
+      float* out = &img[static_cast<std::size_t>(y) * static_cast<std::size_t>(rect_.width)];
+      for (int x = 0; x < rect_.width; ++x) out[x] = f(row + 3 * x);
+    }
+    if (smoothed_) smooth(img);
+    return img;
+  }
+  // JPEG's (and most video codecs') luma, Y = 0.299 R + 0.587 G + 0.114 B, of the pixel as
+  // stored: the one channel a 4:2:0 codec keeps at full resolution.
+  const std::vector<float>& luma() const {
+    if (luma_.empty())
+      luma_ = fill([](const std::uint8_t* p) { return static_cast<float>(29 * p[0] + 150 * p[1] + 77 * p[2]) * (1.f / 256.f); });
+    return luma_;
+  }
+  const float* luma_plane() const { return luma().data(); }
+  // Green of the stored pixel.
+  const float* green_plane() const {
+    if (green_.empty()) green_ = fill([](const std::uint8_t* p) { return static_cast<float>(p[1]); });
+    return green_.data();
   }
   float sample(const std::vector<float>& img, double u, double v) const {
     const Split sx = split(u - rect_.x), sy = split(v - rect_.y);
@@ -137,10 +142,12 @@ class ChromaPatch {
     }
   }
 
+  const cv::Mat& bgr8_;
   cv::Rect rect_;
+  bool smoothed_;
   std::vector<float> data_;  // red-minus-green chroma
-  std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels
-  std::vector<float> green_;  // green of the stored pixel, 8-bit levels
+  mutable std::vector<float> luma_;  // luma Y of the stored pixel, 8-bit levels (made on first use)
+  mutable std::vector<float> green_;  // green of the stored pixel, 8-bit levels (made on first use)
   mutable std::vector<Split> split_;  // sample_grid's columns, then rows
 };
 
@@ -255,11 +262,24 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
       us[static_cast<std::size_t>(x)] = u + x - h - 1;
       vs[static_cast<std::size_t>(x)] = v + x - h - 1;
     }
+    const std::size_t nn = static_cast<std::size_t>(n);
+    if (it == 0 && exits.min_start_edge_ratio > 0) {
+      // The start's exit on chroma alone (the same sums as the full iteration's below), before
+      // luma and green are sampled, or made at all.
+      patch.sample_grid(us, vs, s.data(), nullptr, nullptr);
+      SaddleSystem start;
+      for (int dy = -h; dy <= h; ++dy)
+        for (int dx = -h; dx <= h; ++dx) {
+          const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
+          const double wt = w[static_cast<std::size_t>(dx + h)] * w[static_cast<std::size_t>(dy + h)];
+          start.add(0.5 * (s[c + 1] - s[c - 1]), 0.5 * (s[c + nn] - s[c - nn]), dx, dy, wt);
+        }
+      if (!start.regular() || start.eigenvalue_ratio() < exits.min_start_edge_ratio) return false;
+    }
     patch.sample_grid(us, vs, s.data(), use_luma ? t.data() : nullptr, use_green ? g.data() : nullptr);
     SaddleSystem chroma, luma, green;
     double s2c = 0, s2l = 0, scl = 0;  // gradient energies and their cross term
     double s2g = 0, scg = 0;
-    const std::size_t nn = static_cast<std::size_t>(n);
     for (int dy = -h; dy <= h; ++dy) {
       for (int dx = -h; dx <= h; ++dx) {
         const std::size_t c = static_cast<std::size_t>((dy + h + 1) * n + dx + h + 1);
@@ -282,8 +302,6 @@ bool saddle_on_patch(const ChromaPatch& patch, double u0, double v0, int h, int 
     }
     if (!chroma.regular()) return false;
     if (edge_ratio) *edge_ratio = chroma.eigenvalue_ratio();
-    if (it == 0 && exits.min_start_edge_ratio > 0 && chroma.eigenvalue_ratio() < exits.min_start_edge_ratio)
-      return false;
     // Weight = gradient energy / residual, i.e. 1 / (mean squared line distance in px^2).
     auto weight = [](const SaddleSystem& sys) {
       return 1.0 / (sys.residual() + kLineDistanceFloorPx2 * sys.trace());
