@@ -224,7 +224,8 @@ constexpr int kGreenMinHalfWindowPx = 4;
 // check's distance), and after its first iteration when the chroma's edge-direction ratio
 // at the start is below `min_start_edge_ratio` (one edge direction, or none, where the marks
 // are: the lowest of those 582 accepted fits started at 0.169; most fits on photographs
-// without the identifier start below 0.05). docs/vision-detection.md, "Speed".
+// without the identifier start below 0.05). docs/vision-detection.md, "Most fits stop where
+// they start".
 struct FitExits {
   double max_shift_px = std::numeric_limits<double>::infinity();
   double min_start_edge_ratio = 0;
