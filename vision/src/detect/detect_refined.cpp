@@ -1000,10 +1000,11 @@ Detection detect_balanced(const cv::Mat& bgr8, const DetectorConfig& cfg, const 
   return best;
 }
 
-// The retry runs only where grey world moved some channel by more than this (1): a milder
-// correction cannot have turned the printed colours into others (measured on photo
-// composites: the misses it fixes had gains of 0.6-0.7 and 2.0-2.5), and a frame without
-// the identifier then pays for one search, not two.
+// The retry's dense grid runs only where grey world moved some channel by more than this
+// (1), and there the first pass's dense grid does not: a milder correction cannot have
+// turned the printed colours into others (measured on photo composites: the misses the
+// retry fixes had gains of 0.6-0.7 and 2.0-2.5), and a frame without the identifier then
+// pays for one dense search, not two.
 constexpr double kRetryGainDeparture = 0.25;
 
 }  // namespace
@@ -1015,11 +1016,18 @@ Detection detect_refined(const cv::Mat& bgr8, const DetectorConfig& cfg) {
   // identifier passes the colour test. The camera's own balance, which a camera sets for the
   // scene, is then the better guess, and the search is repeated on the unbalanced pixels.
   // The structural check is the same in both passes, so the second adds no looser test.
+  //
+  // Where grey world moved a gain by more than kRetryGainDeparture, the retry searches both
+  // grids, and the first pass only the sparse one: its dense grid found nothing there that
+  // the retry's did not (the corpora of seeds 11 and 12 and the photo eval of seed 1 found
+  // the same identifiers with it and without it), and it was a sixth of the time of a
+  // photograph without the identifier (docs/vision-detection.md, "Most fits stop where they
+  // start").
   const WhiteBalance grey_world = estimate_white_balance(bgr8, cfg.white_balance);
-  Detection best = detect_balanced(bgr8, cfg, grey_world, cfg.chroma, false, true);
-  if (best.found || !cfg.refined_unbalanced_retry) return best;
   const bool mild = std::all_of(grey_world.gain_bgr.begin(), grey_world.gain_bgr.end(),
                                 [](double g) { return std::abs(g - 1.0) <= kRetryGainDeparture; });
+  Detection best = detect_balanced(bgr8, cfg, grey_world, cfg.chroma, false, mild || !cfg.refined_unbalanced_retry);
+  if (best.found || !cfg.refined_unbalanced_retry) return best;
   const int first_candidates = best.candidates;
   best = detect_balanced(bgr8, cfg, WhiteBalance{}, cfg.retry_chroma, true, !mild || cfg.refined_retry_dense_always);
   best.candidates += first_candidates;
