@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 namespace lfsim::sim {
@@ -329,6 +330,92 @@ TEST(Image, NoPixelKeepsThePreviousFrame) {
   EXPECT_EQ(second.at<cv::Vec3f>(0, 80), cv::Vec3f(0, 0, 0));
   EXPECT_EQ(second.at<cv::Vec3f>(55, 80), cv::Vec3f(0, 0, 0));
   EXPECT_GT(second.at<cv::Vec3f>(119, 80)[1], 0.01f);  // the floor at the bottom row
+}
+
+// Back faces are culled (renderer.cpp): every mesh is wound about the normal of the side it
+// is seen from, so culling must change no pixel and no label. Each scene below is drawn
+// over a sequence of poses, the camera turning and moving so that a culled face that
+// should show would leave the previous frame's pixels (the colour buffer is not cleared),
+// by a renderer that culls and one that draws every face: every mesh kind the renderer
+// builds (floor, walls, enclosure, box, cylinder and polyline obstacles, box, sphere and
+// plate distractors, the body, the wheels, the plate in each look), both layers, both
+// pattern filters, multisampling and supersampling, a distorted lens. With multisampling a
+// sample that lies exactly on a silhouette edge may differ (below).
+TEST(Image, CullingBackFacesChangesNoPixel) {
+  std::vector<std::pair<std::string, Scene>> scenes;
+  Scene base = test::small_scene(160, 120, 1.0);
+  base.world.size = {4.0, 4.0};
+  Obstacle box, post, fence;
+  box.pose = {0.9, 0.9, 0.4};
+  post.shape = "circle";
+  post.pose = {1.2, -0.7, 0.0};
+  fence.shape = "polyline";
+  fence.pose = {1.5, 0.0, 0.0};
+  fence.points = {{0.0, 0.5}, {0.3, 0.9}, {0.0, 1.3}};
+  base.world.obstacles = {box, post, fence};
+  base.distractors = {{"box", {1.6, -0.3, 0.05}, {0.1, 0.1, 0.1}, {0.8, 0.05, 0.05}},
+                      {"sphere", {1.4, 0.35, 0.12}, {0.1, 0.12, 0.1}, {0.05, 0.6, 0.05}},
+                      {"plate", {1.1, -0.35, 0.2}, {0.01, 0.12, 0.12}, {0.2, 0.5, 0.7}}};
+  scenes.emplace_back("tiles, walls, obstacles, distractors", base);
+  Scene open = base;
+  open.world.walls = false;
+  open.world.floor = Material("wood", {0.5, 0.4, 0.3}, 0.6);
+  open.leader.identifier.frame_colour = "none";
+  open.leader.identifier.block_aspect = 1.6;
+  scenes.emplace_back("no walls, wood, no frame", open);
+  Scene glossy = base;
+  glossy.world.floor = Material("carpet", {0.4, 0.4, 0.45}, 0.5);
+  glossy.leader.identifier.material = "glossy";
+  glossy.leader.identifier.inks = "print";
+  glossy.camera.dist = {-0.2, 0.05, 0, 0, 0};
+  scenes.emplace_back("glossy plate, carpet, distorted", glossy);
+  Scene tag = base;
+  tag.leader.identifier.kind = "apriltag";
+  tag.camera.msaa_samples = 4;
+  scenes.emplace_back("apriltag, 4x multisampling", tag);
+  Scene point = base;
+  point.camera.pattern_filter = "none";
+  point.camera.supersample = 2;
+  point.lighting.lights.push_back({"point", {0, 0, -1}, {0.5, 0.0, 1.5}, 0.8, 4000.0});
+  scenes.emplace_back("point-sampled, supersampled, point light", point);
+  const std::vector<RenderState> poses = {{0.0, {1.0, 0.0, 0.0}, {0.0, 0.0, 0.0}},
+                                          {0.1, {0.9, 0.2, 0.3}, {0.1, 0.0, 0.5}},
+                                          {0.2, {-0.5, 1.2, 2.0}, {0.2, 0.3, 1.9}},
+                                          {0.3, {0.6, 0.1, -0.2}, {-0.4, -0.2, 3.1}},
+                                          {0.4, {1.2, -0.5, 0.0}, {0.3, -0.4, -0.6}}};
+  for (const auto& [name, scene] : scenes) {
+    for (const RenderLayers layers : {RenderLayers::all, RenderLayers::foreground}) {
+      SCOPED_TRACE(name + (layers == RenderLayers::all ? ", whole scene" : ", foreground"));
+      Scene every_face = scene;
+      every_face.render.cull_back_faces = false;
+      Renderer culled(scene, layers), drawn(every_face, layers);
+      for (std::size_t k = 0; k < poses.size(); ++k) {
+        SCOPED_TRACE("pose " + std::to_string(k));
+        const RenderOutput a = culled.render(poses[k]);
+        const cv::Mat ra = a.radiance.clone(), ca = a.coverage.empty() ? cv::Mat() : a.coverage.clone();
+        const nlohmann::json la = a.labels.to_json();
+        const RenderOutput b = drawn.render(poses[k]);
+        if (scene.camera.msaa_samples == 1) {
+          EXPECT_EQ(test::fnv1a(ra), test::fnv1a(b.radiance));
+        } else {
+          // A sample exactly on a silhouette edge: the fill rule gives it to the face that
+          // faces away (whose winding on screen is the other one) and not to the front face,
+          // so without culling that face colours it. It should show what lies behind, as it
+          // does with culling; at 4 samples such samples fall in a few pixels per frame.
+          cv::Mat d;
+          cv::absdiff(ra, b.radiance, d);
+          cv::Mat any;
+          cv::transform(d, any, cv::Matx13f(1, 1, 1));
+          EXPECT_LE(cv::countNonZero(any), 3);
+        }
+        EXPECT_EQ(ca.empty(), b.coverage.empty());
+        if (!ca.empty() && !b.coverage.empty()) {
+          EXPECT_EQ(test::fnv1a(ca), test::fnv1a(b.coverage));
+        }
+        EXPECT_EQ(la, b.labels.to_json());
+      }
+    }
+  }
 }
 
 // The golden renders, ONE table for every back-end: llvmpipe draws the same bytes through

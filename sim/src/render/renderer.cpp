@@ -104,7 +104,8 @@ double enclosure_half_width(const WorldConfig& w) { return std::max(kEnclosureMi
 // full-screen background quad costs as much in depth tests). Its floor is a frame
 // around the arena's floor (overlapping it by 1 cm, 1 mm below it), so the two share
 // almost no pixels: the box costs only the pixels that show it. Black (albedo 0),
-// whatever the light: what no scene surface covers renders as radiance 0.
+// whatever the light: what no scene surface covers renders as radiance 0. Its faces face
+// inwards, the side the camera sees them from (back faces are culled, see Renderer::Impl).
 void build_enclosure(Mesh& m, const WorldConfig& w) {
   const Surface black{Eigen::Vector3d::Zero(), Pattern::plain, 1.0};
   constexpr double kOverlap = 0.01, kBelow = 0.001;  // m
@@ -118,10 +119,10 @@ void build_enclosure(Mesh& m, const WorldConfig& w) {
   const Eigen::Vector3d up(0, 0, top - z);
   for (std::size_t i = 0; i < 4; ++i) {
     const std::size_t j = (i + 1) % 4;
-    m.quad(in[i], in[j], out[j], out[i], black);
-    m.quad(out[i], out[j], out[j] + up, out[i] + up, black);  // side wall
+    m.quad(in[i], out[i], out[j], in[j], black);
+    m.quad(out[i], out[i] + up, out[j] + up, out[j], black);  // side wall
   }
-  m.quad(out[0] + up, out[1] + up, out[2] + up, out[3] + up, black);  // ceiling
+  m.quad(out[0] + up, out[3] + up, out[2] + up, out[1] + up, black);  // ceiling
 }
 
 // Without `surroundings` the floor, the walls and the enclosure are left out: what stays
@@ -591,7 +592,21 @@ struct Renderer::Impl {
     set_tag(scene.leader.identifier);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glDisable(GL_CULL_FACE);
+    // Faces that face away from the camera are not drawn. Every mesh is closed and wound
+    // counter-clockwise about its outward normal (Mesh::quad, box, cylinder, ellipsoid),
+    // the open ones (the floor, the plate, the enclosure) about the normal of the side
+    // they are seen from, so such a face is always hidden behind a front one and the
+    // pixels are those of drawing it (but for samples exactly on a silhouette edge,
+    // docs/rendering.md, "Back faces"). gl_projection flips the image rows, which mirrors
+    // the winding on screen: front faces are clockwise there. About a sixth of a
+    // default frame's time went to faces behind others (docs/performance.md).
+    if (scene.render.cull_back_faces) {
+      glEnable(GL_CULL_FACE);
+      glFrontFace(GL_CW);
+      glCullFace(GL_BACK);
+    } else {
+      glDisable(GL_CULL_FACE);
+    }
     fine.create(rh * ss, rw * ss, CV_32FC3);
   }
 

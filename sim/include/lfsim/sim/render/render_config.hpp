@@ -40,6 +40,10 @@ struct RenderSettings {
   // llvmpipe) when it initialises, OSMesa otherwise. llvmpipe gives the same bytes
   // through either.
   std::string backend = "auto";
+  // C++ only, not a scene key: false draws the faces that face away from the camera too.
+  // The pixels are the same (docs/rendering.md, "Back faces"); it is slower, and it is
+  // there so that tests can check the meshes' winding against it.
+  bool cull_back_faces = true;
 };
 
 // The back-ends built into this lfsim, in the order `auto` tries them ("egl", "osmesa").
