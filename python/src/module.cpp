@@ -159,6 +159,7 @@ nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
   metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  if (!result.render_platform.empty()) metrics["render"]["platform"] = result.render_platform;
   metrics["camera_model"] = {{"threads", sim::camera_threads().to_json()}};
   return metrics;
 }

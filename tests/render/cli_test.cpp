@@ -143,6 +143,38 @@ TEST_F(RenderCli, AutoFallsBackToOsmesaWithoutEgl) {
   EXPECT_EQ(nlohmann::json::parse(read_text(path("a.json")))["render"]["backend"], "osmesa");
 }
 
+// LFSIM_EGL_PLATFORM=device takes the EGL device platform (EGL_EXT_platform_device), the
+// path a GPU's driver is reached by; on a machine without a GPU the first device is Mesa's
+// software one, so the same llvmpipe draws the same bytes as through the surfaceless
+// platform. The platform is in the labels; a value not known is bad input, not a back-end
+// that fails (which auto would hide by falling back to OSMesa).
+TEST_F(RenderCli, EglDevicePlatformDrawsTheSameBytesAndIsRecorded) {
+  const std::vector<std::string>& built = lfsim::sim::built_render_backends();
+  if (std::find(built.begin(), built.end(), "egl") == built.end()) GTEST_SKIP() << "EGL not built in";
+  const std::string args = "render --frame 3 --camera ideal --out ";
+  const lfsim::test::CliResult s =
+      run_with_env("LFSIM_EGL_PLATFORM=surfaceless", args + path("s.png") + " --labels " + path("s.json"));
+  ASSERT_EQ(s.code, 0) << s.err;
+  const lfsim::test::CliResult d =
+      run_with_env("LFSIM_EGL_PLATFORM=device", args + path("d.png") + " --labels " + path("d.json"));
+  ASSERT_EQ(d.code, 0) << d.err;
+  const nlohmann::json ls = nlohmann::json::parse(read_text(path("s.json")));
+  const nlohmann::json ld = nlohmann::json::parse(read_text(path("d.json")));
+  EXPECT_EQ(ls["render"]["backend"], "egl");
+  EXPECT_EQ(ls["render"]["platform"], "surfaceless");
+  EXPECT_EQ(ld["render"]["backend"], "egl");
+  EXPECT_EQ(ld["render"]["platform"], "device");
+  // Where a GPU may be the first device its bytes are its own.
+  if (!fs::exists("/dev/dri")) {
+    EXPECT_EQ(read_text(path("s.png")), read_text(path("d.png")));
+  }
+  const lfsim::test::CliResult bad = run_with_env("LFSIM_EGL_PLATFORM=gpu", args + path("b.png"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("LFSIM_EGL_PLATFORM: 'gpu' unknown (allowed auto, device, surfaceless)"), std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(fs::exists(path("b.png")));
+}
+
 TEST_F(RenderCli, BadInputExitsTwoAndWritesNothing) {
   EXPECT_EQ(run("--time 1 --frame 2 --out " + path("a.png")), 2);
   EXPECT_EQ(run("--out " + path("a.jpg")), 2);

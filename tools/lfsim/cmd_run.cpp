@@ -164,6 +164,7 @@ int run(const RunArgs& a) {
                               {"camera", result.times.camera},   {"vision", result.times.vision},
                               {"control", result.times.control}};
   metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  if (!result.render_platform.empty()) metrics["render"]["platform"] = result.render_platform;
   const sim::CameraThreads camera_threads = sim::camera_threads();
   metrics["camera_model"] = {{"threads", camera_threads.to_json()}};
 
@@ -193,9 +194,11 @@ int run(const RunArgs& a) {
                                        ? std::string("lfsim: ").append(camera_threads.reason)
                                    : camera_threads.chosen_by == "user" ? std::string("set by the user")
                                                                         : std::string("default");
+    const std::string backend =
+        result.render_platform.empty() ? result.render_backend : result.render_backend + " (" + result.render_platform + ")";
     std::printf("  render back-end %s, LP_NUM_THREADS %s (%s), camera threads %d (%s); seconds: physics %.2f, "
                 "render %.2f, camera %.2f, vision %.2f, control %.2f\n",
-                result.render_backend.c_str(), lp.c_str(), why.c_str(), camera_threads.count, camera_why.c_str(),
+                backend.c_str(), lp.c_str(), why.c_str(), camera_threads.count, camera_why.c_str(),
                 st.physics, st.render, st.camera, st.vision, st.control);
     std::printf("  max lost %.2f s, re-acquisitions %d, collisions %d, leader lost: %s\n",
                 m.max_lost_seconds, m.reacquisitions, m.collisions, m.leader_lost ? "yes" : "no");

@@ -136,6 +136,7 @@ void Simulation::Impl::start(const RunOptions& options) {
   e.drive_follower = drive_follower;
   e.measure = measure;
   e.result.render_backend = e.renderer.backend();
+  e.result.render_platform = e.renderer.platform();
   e.fx = e.renderer.intrinsics().fx;
   if (controller->field_of_view() == 0.0 && scene.follower.camera.yaw_deg == 0.0) {
     // A forward-looking camera: the nearer image edge bounds the bearings it sees.

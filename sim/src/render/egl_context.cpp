@@ -1,7 +1,8 @@
 // The EGL back-end: a context without any surface (EGL_KHR_surfaceless_context) that draws
 // into the renderer's framebuffer objects. The display is a GPU's EGL device where a
 // driver offers one (EGL_EXT_platform_device), else Mesa's surfaceless platform
-// (EGL_MESA_platform_surfaceless: llvmpipe, no display server, no /dev/dri).
+// (EGL_MESA_platform_surfaceless: llvmpipe, no display server, no /dev/dri);
+// LFSIM_EGL_PLATFORM chooses (shared_display).
 #include "render/gl_context.hpp"
 
 #include <EGL/egl.h>
@@ -9,8 +10,10 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -34,8 +37,9 @@ std::string egl_error_text(const char* call) {
   return std::string("EGL: ").append(call).append(" failed (error ").append(code).append(")");
 }
 
-// The first EGL device that is not Mesa's software device, or EGL_NO_DISPLAY.
-EGLDisplay gpu_device_display(PFNEGLGETPLATFORMDISPLAYEXTPROC get_display) {
+// The first EGL device that initialises, Mesa's software device (llvmpipe) included only
+// when `software`; EGL_NO_DISPLAY when none does.
+EGLDisplay device_display(PFNEGLGETPLATFORMDISPLAYEXTPROC get_display, bool software) {
   const auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
   const auto query_string =
       reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
@@ -45,7 +49,7 @@ EGLDisplay gpu_device_display(PFNEGLGETPLATFORMDISPLAYEXTPROC get_display) {
   if (query_devices(static_cast<EGLint>(devices.size()), devices.data(), &n) != EGL_TRUE) return EGL_NO_DISPLAY;
   for (EGLint i = 0; i < n; ++i) {
     const char* ext = query_string(devices[static_cast<std::size_t>(i)], EGL_EXTENSIONS);
-    if (has_extension(ext, "EGL_MESA_device_software")) continue;  // llvmpipe: surfaceless is the same
+    if (!software && has_extension(ext, "EGL_MESA_device_software")) continue;  // surfaceless is the same
     EGLDisplay d = get_display(EGL_PLATFORM_DEVICE_EXT, devices[static_cast<std::size_t>(i)], nullptr);
     if (d == EGL_NO_DISPLAY) continue;
     EGLint major = 0, minor = 0;
@@ -54,21 +58,50 @@ EGLDisplay gpu_device_display(PFNEGLGETPLATFORMDISPLAYEXTPROC get_display) {
   return EGL_NO_DISPLAY;
 }
 
+// LFSIM_EGL_PLATFORM (docs/rendering.md, "Back-ends"): auto (unset or empty), device or
+// surfaceless. Throws std::invalid_argument for any other value: bad input, not a back-end
+// that fails to initialise (auto would fall back to OSMesa and hide it).
+enum class EglPlatform { automatic, device, surfaceless };
+EglPlatform egl_platform_asked() {
+  const char* v = std::getenv("LFSIM_EGL_PLATFORM");
+  const std::string s = v == nullptr ? "" : v;
+  if (s.empty() || s == "auto") return EglPlatform::automatic;
+  if (s == "device") return EglPlatform::device;
+  if (s == "surfaceless") return EglPlatform::surfaceless;
+  throw std::invalid_argument("LFSIM_EGL_PLATFORM: '" + s + "' unknown (allowed auto, device, surfaceless)");
+}
+
+struct SharedDisplay {
+  EGLDisplay display = EGL_NO_DISPLAY;
+  const char* platform = "";  // "device" | "surfaceless"
+};
+
 // The process's EGL display, initialised once and kept for the process's life: every
-// renderer shares it, and eglTerminate would pull it from under the others.
-EGLDisplay shared_display() {
+// renderer shares it, and eglTerminate would pull it from under the others. By default a
+// GPU's EGL device where one initialises, else the surfaceless platform;
+// LFSIM_EGL_PLATFORM=device takes the first device, Mesa's software one included, and
+// =surfaceless never looks for one.
+SharedDisplay shared_display() {
   static std::mutex mutex;
-  static EGLDisplay display = EGL_NO_DISPLAY;
+  static SharedDisplay shared;
   const std::lock_guard<std::mutex> lock(mutex);
-  if (display != EGL_NO_DISPLAY) return display;
+  if (shared.display != EGL_NO_DISPLAY) return shared;
+  const EglPlatform asked = egl_platform_asked();
   const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   if (client == nullptr) throw BackendUnavailable("EGL: no client extensions (no EGL 1.5 / EGL_EXT_client_extensions)");
   const auto get_display =
       reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (get_display == nullptr) throw BackendUnavailable("EGL: no eglGetPlatformDisplayEXT");
   EGLDisplay d = EGL_NO_DISPLAY;
-  if (has_extension(client, "EGL_EXT_platform_device")) d = gpu_device_display(get_display);
+  const char* platform = "device";
+  if (asked != EglPlatform::surfaceless && has_extension(client, "EGL_EXT_platform_device")) {
+    d = device_display(get_display, asked == EglPlatform::device);
+  }
+  if (d == EGL_NO_DISPLAY && asked == EglPlatform::device) {
+    throw BackendUnavailable("EGL: LFSIM_EGL_PLATFORM=device, but no EGL device initialises");
+  }
   if (d == EGL_NO_DISPLAY) {
+    platform = "surfaceless";
     if (!has_extension(client, "EGL_MESA_platform_surfaceless")) {
       throw BackendUnavailable("EGL: neither a GPU device nor EGL_MESA_platform_surfaceless");
     }
@@ -80,13 +113,14 @@ EGLDisplay shared_display() {
   if (!has_extension(eglQueryString(d, EGL_EXTENSIONS), "EGL_KHR_surfaceless_context")) {
     throw BackendUnavailable("EGL: the display lacks EGL_KHR_surfaceless_context");
   }
-  display = d;
-  return display;
+  shared = {d, platform};
+  return shared;
 }
 
 class EglContext final : public GlContext {
  public:
-  EglContext() : display_(shared_display()) {
+  EglContext() : EglContext(shared_display()) {}
+  explicit EglContext(const SharedDisplay& shared) : display_(shared.display), platform_(shared.platform) {
     if (eglBindAPI(EGL_OPENGL_API) != EGL_TRUE) throw BackendUnavailable(egl_error_text("eglBindAPI(EGL_OPENGL_API)"));
     // No surface is ever made, but a config must still name one: EGL_WINDOW_BIT, the
     // default, matches no config on the surfaceless platform.
@@ -115,6 +149,7 @@ class EglContext final : public GlContext {
   EglContext& operator=(const EglContext&) = delete;
 
   std::string backend() const override { return "egl"; }
+  std::string platform() const override { return platform_; }
 
  protected:
   void bind() override {
@@ -133,6 +168,7 @@ class EglContext final : public GlContext {
   }
 
   EGLDisplay display_;
+  std::string platform_;
   EGLContext ctx_ = EGL_NO_CONTEXT;
 };
 

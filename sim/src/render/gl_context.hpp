@@ -27,6 +27,8 @@ class GlContext {
   void make_current();
   // Back-end name: "egl" or "osmesa".
   virtual std::string backend() const = 0;
+  // EGL's platform: "device" (an EGL device) or "surfaceless"; "" for OSMesa.
+  virtual std::string platform() const { return ""; }
 
  protected:
   // Binds the context in the back-end's own API; throws std::runtime_error.

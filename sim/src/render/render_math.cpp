@@ -215,6 +215,7 @@ nlohmann::json FrameLabels::to_json() const {
     j["appearance"]["identifier"]["tag_size_m"] = look.tag_size_m;
   }
   if (!render_backend.empty()) j["render"] = {{"backend", render_backend}};
+  if (!render_platform.empty()) j["render"]["platform"] = render_platform;
   return j;
 }
 

@@ -704,6 +704,7 @@ struct Renderer::Impl {
                           std::vector<std::pair<std::size_t, Eigen::Vector2d>>* grid_fine = nullptr) const {
     FrameLabels L;
     L.render_backend = ctx->backend();
+    L.render_platform = ctx->platform();
     L.t = st.t;
     L.intrinsics = out;
     L.leader = st.leader;
@@ -917,11 +918,14 @@ const Intrinsics& Renderer::intrinsics() const { return impl_->out; }
 
 std::string Renderer::gl_description() const {
   impl_->ctx->make_current();
-  return impl_->ctx->backend() + ": " + reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + " | " +
+  const std::string platform = impl_->ctx->platform();
+  return impl_->ctx->backend() + (platform.empty() ? "" : " (" + platform + ")") + ": " +
+         reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + " | " +
          reinterpret_cast<const char*>(glGetString(GL_VERSION));
 }
 
 std::string Renderer::backend() const { return impl_->ctx->backend(); }
+std::string Renderer::platform() const { return impl_->ctx->platform(); }
 
 FrameLabels Renderer::labels(const RenderState& state) const {
   int n = 0;

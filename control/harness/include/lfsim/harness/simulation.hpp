@@ -41,6 +41,7 @@ struct RunResult {
   std::vector<FrameRecord> frames;
   StageTimes times;
   std::string render_backend;  // the renderer's GL back-end: "egl" | "osmesa"
+  std::string render_platform;  // EGL's platform: "device" | "surfaceless"; "" for OSMesa
 };
 
 // What the loop gives a per-frame observer (video writers, user checks).

@@ -116,6 +116,7 @@ struct FrameLabels {
   std::array<double, 3> leader_colour{0.0, 0.0, 0.0};  // linear RGB, the leader body's albedo
   nlohmann::json camera_effects = nlohmann::json::object();  // CmosCamera::last_parameters()
   std::string render_backend;           // "egl" | "osmesa": the GL back-end that drew it
+  std::string render_platform;          // EGL's "device" | "surfaceless"; "" for OSMesa
 
   nlohmann::json to_json() const;
 };
@@ -197,6 +198,9 @@ class Renderer {
   std::string gl_description() const;
   // The back-end in use, "egl" or "osmesa" (scene key render.backend; auto resolved).
   std::string backend() const;
+  // EGL's platform: "device" (an EGL device: a GPU's, or Mesa's software one under
+  // LFSIM_EGL_PLATFORM=device) or "surfaceless"; "" for OSMesa.
+  std::string platform() const;
 
  private:
   struct Impl;
