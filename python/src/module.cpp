@@ -149,18 +149,11 @@ void check_duration(const std::optional<double>& duration) {
                                 ": allowed > 0 .. 1e5 s");
 }
 
-// metrics.json's content as `lfsim run` writes it (cmd_run.cpp adds the same entries).
+// metrics.json's content as `lfsim run` writes it (harness::run_metrics_json).
 nlohmann::json metrics_json(const sim::Scene& scene, const harness::FollowingRun& following,
                             const sim::RenderThreads& threads, bool python_source = false) {
-  const harness::RunResult& result = following.result;
-  nlohmann::json metrics = harness::following_metrics_json(scene, following);
+  nlohmann::json metrics = harness::run_metrics_json(scene, following, threads);
   if (python_source) metrics["source"] = "python";
-  metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
-                              {"camera", result.times.camera},   {"vision", result.times.vision},
-                              {"control", result.times.control}};
-  metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
-  if (!result.render_platform.empty()) metrics["render"]["platform"] = result.render_platform;
-  metrics["camera_model"] = {{"threads", sim::camera_threads().to_json()}};
   return metrics;
 }
 

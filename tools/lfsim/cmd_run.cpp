@@ -159,14 +159,8 @@ int run(const RunArgs& a) {
 
   const harness::FollowingRun following = harness::run_following(scene, options);
   const harness::RunResult& result = following.result;
-  nlohmann::json metrics = harness::following_metrics_json(scene, following);
-  metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
-                              {"camera", result.times.camera},   {"vision", result.times.vision},
-                              {"control", result.times.control}};
-  metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
-  if (!result.render_platform.empty()) metrics["render"]["platform"] = result.render_platform;
+  const nlohmann::json metrics = harness::run_metrics_json(scene, following, threads);
   const sim::CameraThreads camera_threads = sim::camera_threads();
-  metrics["camera_model"] = {{"threads", camera_threads.to_json()}};
 
   if (a.video) video.release();
   outputs.put(frames_out, control::frames_csv(result.frames));

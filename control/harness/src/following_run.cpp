@@ -2,6 +2,7 @@
 
 #include "lfsim/harness/calibrate_sim.hpp"
 #include "lfsim/harness/scene_detector.hpp"
+#include "lfsim/sim/camera/cmos.hpp"
 #include "lfsim/vision/detector.hpp"
 
 namespace lfsim::harness {
@@ -36,6 +37,18 @@ nlohmann::json following_metrics_json(const sim::Scene& scene, const FollowingRu
   metrics["scene"] = scene.name;
   metrics["source"] = scene.controller.source;
   if (!run.calibration.is_null()) metrics["calibration"] = run.calibration;
+  return metrics;
+}
+
+nlohmann::json run_metrics_json(const sim::Scene& scene, const FollowingRun& run, const sim::RenderThreads& threads) {
+  const RunResult& result = run.result;
+  nlohmann::json metrics = following_metrics_json(scene, run);
+  metrics["stage_seconds"] = {{"physics", result.times.physics}, {"render", result.times.render},
+                              {"camera", result.times.camera},   {"vision", result.times.vision},
+                              {"control", result.times.control}};
+  metrics["render"] = {{"backend", result.render_backend}, {"threads", threads.to_json()}};
+  if (!result.render_platform.empty()) metrics["render"]["platform"] = result.render_platform;
+  metrics["camera_model"] = {{"threads", sim::camera_threads().to_json()}};
   return metrics;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "lfsim/harness/simulation.hpp"
+#include "lfsim/sim/render/renderer.hpp"
 #include "lfsim/sim/scene.hpp"
 
 #include <nlohmann/json.hpp>
@@ -29,7 +30,12 @@ FollowingRun run_following(const sim::Scene& scene, const RunOptions& options = 
                            const std::string& detector = "");
 
 // metrics.json of a run (docs/running.md): the metrics, the scene's name and source, the
-// calibration summary. `lfsim run` adds its stage timings and render threads.
+// calibration summary. The same for every run of a scene (campaigns compare them).
 nlohmann::json following_metrics_json(const sim::Scene& scene, const FollowingRun& run);
+
+// metrics.json as `lfsim run` and the Python module write it: following_metrics_json plus
+// what this process did (the stage seconds; the render back-end, its EGL platform and
+// llvmpipe's `threads`; the camera model's threads).
+nlohmann::json run_metrics_json(const sim::Scene& scene, const FollowingRun& run, const sim::RenderThreads& threads);
 
 }  // namespace lfsim::harness
